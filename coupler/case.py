@@ -1,0 +1,227 @@
+"""YAML case files: the top-level schema, loading, ``--set`` overrides and checks.
+
+>>> case = load_text('''
+... grid: {type: column, length: 0.02, cells: 20, cross_section: 4.0e-4}
+... time: {end: 86400, step: 3600}
+... flow: {model: prescribed, fields: {saturation: 0.65}}
+... ''', overrides=["time.end=7200"])
+>>> case.config["time"]["end"], case.config["mechanics"]["model"]
+(7200.0, 'none')
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import yaml
+
+from . import registry
+from .schema import CaseError, Key, Section, Variants, markdown, validate
+
+__all__ = ["Case", "CaseError", "load_case", "load_text", "case_schema", "schema_markdown"]
+
+
+def _grid_options() -> dict:
+    return {
+        "column": ("A vertical column of cells along z (a 1 × 1 × N box): nodes at the cell "
+                   "centres, every facet the full cross section.", {
+                       "length": Key("number", "height of the column", unit="m",
+                                     exclusive_minimum=0.0),
+                       "cells": Key("integer", "number of cells (= nodes)", minimum=2),
+                       "cross_section": Key("number", "area of the square cross section",
+                                            default=1.0, unit="m2", exclusive_minimum=0.0),
+                       "origin": Key("numbers", "lower corner", default=[0.0, 0.0, 0.0],
+                                     unit="m", length=(3,)),
+                   }),
+        "regular": ("A 2-D or 3-D box of equal rectangular cells.", {
+            "size": Key("numbers", "edge lengths", unit="m", length=(2, 3),
+                        exclusive_minimum=0.0),
+            "cells": Key("integers", "cells along each axis", length=(2, 3), minimum=1),
+            "origin": Key("numbers", "lower corner (zero if absent)", default=None, unit="m",
+                          length=(2, 3)),
+            "thickness": Key("number", "out-of-plane thickness of a 2-D grid", default=1.0,
+                             unit="m", exclusive_minimum=0.0),
+        }),
+        "file": ("A grid file written by `coupler grid` (NetCDF).", {
+            "path": Key("file", "path of the grid file, relative to the case file"),
+        }),
+    }
+
+
+def _component_options(kind: str) -> dict:
+    options = {}
+    for name in registry.models(kind):
+        cls = registry.get(kind, name)
+        if cls is None:
+            options[name] = (f"No {kind} component.", {})
+        else:
+            options[name] = (cls.summary or cls.__doc__ or "", cls.schema)
+    return options
+
+
+def case_schema() -> dict:
+    """The schema of a whole case file, with the currently registered components."""
+    return {
+        "case": Section("Name and description of the case.", {
+            "name": Key("string", "case name (default: the file name)", default=None),
+            "description": Key("string", "free text", default=""),
+        }),
+        "grid": Variants("The grid shared by flow and mechanics.", "type", _grid_options),
+        "time": Section("The coupler's clock.", {
+            "end": Key("number", "end time of the run", unit="s", exclusive_minimum=0.0),
+            "step": Key("number", "coupling step: flow and mechanics exchange fields at "
+                                  "this interval (flow may take smaller internal steps)",
+                        unit="s", exclusive_minimum=0.0),
+            "output_interval": Key("number", "interval between output times (default: "
+                                             "every coupling step)", default=None, unit="s",
+                                   exclusive_minimum=0.0),
+            "output_times": Key("numbers", "extra output times", default=[], unit="s",
+                                minimum=0.0),
+        }, optional=False),
+        "flow": Variants("The flow component.", "model",
+                         lambda: _component_options("flow")),
+        "mechanics": Variants("The mechanics component.", "model",
+                              lambda: _component_options("mechanics"), default="none"),
+        "coupling": Section("How flow and mechanics exchange fields.", {
+            "scheme": Key("string", "coupling scheme: explicit staggered (flow, then "
+                                    "mechanics, once per coupling step)",
+                          default="explicit", choices=("explicit",)),
+        }),
+        "probes": Key("mapping", "named observation points (like TOUGH's FOFT); each "
+                                 "records the fields at its nearest node",
+                      default={}, item=Key("numbers", "probe position", unit="m",
+                                           length=(2, 3))),
+        "output": Section("The results file.", {
+            "file": Key("string", "results file (default: <case name>.nc beside the case "
+                                  "file; `-o` overrides)", default=None),
+            "variables": Key("strings", "variables to write (default: every output of "
+                                        "every component)", default=[]),
+        }),
+    }
+
+
+def schema_markdown() -> str:
+    """The text of ``docs/cases.md``."""
+    return markdown(case_schema(), title="Case file reference")
+
+
+@dataclass(frozen=True)
+class Case:
+    """A validated case: the configuration with defaults filled in."""
+
+    #: validated configuration, every key present
+    config: dict
+    #: the YAML text as written by the user
+    source_text: str
+    #: where the case file lives (None for text cases)
+    path: Path | None = None
+    #: ``--set`` overrides applied on top of the file
+    overrides: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def name(self) -> str:
+        return self.config["case"]["name"]
+
+    @property
+    def base_dir(self) -> Path:
+        return self.path.parent if self.path else Path.cwd()
+
+    @property
+    def resolved_text(self) -> str:
+        """The configuration actually run, with defaults and overrides, as YAML."""
+        return yaml.safe_dump(self.config, sort_keys=False)
+
+    def output_times(self) -> list[float]:
+        """Sorted output times in (0, end], always including end."""
+        t = self.config["time"]
+        end = t["end"]
+        interval = t["output_interval"] or t["step"]
+        n = int(end // interval + 1e-9)
+        times = {round(k * interval, 9) for k in range(1, n + 1)}
+        times |= {float(v) for v in t["output_times"] if 0.0 < v <= end}
+        times.add(end)
+        return sorted(v for v in times if v <= end * (1 + 1e-12))
+
+
+def _apply_override(data: dict, item: str) -> None:
+    if "=" not in item:
+        raise CaseError("--set", f"expected dotted.key=value, got {item!r}")
+    key, _, text = item.partition("=")
+    key = key.strip()
+    parts = key.split(".")
+    if not key or any(not p for p in parts):
+        raise CaseError("--set", f"bad key {key!r} in {item!r}")
+    try:
+        value = yaml.safe_load(text) if text.strip() else ""
+    except yaml.YAMLError as exc:
+        raise CaseError(key, f"cannot read the value {text!r}: {exc}") from None
+    node = data
+    for depth, p in enumerate(parts[:-1]):
+        nxt = node.get(p)
+        if nxt is None:
+            nxt = node[p] = {}
+        if not isinstance(nxt, dict):
+            where = ".".join(parts[:depth + 1])
+            raise CaseError(where, f"cannot set {key}: {where} is not a section")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def load_text(text: str, overrides: Iterable[str] = (), path: Path | None = None,
+              default_name: str = "case") -> Case:
+    """Parse, override and validate a case from YAML text."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise CaseError("", f"YAML syntax error{where}: {problem}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise CaseError("", "a case file must be a mapping of sections (grid, time, flow, …)")
+    overrides = tuple(overrides)
+    for item in overrides:
+        _apply_override(data, item)
+    base_dir = path.parent if path else Path.cwd()
+    config = validate(data, case_schema(), base_dir=base_dir)
+    _check_consistency(config)
+    if config["case"]["name"] is None:
+        config["case"]["name"] = default_name
+    return Case(config=config, source_text=text, path=path, overrides=overrides)
+
+
+def load_case(path, overrides: Iterable[str] = ()) -> Case:
+    """Read and validate a case file.
+
+    Raises
+    ------
+    CaseError
+        For a missing file, bad YAML or any invalid key, with the key's dotted path.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CaseError("", f"case file not found: {path}")
+    text = path.read_text(encoding="utf-8")
+    return load_text(text, overrides, path=path.resolve(), default_name=path.stem)
+
+
+def _check_consistency(config: Mapping[str, Any]) -> None:
+    """Checks that involve more than one key."""
+    t = config["time"]
+    if t["step"] > t["end"]:
+        raise CaseError("time.step", f"{t['step']:g} s is longer than time.end = {t['end']:g} s")
+    times = t["output_times"]
+    if any(b <= a for a, b in zip(times, times[1:])):
+        raise CaseError("time.output_times", "must be strictly increasing")
+    if times and times[-1] > t["end"]:
+        raise CaseError("time.output_times", f"{times[-1]:g} s is after time.end = {t['end']:g} s")
+    g = config["grid"]
+    if g["type"] == "regular":
+        n = len(g["size"])
+        if len(g["cells"]) != n:
+            raise CaseError("grid.cells", f"has {len(g['cells'])} entries but grid.size has {n}")
+        if g["origin"] is not None and len(g["origin"]) != n:
+            raise CaseError("grid.origin", f"has {len(g['origin'])} entries but grid.size has {n}")

@@ -1,0 +1,269 @@
+"""The ``coupler`` command.
+
+::
+
+    coupler run CASE.yaml [-o OUT.nc] [--set key=value ...]
+    coupler validate CASE.yaml [--set key=value ...]
+    coupler info OUT.nc
+    coupler plot OUT.nc [-o OUT.png] [--var NAME ...] [--probe NAME ...]
+    coupler export OUT.nc -o OUT.xdmf
+    coupler grid CASE.yaml -o GRID.nc|GRID.xdmf
+    coupler schema [--markdown]
+
+Exit codes: 0 success; 2 bad input (the message names the dotted key); 1 a run that
+failed (the message says why; results up to the failure are kept); 130 a run
+interrupted by Ctrl-C or SIGTERM (results up to then are kept).
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import signal
+import sys
+import time as _time
+from pathlib import Path
+
+from . import __version__
+from .schema import CaseError
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="coupler", description="Coupled hydro-mechanics and "
+                                "fracture: run YAML case files, inspect and plot results.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def add_set(q):
+        q.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a case key, e.g. --set flow.material.porosity=0.4")
+
+    q = sub.add_parser("run", help="run a case file")
+    q.add_argument("case", type=Path)
+    q.add_argument("-o", "--output", type=Path, help="results file (.nc)")
+    add_set(q)
+    q.add_argument("--progress", choices=("auto", "bar", "plain", "none"), default="auto",
+                   help="progress display (default: a bar on a terminal, lines otherwise)")
+
+    q = sub.add_parser("validate", help="check a case file without running it")
+    q.add_argument("case", type=Path)
+    add_set(q)
+
+    q = sub.add_parser("info", help="summarise a results or grid file")
+    q.add_argument("file", type=Path)
+
+    q = sub.add_parser("plot", help="plot a results or grid file to PNG")
+    q.add_argument("file", type=Path)
+    q.add_argument("-o", "--output", type=Path, help="PNG file (default: FILE.png)")
+    q.add_argument("--var", action="append", default=[], help="variable(s) to plot")
+    q.add_argument("--probe", action="append", default=[], help="probe(s) to plot")
+
+    q = sub.add_parser("export", help="export a results or grid file for ParaView (XDMF)")
+    q.add_argument("file", type=Path)
+    q.add_argument("-o", "--output", type=Path, required=True, help="output .xdmf file")
+
+    q = sub.add_parser("grid", help="build a case's grid and write it (.nc or .xdmf)")
+    q.add_argument("case", type=Path)
+    q.add_argument("-o", "--output", type=Path, required=True)
+    add_set(q)
+
+    q = sub.add_parser("schema", help="print the case-file reference")
+    q.add_argument("--markdown", action="store_true", help="as Markdown (docs/cases.md)")
+    return p
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``coupler`` command; returns the exit code."""
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
+        return int(exc.code or 0)
+    try:
+        return _COMMANDS[args.command](args)
+    except CaseError as exc:
+        where = f"{args.case}: " if getattr(args, "case", None) else ""
+        print(f"error: {where}{exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except FileNotFoundError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+# ------------------------------------------------------------------ commands
+def _cmd_validate(args) -> int:
+    from .case import load_case
+    from .runner import prepare
+
+    case = load_case(args.case, args.set)
+    setup = prepare(case)
+    comps = ", ".join(f"{c.kind}: {c.model}" for c in setup.components) or "none"
+    print(f"{args.case}: ok ({setup.grid.n_nodes} nodes, {setup.grid.n_elements} elements; "
+          f"{comps}; {len(case.output_times())} output times to t = "
+          f"{case.config['time']['end']:g} s)")
+    for comp in setup.components:
+        comp.finalize()
+    return EXIT_OK
+
+
+def _output_path(case, given: Path | None) -> Path:
+    if given is not None:
+        return given
+    name = case.config["output"]["file"] or f"{case.name}.nc"
+    return (case.base_dir / name) if not Path(name).is_absolute() else Path(name)
+
+
+def _cmd_run(args) -> int:
+    from .case import load_case
+    from .runner import SilentProgress, prepare, run
+
+    case = load_case(args.case, args.set)
+    setup = prepare(case)
+    out = _output_path(case, args.output)
+    mode = args.progress
+    if mode == "auto":
+        mode = "bar" if sys.stderr.isatty() else "plain"
+    progress = {"bar": _BarProgress, "plain": _PlainProgress, "none": SilentProgress}[mode]()
+    with _sigterm_as_interrupt():
+        outcome = run(case, out, progress=progress, setup=setup)
+    stream = sys.stdout if outcome.status == "completed" else sys.stderr
+    print(f"{outcome.status}: {outcome.message}; results: {out}", file=stream)
+    return {"completed": EXIT_OK, "interrupted": EXIT_INTERRUPTED}.get(outcome.status,
+                                                                         EXIT_FAILED)
+
+
+def _cmd_info(args) -> int:
+    from .post import describe
+
+    print(describe(args.file))
+    return EXIT_OK
+
+
+def _cmd_plot(args) -> int:
+    from .plotting import plot_file
+
+    out = args.output or args.file.with_suffix(".png")
+    plot_file(args.file, out, variables=args.var, probes=args.probe)
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
+def _cmd_export(args) -> int:
+    from .export import export_xdmf
+
+    if args.output.suffix.lower() != ".xdmf":
+        raise CaseError("-o", f"export writes XDMF: give a .xdmf file, not {args.output}")
+    export_xdmf(args.file, args.output)
+    print(f"wrote {args.output} (+ {args.output.with_suffix('.h5').name})")
+    return EXIT_OK
+
+
+def _cmd_grid(args) -> int:
+    from .case import load_case
+    from .grids import build_grid
+
+    case = load_case(args.case, args.set)
+    grid = build_grid(case.config["grid"])
+    suffix = args.output.suffix.lower()
+    if suffix not in (".nc", ".xdmf"):
+        raise CaseError("-o", f"give a .nc or .xdmf file, not {args.output}")
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    ds = grid.to_dataset()
+    ds.attrs["case"] = case.resolved_text
+    if suffix == ".nc":
+        ds.to_netcdf(args.output, engine="h5netcdf")
+    else:
+        from .export import export_xdmf
+
+        tmp = args.output.with_suffix(".grid.nc")
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        try:
+            export_xdmf(tmp, args.output)
+        finally:
+            tmp.unlink()
+    print(f"wrote {args.output}: {grid.n_nodes} nodes, {grid.n_elements} connections, "
+          f"{grid.boundary_node.size} boundary facets")
+    return EXIT_OK
+
+
+def _cmd_schema(args) -> int:
+    from .case import schema_markdown
+
+    sys.stdout.write(schema_markdown())
+    return EXIT_OK
+
+
+_COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "info": _cmd_info,
+             "plot": _cmd_plot, "export": _cmd_export, "grid": _cmd_grid,
+             "schema": _cmd_schema}
+
+
+# ------------------------------------------------------------------ progress
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """Treat SIGTERM like Ctrl-C, so that a killed run closes its results file."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not in the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+class _PlainProgress:
+    """One line per output time on stderr (for logs and pipes)."""
+
+    def start(self, end):
+        self.end = end
+        self.t0 = _time.perf_counter()
+        self.newton = self.broken = self.cuts = 0
+
+    def step(self, t, dt, flow, mech, n_outputs, wrote):
+        self.newton += flow.newton_iterations + mech.newton_iterations
+        self.broken += mech.broken_elements
+        self.cuts += flow.cuts + mech.cuts
+        if wrote:
+            print(f"t = {t:.6g} s of {self.end:.6g} s ({100 * t / self.end:5.1f} %), "
+                  f"dt = {dt:.3g} s, newton = {self.newton}, cuts = {self.cuts}, "
+                  f"broken = {self.broken}, output {n_outputs - 1} written, "
+                  f"{_time.perf_counter() - self.t0:.1f} s wall", file=sys.stderr, flush=True)
+
+    def finish(self, outcome):
+        pass
+
+
+class _BarProgress(_PlainProgress):
+    """A rich progress bar: simulated time of end time, step, Newton, broken elements."""
+
+    def start(self, end):
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+        super().start(end)
+        self._bar = Progress(TextColumn("[bold]t[/] {task.completed:.4g}/{task.total:.4g} s"),
+                             BarColumn(), TextColumn("{task.fields[info]}"),
+                             TimeElapsedColumn(), transient=False)
+        self._bar.start()
+        self._task = self._bar.add_task("run", total=end, info="")
+
+    def step(self, t, dt, flow, mech, n_outputs, wrote):
+        self.newton += flow.newton_iterations + mech.newton_iterations
+        self.broken += mech.broken_elements
+        self.cuts += flow.cuts + mech.cuts
+        self._bar.update(self._task, completed=t,
+                         info=f"dt {dt:.3g} s · newton {self.newton} · cuts {self.cuts} · "
+                              f"broken {self.broken} · outputs {n_outputs}")
+
+    def finish(self, outcome):
+        self._bar.stop()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

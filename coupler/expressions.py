@@ -1,0 +1,210 @@
+"""Restricted evaluator for expressions in case files.
+
+Case files may give fields as functions of space and time, e.g.
+``saturation: "0.65 + 0.35 * exp(-z / 0.005) * (1 - exp(-t / 86400))"``.
+They are parsed with :mod:`ast` into a tree of whitelisted nodes and evaluated with
+numpy on arrays; Python's ``eval`` is never called.
+
+Allowed: numbers, the variables ``x``, ``y``, ``z``, ``t`` (and any extra names the
+caller declares), the constants ``pi`` and ``e``, ``+ - * / ** %``, unary ``-``/``+``,
+comparisons (giving 0/1), ``a if cond else b`` (element-wise), and the functions in
+:data:`FUNCTIONS`.
+
+>>> f = Expression("1 + 2 * x")
+>>> f(x=3.0)
+7.0
+>>> Expression("__import__('os')")  # doctest: +ELLIPSIS
+Traceback (most recent call last):
+...
+coupler.expressions.ExpressionError: function '__import__' is not allowed; allowed: abs, arccos, ...
+"""
+from __future__ import annotations
+
+import ast
+import math
+import operator
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
+
+__all__ = ["Expression", "ExpressionError", "FUNCTIONS", "VARIABLES"]
+
+
+class ExpressionError(ValueError):
+    """An expression that does not parse or uses something outside the whitelist."""
+
+
+#: Whitelisted functions, all element-wise on numpy arrays.
+FUNCTIONS: dict[str, Callable] = {
+    "abs": np.abs, "sqrt": np.sqrt, "exp": np.exp, "log": np.log, "log10": np.log10,
+    "sin": np.sin, "cos": np.cos, "tan": np.tan, "arcsin": np.arcsin,
+    "arccos": np.arccos, "arctan": np.arctan, "arctan2": np.arctan2,
+    "sinh": np.sinh, "cosh": np.cosh, "tanh": np.tanh, "erf": None, "erfc": None,
+    "min": np.minimum, "max": np.maximum, "clip": np.clip, "where": np.where,
+    "heaviside": lambda a: np.heaviside(a, 0.5), "floor": np.floor, "ceil": np.ceil,
+    "sign": np.sign,
+}
+
+
+def _erf(a):
+    from scipy.special import erf
+
+    return erf(a)
+
+
+def _erfc(a):
+    from scipy.special import erfc
+
+    return erfc(a)
+
+
+FUNCTIONS["erf"] = _erf
+FUNCTIONS["erfc"] = _erfc
+
+#: Variables every expression may use: position [m] and time [s].
+VARIABLES = ("x", "y", "z", "t")
+_CONSTANTS = {"pi": math.pi, "e": math.e}
+
+_BINARY = {
+    ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+    ast.Div: operator.truediv, ast.Pow: operator.pow, ast.Mod: operator.mod,
+}
+_UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
+_COMPARE = {
+    ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt,
+    ast.GtE: operator.ge, ast.Eq: operator.eq, ast.NotEq: operator.ne,
+}
+
+
+@dataclass(frozen=True)
+class Expression:
+    """A parsed, whitelisted expression of ``x, y, z, t`` and declared extra names.
+
+    Parameters
+    ----------
+    text : str or number
+        The expression. A plain number is accepted and gives a constant.
+    names : tuple of str
+        Extra variable names allowed besides ``x, y, z, t`` (e.g. ``("S",)`` for a
+        function of saturation).
+    """
+
+    text: str
+    names: tuple[str, ...] = ()
+    _tree: ast.AST = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        text = self.text
+        if isinstance(text, bool) or not isinstance(text, (str, int, float)):
+            raise ExpressionError(f"expected an expression string or a number, got {type(text).__name__}")
+        src = str(text).strip()
+        if not src:
+            raise ExpressionError("empty expression")
+        try:
+            tree = ast.parse(src, mode="eval").body
+        except SyntaxError as exc:
+            raise ExpressionError(f"cannot parse {src!r}: {exc.msg}") from None
+        allowed = set(VARIABLES) | set(self.names)
+        _check(tree, allowed)
+        object.__setattr__(self, "text", src)
+        object.__setattr__(self, "_tree", tree)
+
+    @property
+    def variables(self) -> frozenset[str]:
+        """The variable names the expression uses."""
+        funcs = {id(n.func) for n in ast.walk(self._tree) if isinstance(n, ast.Call)}
+        return frozenset(n.id for n in ast.walk(self._tree)
+                         if isinstance(n, ast.Name) and n.id not in _CONSTANTS
+                         and id(n) not in funcs)
+
+    @property
+    def is_constant(self) -> bool:
+        return not self.variables
+
+    def __call__(self, **values) -> np.ndarray | float:
+        """Evaluate; missing variables are an error, arrays broadcast."""
+        missing = self.variables - set(values)
+        if missing:
+            raise ExpressionError(f"{self.text!r} needs {', '.join(sorted(missing))}")
+        with np.errstate(all="ignore"):
+            out = _eval(self._tree, values)
+        if np.ndim(out) == 0:
+            return float(out)
+        return np.asarray(out, dtype=float)
+
+    def on_points(self, points: np.ndarray, t: float, **extra) -> np.ndarray:
+        """Evaluate at points ``(n, dim)`` [m] and time ``t`` [s]; returns ``(n,)``."""
+        points = np.asarray(points, dtype=float)
+        n = points.shape[0]
+        coords = {name: (points[:, k] if k < points.shape[1] else np.zeros(n))
+                  for k, name in enumerate(("x", "y", "z"))}
+        value = self(**coords, t=t, **extra)
+        return np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+
+
+def _check(node: ast.AST, allowed: set[str]) -> None:
+    if isinstance(node, ast.Constant):
+        if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
+            raise ExpressionError(f"only numbers are allowed as constants, not {node.value!r}")
+    elif isinstance(node, ast.Name):
+        if node.id not in allowed and node.id not in _CONSTANTS:
+            raise ExpressionError(
+                f"unknown name {node.id!r}; allowed: {', '.join(sorted(allowed | set(_CONSTANTS)))}")
+    elif isinstance(node, ast.BinOp):
+        if type(node.op) not in _BINARY:
+            raise ExpressionError(f"operator {type(node.op).__name__} is not allowed")
+        _check(node.left, allowed)
+        _check(node.right, allowed)
+    elif isinstance(node, ast.UnaryOp):
+        if type(node.op) not in _UNARY:
+            raise ExpressionError(f"operator {type(node.op).__name__} is not allowed")
+        _check(node.operand, allowed)
+    elif isinstance(node, ast.Compare):
+        for op in node.ops:
+            if type(op) not in _COMPARE:
+                raise ExpressionError(f"comparison {type(op).__name__} is not allowed")
+        for child in [node.left, *node.comparators]:
+            _check(child, allowed)
+    elif isinstance(node, ast.IfExp):
+        for child in (node.test, node.body, node.orelse):
+            _check(child, allowed)
+    elif isinstance(node, ast.Call):
+        if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
+            name = node.func.id if isinstance(node.func, ast.Name) else ast.unparse(node.func)
+            raise ExpressionError(
+                f"function {name!r} is not allowed; allowed: {', '.join(sorted(FUNCTIONS))}")
+        if node.keywords:
+            raise ExpressionError("keyword arguments are not allowed")
+        for arg in node.args:
+            if isinstance(arg, ast.Starred):
+                raise ExpressionError("starred arguments are not allowed")
+            _check(arg, allowed)
+    else:
+        raise ExpressionError(f"{type(node).__name__} is not allowed in an expression")
+
+
+def _eval(node: ast.AST, values: Mapping[str, object]):
+    if isinstance(node, ast.Constant):
+        return float(node.value)
+    if isinstance(node, ast.Name):
+        return _CONSTANTS[node.id] if node.id in _CONSTANTS else values[node.id]
+    if isinstance(node, ast.BinOp):
+        return _BINARY[type(node.op)](_eval(node.left, values), _eval(node.right, values))
+    if isinstance(node, ast.UnaryOp):
+        return _UNARY[type(node.op)](_eval(node.operand, values))
+    if isinstance(node, ast.Compare):
+        left = _eval(node.left, values)
+        result = True
+        for op, comp in zip(node.ops, node.comparators):
+            right = _eval(comp, values)
+            result = np.logical_and(result, _COMPARE[type(op)](left, right))
+            left = right
+        return np.asarray(result, dtype=float)
+    if isinstance(node, ast.IfExp):
+        return np.where(_eval(node.test, values), _eval(node.body, values),
+                        _eval(node.orelse, values))
+    if isinstance(node, ast.Call):
+        func = FUNCTIONS[node.func.id]
+        return func(*[_eval(a, values) for a in node.args])
+    raise ExpressionError(f"{type(node).__name__} is not allowed")  # unreachable after _check

@@ -1,0 +1,174 @@
+"""The one interface that flow and mechanics components implement.
+
+A subset of the CSDMS Basic Model Interface (bmipy's ``Bmi``), without its grid-id API
+and C-style buffers: the grid is a :class:`geometry.Grid` shared by all components.
+
+Life cycle, driven by the coupler, which owns the clock::
+
+    comp = Model()                       # found by name through coupler.registry
+    comp.initialize(config, grid)        # config: the validated case section
+    comp.set_value("saturation", s)      # fields from the other component
+    report = comp.update(dt)             # advance by the dt the coupler chose
+    s = comp.get_value("saturation")     # fields for the other component
+    state = comp.checkpoint(); comp.restore(state)
+    ds = comp.snapshot()                 # xarray.Dataset of the output variables
+    comp.finalize()
+"""
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+from typing import Any, ClassVar, Mapping
+
+import numpy as np
+
+__all__ = ["Variable", "StepReport", "Component"]
+
+
+@dataclass(frozen=True)
+class Variable:
+    """Metadata of an exchanged or output field.
+
+    Parameters
+    ----------
+    name : str
+        Name used in ``get_value`` / ``set_value`` and in the results file.
+    units : str
+        SI unit (``"1"`` for dimensionless).
+    long_name : str
+        Description written to the results file.
+    location : str
+        ``"node"`` (one value per cell) or ``"element"`` (per connection).
+    components : tuple of str
+        Extra dimensions after the location: ``("dim",)`` for a vector,
+        ``("dim", "dim2")`` for a tensor.
+    """
+
+    name: str
+    units: str
+    long_name: str
+    location: str = "node"
+    components: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        if self.location not in ("node", "element"):
+            raise ValueError(f"Variable {self.name!r}: location must be 'node' or 'element', "
+                             f"got {self.location!r}")
+
+    @property
+    def dims(self) -> tuple[str, ...]:
+        return (self.location, *self.components)
+
+    def shape(self, grid) -> tuple[int, ...]:
+        sizes = {"node": grid.n_nodes, "element": grid.n_elements,
+                 "dim": grid.dim, "dim2": grid.dim}
+        return tuple(sizes[d] for d in self.dims)
+
+
+@dataclass
+class StepReport:
+    """What a component did in one ``update``: shown in the progress bar."""
+
+    #: Newton iterations in all internal steps
+    newton_iterations: int = 0
+    #: internal time steps taken
+    substeps: int = 0
+    #: time-step cuts after failed Newton solves
+    cuts: int = 0
+    #: lattice elements broken
+    broken_elements: int = 0
+    #: last internal step [s]
+    last_dt: float = 0.0
+
+
+class Component(abc.ABC):
+    """Base class of flow and mechanics components.
+
+    Subclasses set the class attributes and implement the abstract methods. They never
+    advance time on their own: ``update(dt)`` is the only way time moves.
+    """
+
+    #: ``"flow"`` or ``"mechanics"``
+    kind: ClassVar[str]
+    #: the name in ``flow.model`` / ``mechanics.model``
+    model: ClassVar[str]
+    #: one-line description for the documentation
+    summary: ClassVar[str] = ""
+    #: the case-file keys of this component's section: ``{name: Key | Section}``
+    schema: ClassVar[Mapping[str, Any]] = {}
+    #: all variables the component knows
+    variables: ClassVar[tuple[Variable, ...]] = ()
+    #: names accepted by ``set_value``
+    input_var_names: ClassVar[tuple[str, ...]] = ()
+    #: names offered by ``get_value``
+    output_var_names: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self):
+        self.grid = None
+        self.time = 0.0
+
+    # ----------------------------------------------------------- life cycle
+    @abc.abstractmethod
+    def initialize(self, config: Mapping[str, Any], grid) -> None:
+        """Set up from a validated case section and the shared grid."""
+
+    @abc.abstractmethod
+    def update(self, dt: float) -> StepReport:
+        """Advance the state by ``dt`` [s]."""
+
+    def finalize(self) -> None:
+        """Release resources; the component is not used afterwards."""
+
+    # ---------------------------------------------------------------- values
+    @abc.abstractmethod
+    def get_value(self, name: str) -> np.ndarray:
+        """A copy of output variable ``name`` (shape :meth:`Variable.shape`)."""
+
+    @abc.abstractmethod
+    def set_value(self, name: str, value: np.ndarray) -> None:
+        """Set input variable ``name`` from an array of its shape."""
+
+    def get_current_time(self) -> float:
+        """The component's time [s]."""
+        return self.time
+
+    def variable(self, name: str) -> Variable:
+        for v in self.variables:
+            if v.name == name:
+                return v
+        raise KeyError(f"{self.model}: no variable {name!r}; known: "
+                       f"{', '.join(v.name for v in self.variables)}")
+
+    def get_var_units(self, name: str) -> str:
+        return self.variable(name).units
+
+    def _check_input(self, name: str, value) -> np.ndarray:
+        """Common checks for ``set_value``: a known input of the right shape."""
+        if name not in self.input_var_names:
+            raise KeyError(f"{self.model}: {name!r} is not an input; inputs: "
+                           f"{', '.join(self.input_var_names) or 'none'}")
+        value = np.asarray(value, dtype=float)
+        shape = self.variable(name).shape(self.grid)
+        if value.shape != shape:
+            raise ValueError(f"{self.model}: {name} must have shape {shape}, got {value.shape}")
+        return value.copy()
+
+    # ------------------------------------------------------ state and output
+    @abc.abstractmethod
+    def checkpoint(self) -> dict:
+        """The full state as a dict of copies, for :meth:`restore`."""
+
+    @abc.abstractmethod
+    def restore(self, state: dict) -> None:
+        """Return exactly to a state from :meth:`checkpoint`."""
+
+    def snapshot(self):
+        """The output variables at the current time as an :class:`xarray.Dataset`."""
+        import xarray as xr
+
+        ds = xr.Dataset(attrs={"time": self.time, "model": self.model})
+        for name in self.output_var_names:
+            v = self.variable(name)
+            ds[name] = xr.Variable(v.dims, self.get_value(name),
+                                   {"units": v.units, "long_name": v.long_name})
+        return ds

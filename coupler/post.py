@@ -1,0 +1,78 @@
+"""Post-processing helpers on results datasets: summaries and probe time series."""
+from __future__ import annotations
+
+import numpy as np
+
+from .results import open_results
+
+__all__ = ["describe", "probe_series", "is_grid_file"]
+
+_STATIC = {"x", "element_nodes", "volume", "area", "facet_centroid", "probe", "probe_x",
+           "probe_node", "time"}
+
+
+def is_grid_file(ds) -> bool:
+    return "time" not in ds.dims and "element_nodes" in ds
+
+
+def probe_series(ds, probe: str, name: str) -> np.ndarray:
+    """Time series of node variable ``name`` at the node nearest ``probe``."""
+    if "probe" not in ds:
+        raise KeyError("the results file has no probes")
+    names = [str(p) for p in ds["probe"].values]
+    if probe not in names:
+        raise KeyError(f"unknown probe {probe!r}; probes: {', '.join(names)}")
+    node = int(ds["probe_node"].values[names.index(probe)])
+    return ds[name].isel(node=node).values
+
+
+def describe(path) -> str:
+    """A human-readable summary of a results or grid file (``coupler info``)."""
+    ds = open_results(path)
+    lines = [f"{path}"]
+    a = ds.attrs
+    if is_grid_file(ds):
+        lines.append(f"  grid: {ds.sizes['node']} nodes, {ds.sizes['element']} connections, "
+                     f"{ds.sizes['dim']}-D, {ds.sizes.get('boundary_facet', 0)} boundary facets")
+        if a.get("grid_description"):
+            lines.append(f"  made as: {a['grid_description']}")
+        lines.append(f"  total volume: {float(ds['volume'].sum()):.6g} m3")
+        if "fracture" in ds:
+            f = ds["fracture"].values
+            lines.append(f"  fracture connections: {int((f >= 0).sum())}")
+        return "\n".join(lines)
+    lines.append(f"  case: {a.get('case_name', '?')}, status: {a.get('status', 'not closed: the run was killed or is still going')}, "
+                 f"software {a.get('software', '?')} {a.get('software_version', '?')}")
+    if a.get("overrides"):
+        lines.append(f"  overrides: {a['overrides']}")
+    lines.append(f"  grid: {ds.sizes['node']} nodes, {ds.sizes['element']} elements, "
+                 f"{ds.sizes['dim']}-D")
+    t = ds["time"].values
+    if t.size:
+        lines.append(f"  time: {t.size} output times, {t[0]:g} … {t[-1]:g} s")
+    else:
+        lines.append("  time: no output times")
+    scalars = [n for n, v in ds.data_vars.items() if v.ndim == 0]
+    fields = [n for n, v in ds.data_vars.items()
+              if "time" in v.dims and n not in _STATIC]
+    if fields:
+        lines.append("  variables (at the last output time):")
+        for n in fields:
+            v = ds[n]
+            last = v.isel(time=-1).values if t.size else np.array([np.nan])
+            lines.append(f"    {n:18s} {str(v.dims):28s} [{v.attrs.get('units', '')}] "
+                         f"{np.nanmin(last):.6g} … {np.nanmax(last):.6g}")
+    if "probe" in ds and t.size:
+        lines.append("  probes (at the last output time):")
+        node_fields = [n for n in fields if ds[n].dims == ("time", "node")]
+        for k, p in enumerate(ds["probe"].values):
+            x = ", ".join(f"{c:g}" for c in ds["probe_x"].values[k])
+            vals = ", ".join(f"{n} = {probe_series(ds, str(p), n)[-1]:.6g}"
+                             for n in node_fields)
+            lines.append(f"    {p} at ({x}) m, node {int(ds['probe_node'].values[k])}: {vals}")
+    if scalars:
+        lines.append("  results:")
+        for n in scalars:
+            v = ds[n]
+            lines.append(f"    {n} = {float(v.values):.6g} {v.attrs.get('units', '')}".rstrip())
+    return "\n".join(lines)

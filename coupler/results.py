@@ -1,0 +1,171 @@
+"""Results files: NetCDF4 written as the run goes, read back with xarray.
+
+The file is opened at the start of a run with an unlimited ``time`` dimension; every
+output time is appended and flushed at once, so a crash or Ctrl-C loses no completed
+output time. The ``status`` attribute, written when the file is closed, says how the
+run ended: ``completed``, ``interrupted`` or ``failed: <why>``; a file without it was
+not closed (the process was killed), and holds every output time flushed before that.
+
+Attributes are written once and never rewritten: HDF5 cannot delete attributes from a
+group that tracks creation order once it holds more than eight (h5py issue 1385).
+
+Names follow the results contract (foundation issue): dimensions ``time``, ``node``,
+``element``, ``dim``; coordinates ``time`` [s], ``x (node, dim)`` [m],
+``element_nodes (element, two)``; probes as ``probe`` (names) and ``probe_x``.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+import h5py
+import h5netcdf
+import numpy as np
+
+from . import __version__
+from .interface import Variable
+
+__all__ = ["ResultsWriter", "open_results"]
+
+
+class ResultsWriter:
+    """Append output times to a NetCDF4 file.
+
+    Parameters
+    ----------
+    path : path
+        File to create (overwritten if it exists).
+    grid : geometry.Grid
+        The shared grid; its geometry is written once.
+    variables : sequence of Variable
+        The time-dependent fields that :meth:`write` will receive.
+    probes : (names, positions, nodes)
+        From :func:`coupler.grids.probe_nodes`.
+    attrs : mapping
+        Global attributes (the case text, its name).
+    """
+
+    def __init__(self, path, grid, variables: Sequence[Variable],
+                 probes=((), None, None), attrs: Mapping[str, str] | None = None):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.variables = {v.name: v for v in variables}
+        self.n_times = 0
+        self._f = h5netcdf.File(self.path, "w")
+        f = self._f
+        dims = {"time": None, "node": grid.n_nodes, "element": grid.n_elements,
+                "dim": grid.dim, "two": 2}
+        if any("dim2" in v.dims for v in variables):
+            dims["dim2"] = grid.dim
+        names, pts, nodes = probes
+        if len(names):
+            dims["probe"] = len(names)
+        f.dimensions = dims
+        self._static("x", ("node", "dim"), grid.x, "m", "node position")
+        self._static("element_nodes", ("element", "two"), grid.element_nodes, None,
+                     "node indices i, j of each element (connection)")
+        self._static("volume", ("node",), grid.volume, "m3", "cell volume")
+        self._static("area", ("element",), grid.area, "m2", "facet area")
+        self._static("facet_centroid", ("element", "dim"), grid.facet_centroid, "m",
+                     "facet centroid")
+        if len(names):
+            v = f.create_variable("probe", ("probe",), dtype=h5py.string_dtype())
+            v[:] = np.array(list(names), dtype=object)
+            v.attrs["long_name"] = "probe name"
+            self._static("probe_x", ("probe", "dim"), pts, "m", "probe position")
+            self._static("probe_node", ("probe",), np.asarray(nodes, dtype=np.int64), None,
+                         "node nearest to each probe")
+        t = f.create_variable("time", ("time",), dtype="f8")
+        t.attrs.update({"units": "s", "long_name": "time", "standard_name": "time"})
+        for v in variables:
+            var = f.create_variable(v.name, ("time", *v.dims), dtype="f8",
+                                    chunks=(1, *[dims[d] or 1 for d in v.dims]))
+            var.attrs.update({"units": v.units, "long_name": v.long_name})
+        coords = "x element_nodes" + (" probe_x" if len(names) else "")
+        f.attrs.update({
+            "title": "tough-rbsn-py results",
+            "Conventions": "CF-1.8",
+            "software": "tough-rbsn-py",
+            "software_version": __version__,
+            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "coordinates": coords,
+            **{k: str(val) for k, val in (attrs or {}).items()},
+        })
+        self._flush()
+
+    def _flush(self):
+        # h5py's flush, not h5netcdf's, which rewrites the _NCProperties attribute
+        self._f._h5file.flush()
+
+    def _static(self, name, dims, values, units, long_name):
+        values = np.asarray(values)
+        v = self._f.create_variable(name, dims, dtype=values.dtype)
+        v[...] = values
+        v.attrs["long_name"] = long_name
+        if units is not None:
+            v.attrs["units"] = units
+
+    def write(self, time: float, values: Mapping[str, np.ndarray]) -> None:
+        """Append one output time; ``values`` must hold every declared variable."""
+        missing = set(self.variables) - set(values)
+        if missing:
+            raise KeyError(f"results: no value for {', '.join(sorted(missing))}")
+        k = self.n_times
+        self._f.resize_dimension("time", k + 1)
+        self._f.variables["time"][k] = float(time)
+        for name in self.variables:
+            self._f.variables[name][k, ...] = np.asarray(values[name], dtype=float)
+        self.n_times = k + 1
+        self._flush()
+
+    def write_scalar(self, name: str, value: float, units: str | None, long_name: str) -> None:
+        """A time-independent result (e.g. ``crack_initiation_time``)."""
+        if name in self._f.variables:
+            self._f.variables[name][...] = value
+        else:
+            self._static(name, (), np.asarray(value, dtype=float), units, long_name)
+        self._flush()
+
+    def close(self, status: str = "completed") -> None:
+        if self._f is None:
+            return
+        self._f.attrs["status"] = status
+        self._f.close()
+        self._f = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        self.close("completed" if exc_type is None else f"failed: {exc_type.__name__}")
+
+
+def open_results(path):
+    """Open a results (or grid) file as an :class:`xarray.Dataset`, loaded in memory."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"results file not found: {path}")
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        return ds.load()
+
+
+def variables_for(components: Iterable, selected: Sequence[str] = ()) -> list[Variable]:
+    """Output variables of the components (first component wins on a shared name)."""
+    out: dict[str, Variable] = {}
+    for comp in components:
+        if comp is None:
+            continue
+        for name in comp.output_var_names:
+            out.setdefault(name, comp.variable(name))
+    if selected:
+        unknown = [s for s in selected if s not in out]
+        if unknown:
+            from .schema import CaseError
+
+            raise CaseError("output.variables", f"unknown variable(s) {', '.join(unknown)}; "
+                                                f"available: {', '.join(out)}")
+        out = {k: out[k] for k in selected}
+    return list(out.values())

@@ -1,0 +1,164 @@
+"""The coupling loop: the coupler owns the clock (seed Fig. 3, OOFEM's StaggeredProblem).
+
+Each coupling step of length ``dt``: flow advances by ``dt``; the fields mechanics takes
+(pressure, saturation, …) pass from flow to mechanics; mechanics advances, breaking
+elements as needed; the fields flow takes (porosity, permeability, …) pass back. Fields
+are matched by name: whatever one component outputs and the other accepts is exchanged.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from . import registry
+from .case import Case
+from .grids import build_grid, probe_nodes
+from .interface import Component, StepReport
+from .results import ResultsWriter, variables_for
+
+__all__ = ["Setup", "RunOutcome", "Progress", "SilentProgress", "prepare", "run", "exchange"]
+
+
+@dataclass
+class Setup:
+    """Everything a run needs, built and checked before the first step."""
+
+    case: Case
+    grid: object
+    flow: Component
+    mechanics: Component | None
+    probes: tuple = field(default_factory=lambda: ((), None, None))
+
+    @property
+    def components(self) -> list[Component]:
+        return [c for c in (self.flow, self.mechanics) if c is not None]
+
+
+@dataclass
+class RunOutcome:
+    """How a run ended."""
+
+    #: ``completed``, ``interrupted`` or ``failed``
+    status: str
+    #: why it ended, for the user
+    message: str
+    #: number of output times in the results file (the initial state included)
+    n_outputs: int
+    #: simulated time reached [s]
+    time: float
+    path: Path | None = None
+
+
+class Progress(Protocol):
+    def start(self, end: float) -> None: ...
+    def step(self, t: float, dt: float, flow: StepReport, mech: StepReport,
+             n_outputs: int, wrote: bool) -> None: ...
+    def finish(self, outcome: RunOutcome) -> None: ...
+
+
+class SilentProgress:
+    """A progress display that shows nothing."""
+
+    def start(self, end):
+        pass
+
+    def step(self, *args, **kwargs):
+        pass
+
+    def finish(self, outcome):
+        pass
+
+
+def prepare(case: Case) -> Setup:
+    """Build the grid and initialise the components; raises CaseError on bad input."""
+    cfg = case.config
+    grid = build_grid(cfg["grid"])
+    probes = probe_nodes(cfg["probes"], grid)
+    flow = registry.create("flow", cfg["flow"]["model"])
+    flow.initialize(cfg["flow"], grid)
+    mech = registry.create("mechanics", cfg["mechanics"]["model"])
+    if mech is not None:
+        exchange(flow, mech)
+        mech.initialize(cfg["mechanics"], grid)
+        exchange(flow, mech)
+    return Setup(case=case, grid=grid, flow=flow, mechanics=mech, probes=probes)
+
+
+def exchange(source: Component, target: Component) -> list[str]:
+    """Copy every field ``source`` outputs and ``target`` accepts; return their names."""
+    names = [n for n in target.input_var_names if n in source.output_var_names]
+    for name in names:
+        target.set_value(name, source.get_value(name))
+    return names
+
+
+def _values(setup: Setup, variables) -> dict[str, np.ndarray]:
+    out = {}
+    for v in variables:
+        for comp in setup.components:
+            if v.name in comp.output_var_names:
+                out[v.name] = comp.get_value(v.name)
+                break
+    return out
+
+
+def run(case: Case, output: Path | str, progress: Progress | None = None,
+        setup: Setup | None = None) -> RunOutcome:
+    """Run a case to its end time, writing results as it goes.
+
+    Bad input raises :class:`~coupler.schema.CaseError` before anything is written. A
+    component failure or Ctrl-C ends the run with the results up to that point kept.
+    """
+    progress = progress or SilentProgress()
+    setup = setup or prepare(case)
+    cfg = case.config
+    variables = variables_for(setup.components, cfg["output"]["variables"])
+    writer = ResultsWriter(output, setup.grid, variables, setup.probes,
+                           attrs={"case_name": case.name, "case": case.resolved_text,
+                                  "case_source": case.source_text,
+                                  "overrides": " ".join(case.overrides)})
+    end = cfg["time"]["end"]
+    step = cfg["time"]["step"]
+    outputs = case.output_times()
+    t = 0.0
+    writer.write(t, _values(setup, variables))
+    progress.start(end)
+    k_out = 0
+    status, message = "completed", f"reached t = {end:g} s"
+    try:
+        while k_out < len(outputs):
+            target = outputs[k_out]
+            dt = min(step, target - t)
+            if target - (t + dt) < 1e-9 * step:  # land exactly on the output time
+                dt = target - t
+            rf = setup.flow.update(dt)
+            mech = setup.mechanics
+            rm = StepReport()
+            if mech is not None:
+                exchange(setup.flow, mech)
+                rm = mech.update(dt)
+                exchange(mech, setup.flow)
+            t = target if abs(target - (t + dt)) <= 1e-9 * step else t + dt
+            wrote = t >= target
+            if wrote:
+                writer.write(t, _values(setup, variables))
+                k_out += 1
+            progress.step(t, dt, rf, rm, writer.n_times, wrote)
+    except KeyboardInterrupt:
+        status = "interrupted"
+        message = (f"interrupted at t = {t:g} s; {writer.n_times} output time(s) kept in "
+                   f"{writer.path}")
+    except (RuntimeError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+        status = "failed"
+        message = (f"failed at t = {t:g} s: {exc}; {writer.n_times} output time(s) kept in "
+                   f"{writer.path}")
+    finally:
+        writer.close(status if status != "failed" else f"failed: {message}")
+        for comp in setup.components:
+            comp.finalize()
+    outcome = RunOutcome(status, message, writer.n_times, t, writer.path)
+    progress.finish(outcome)
+    return outcome

@@ -1,0 +1,392 @@
+"""Declarative schema for YAML case files, and its validator.
+
+Every key of a case file is a :class:`Key`: its type, default, unit, allowed range or
+values, and a line of documentation. Sections whose content depends on a choice
+(``flow.model``, ``grid.type``) are :class:`Variants`. Validation walks the schema and
+the user's data together and raises :class:`CaseError` naming the dotted path of the
+first problem (``flow.material.porosity: 1.5 is outside (0, 1)``); it returns the data
+with defaults filled in, so that components never see a missing key.
+
+``docs/cases.md`` is generated from the schema (``coupler schema --markdown``), so the
+documentation cannot drift from the code.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+from .expressions import Expression, ExpressionError
+
+__all__ = ["CaseError", "Key", "Section", "Variants", "REQUIRED", "validate", "markdown"]
+
+
+class CaseError(ValueError):
+    """A problem with a case file, located by the dotted path of the offending key."""
+
+    def __init__(self, path: str, message: str):
+        self.path = path
+        self.message = message
+        super().__init__(f"{path}: {message}" if path else message)
+
+
+class _Required:
+    def __repr__(self):
+        return "required"
+
+
+#: Marker for a key without a default.
+REQUIRED = _Required()
+
+_TYPES = ("number", "integer", "string", "bool", "expression", "numbers", "integers",
+          "strings", "file", "mapping")
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key of a case file.
+
+    Parameters
+    ----------
+    type : str
+        ``number``, ``integer``, ``string``, ``bool``, ``expression`` (a number or a
+        restricted expression of x, y, z, t), ``numbers`` / ``integers`` / ``strings``
+        (lists), ``file`` (a path, relative to the case file, that must exist) or
+        ``mapping`` (names to values of type ``item``).
+    doc : str
+        One line for ``docs/cases.md``.
+    default : object
+        Default value, or :data:`REQUIRED`.
+    unit : str
+        SI unit, for the documentation.
+    minimum, maximum : float
+        Inclusive bounds; ``exclusive_minimum`` / ``exclusive_maximum`` for open ones.
+    choices : tuple
+        Allowed values.
+    length : tuple of int
+        Allowed list lengths.
+    names : tuple of str
+        Extra variable names an expression may use besides x, y, z, t.
+    item : Key
+        For ``mapping``: the key every entry must satisfy.
+    """
+
+    type: str
+    doc: str
+    default: Any = REQUIRED
+    unit: str = ""
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_minimum: float | None = None
+    exclusive_maximum: float | None = None
+    choices: tuple | None = None
+    length: tuple[int, ...] | None = None
+    names: tuple[str, ...] = ()
+    item: "Key | None" = None
+
+    def __post_init__(self):
+        if self.type not in _TYPES:
+            raise ValueError(f"unknown key type {self.type!r}; expected one of {_TYPES}")
+
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED
+
+    def range_text(self) -> str:
+        lo = hi = None
+        lo_b, hi_b = "[", "]"
+        if self.minimum is not None:
+            lo = self.minimum
+        if self.exclusive_minimum is not None:
+            lo, lo_b = self.exclusive_minimum, "("
+        if self.maximum is not None:
+            hi = self.maximum
+        if self.exclusive_maximum is not None:
+            hi, hi_b = self.exclusive_maximum, ")"
+        if lo is None and hi is None:
+            return ""
+        if hi is None:
+            return f"{'>' if lo_b == '(' else '≥'} {lo:g}"
+        if lo is None:
+            return f"{'<' if hi_b == ')' else '≤'} {hi:g}"
+        return f"{lo_b}{lo:g}, {hi:g}{hi_b}"
+
+
+@dataclass(frozen=True)
+class Section:
+    """A nested mapping of keys. ``default=None`` makes the whole section optional."""
+
+    doc: str
+    keys: Mapping[str, "Key | Section | Variants"]
+    optional: bool = True
+
+
+@dataclass(frozen=True)
+class Variants:
+    """A section whose keys depend on the value of one selector key.
+
+    Parameters
+    ----------
+    selector : str
+        Name of the key that chooses the variant (``model``, ``type``).
+    options : callable
+        Returns ``{name: (doc, keys)}``; called at validation time so that registries
+        can add variants.
+    default : str or None
+        Variant used when the section or its selector is absent; None means required.
+    """
+
+    doc: str
+    selector: str
+    options: Callable[[], Mapping[str, tuple[str, Mapping[str, Any]]]]
+    default: str | None = None
+
+
+@dataclass
+class _Context:
+    base_dir: Path = field(default_factory=Path.cwd)
+
+
+def _join(path: str, name: str) -> str:
+    return f"{path}.{name}" if path else name
+
+
+def _unknown(path: str, name: str, known) -> CaseError:
+    known = sorted(known)
+    close = difflib.get_close_matches(str(name), known, n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    listing = f" (known keys: {', '.join(known)})" if known else ""
+    return CaseError(_join(path, str(name)), f"unknown key{hint}{listing}")
+
+
+def validate(data: Any, schema: Mapping[str, Any], path: str = "",
+             base_dir: Path | None = None) -> dict:
+    """Validate ``data`` against a mapping of keys; return it with defaults filled in.
+
+    Raises
+    ------
+    CaseError
+        For the first problem found, with its dotted path.
+    """
+    ctx = _Context(base_dir=Path(base_dir) if base_dir else Path.cwd())
+    return _validate_mapping(data, schema, path, ctx)
+
+
+def _validate_mapping(data, keys, path, ctx) -> dict:
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise CaseError(path, f"expected a mapping of keys, got {_describe(data)}")
+    for name in data:
+        if name not in keys:
+            raise _unknown(path, name, keys)
+    out = {}
+    for name, spec in keys.items():
+        sub = _join(path, name)
+        present = name in data
+        if isinstance(spec, Key):
+            if not present:
+                if spec.required:
+                    raise CaseError(sub, f"missing required key ({spec.doc})")
+                out[name] = spec.default
+            else:
+                out[name] = _validate_value(data[name], spec, sub, ctx)
+        elif isinstance(spec, Section):
+            if not present and not spec.optional:
+                raise CaseError(sub, f"missing required section ({spec.doc})")
+            out[name] = _validate_mapping(data.get(name), spec.keys, sub, ctx)
+        elif isinstance(spec, Variants):
+            out[name] = _validate_variants(data.get(name), spec, sub, ctx, present)
+        else:  # pragma: no cover - schema programming error
+            raise TypeError(f"bad schema entry at {sub}: {spec!r}")
+    return out
+
+
+def _validate_variants(data, spec: Variants, path, ctx, present) -> dict:
+    options = spec.options()
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise CaseError(path, f"expected a mapping of keys, got {_describe(data)}")
+    choice = data.get(spec.selector, spec.default)
+    sel_path = _join(path, spec.selector)
+    if choice is None:
+        raise CaseError(sel_path, f"missing required key; one of: {', '.join(options)}")
+    if not isinstance(choice, str) or choice not in options:
+        close = difflib.get_close_matches(str(choice), list(options), n=1, cutoff=0.5)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise CaseError(sel_path, f"unknown {spec.selector} {choice!r}{hint} "
+                                  f"(available: {', '.join(options)})")
+    _, keys = options[choice]
+    rest = {k: v for k, v in data.items() if k != spec.selector}
+    out = _validate_mapping(rest, keys, path, ctx)
+    return {spec.selector: choice, **out}
+
+
+def _describe(value) -> str:
+    if isinstance(value, bool):
+        return f"a boolean ({value})"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    return f"{type(value).__name__} {value!r}"
+
+
+def _number(value, path, integer=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        # YAML reads 1e-21 (no dot) as a string: accept numeric strings.
+        if isinstance(value, str):
+            try:
+                value = float(value)
+            except ValueError:
+                pass
+            else:
+                if integer and value != int(value):
+                    raise CaseError(path, f"expected an integer, got {value!r}")
+                return int(value) if integer else value
+        kind = "an integer" if integer else "a number"
+        raise CaseError(path, f"expected {kind}, got {_describe(value)}")
+    if integer:
+        if isinstance(value, float) and value != int(value):
+            raise CaseError(path, f"expected an integer, got {value!r}")
+        return int(value)
+    value = float(value)
+    if not math.isfinite(value):
+        raise CaseError(path, f"expected a finite number, got {value!r}")
+    return value
+
+
+def _check_range(value: float, spec: Key, path: str) -> None:
+    bad = ((spec.minimum is not None and value < spec.minimum)
+           or (spec.maximum is not None and value > spec.maximum)
+           or (spec.exclusive_minimum is not None and value <= spec.exclusive_minimum)
+           or (spec.exclusive_maximum is not None and value >= spec.exclusive_maximum))
+    if bad:
+        unit = f" {spec.unit}" if spec.unit else ""
+        raise CaseError(path, f"{value:g}{unit} is outside {spec.range_text()}")
+
+
+def _validate_value(value, spec: Key, path, ctx):
+    t = spec.type
+    if t in ("number", "integer"):
+        value = _number(value, path, integer=(t == "integer"))
+        _check_range(value, spec, path)
+    elif t == "string":
+        if not isinstance(value, str):
+            raise CaseError(path, f"expected a string, got {_describe(value)}")
+    elif t == "bool":
+        if not isinstance(value, bool):
+            raise CaseError(path, f"expected true or false, got {_describe(value)}")
+    elif t == "expression":
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            value = float(value)
+            _check_range(value, spec, path)
+        else:
+            try:
+                Expression(value, names=spec.names)
+            except ExpressionError as exc:
+                raise CaseError(path, str(exc)) from None
+    elif t in ("numbers", "integers", "strings"):
+        if not isinstance(value, (list, tuple)):
+            raise CaseError(path, f"expected a list, got {_describe(value)}")
+        if spec.length is not None and len(value) not in spec.length:
+            want = " or ".join(str(n) for n in spec.length)
+            raise CaseError(path, f"expected a list of {want} entries, got {len(value)}")
+        items = []
+        for k, v in enumerate(value):
+            p = f"{path}[{k}]"
+            if t == "strings":
+                if not isinstance(v, str):
+                    raise CaseError(p, f"expected a string, got {_describe(v)}")
+                items.append(v)
+            else:
+                v = _number(v, p, integer=(t == "integers"))
+                _check_range(v, spec, p)
+                items.append(v)
+        value = items
+    elif t == "file":
+        if not isinstance(value, str):
+            raise CaseError(path, f"expected a file path, got {_describe(value)}")
+        resolved = (ctx.base_dir / value).resolve()
+        if not resolved.is_file():
+            raise CaseError(path, f"file not found: {value} (looked for {resolved})")
+        value = str(resolved)
+    elif t == "mapping":
+        if value is None:
+            value = {}
+        if not isinstance(value, Mapping):
+            raise CaseError(path, f"expected a mapping of names, got {_describe(value)}")
+        value = {str(k): _validate_value(v, spec.item, _join(path, str(k)), ctx)
+                 for k, v in value.items()}
+    if spec.choices is not None and value not in spec.choices:
+        close = difflib.get_close_matches(str(value), [str(c) for c in spec.choices], n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise CaseError(path, f"{value!r} is not allowed{hint} "
+                              f"(allowed: {', '.join(map(str, spec.choices))})")
+    return value
+
+
+# ---------------------------------------------------------------------------- docs
+
+
+def markdown(schema: Mapping[str, Any], title: str = "Case files") -> str:
+    """Render the schema as a Markdown reference (the text of ``docs/cases.md``)."""
+    lines = [f"# {title}", "",
+             "<!-- Generated by `coupler schema --markdown`; do not edit by hand. -->", "",
+             "A case is a YAML file. Units are SI throughout. Keys are listed with their",
+             "dotted path, type, unit, default and allowed values. An *expression* is a",
+             "number or a string such as `\"0.65 + 0.35 * (1 - exp(-t / 86400))\"` in the",
+             "variables `x`, `y`, `z` [m] and `t` [s], with `+ - * / ** %`, comparisons,",
+             "`a if c else b` and the functions listed in `coupler.expressions.FUNCTIONS`.",
+             "Any key can be overridden from the command line with `--set dotted.key=value`.",
+             ""]
+    _md_keys(schema, "", lines)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _md_table(keys: Mapping[str, Any], path: str, lines: list[str]) -> list[tuple]:
+    nested = []
+    rows = []
+    for name, spec in keys.items():
+        sub = _join(path, name)
+        if isinstance(spec, Key):
+            default = "**required**" if spec.required else f"`{spec.default!r}`"
+            allowed = spec.range_text()
+            if spec.choices:
+                allowed = ", ".join(f"`{c}`" for c in spec.choices)
+            if spec.length:
+                allowed = (allowed + "; " if allowed else "") + \
+                    "length " + " or ".join(map(str, spec.length))
+            if spec.names:
+                allowed = (allowed + "; " if allowed else "") + \
+                    "may use " + ", ".join(f"`{n}`" for n in spec.names)
+            typ = spec.type + (f" of {spec.item.type}" if spec.item else "")
+            rows.append(f"| `{sub}` | {typ} | {spec.unit or '–'} | {default} | "
+                        f"{allowed or '–'} | {spec.doc} |")
+        else:
+            nested.append((sub, spec))
+    if rows:
+        lines += ["| key | type | unit | default | allowed | meaning |",
+                  "| --- | --- | --- | --- | --- | --- |", *rows, ""]
+    return nested
+
+
+def _md_keys(keys: Mapping[str, Any], path: str, lines: list[str], level: int = 2):
+    nested = _md_table(keys, path, lines)
+    for sub, spec in nested:
+        hashes = "#" * min(level, 6)
+        if isinstance(spec, Section):
+            lines += [f"{hashes} `{sub}`", "", spec.doc, ""]
+            _md_keys(spec.keys, sub, lines, level + 1)
+        elif isinstance(spec, Variants):
+            options = spec.options()
+            default = f" (default `{spec.default}`)" if spec.default else ""
+            lines += [f"{hashes} `{sub}`", "", spec.doc, "",
+                      f"Chosen by `{_join(sub, spec.selector)}`{default}: "
+                      + ", ".join(f"`{o}`" for o in options) + ".", ""]
+            for name, (doc, opt_keys) in options.items():
+                lines += [f"{hashes}# `{sub}` with `{spec.selector}: {name}`", "", doc, ""]
+                _md_keys(opt_keys, sub, lines, level + 2)

@@ -1,0 +1,132 @@
+"""Flow fields given as functions of space and time (``flow.model: prescribed``).
+
+It lets mechanics run, and be tested, without a flow solver: the case file gives
+saturation and pressures as expressions of ``x, y, z`` [m] and ``t`` [s], evaluated at
+the node positions.
+
+>>> from geometry import column
+>>> f = PrescribedFlow()
+>>> f.initialize({"fields": {"saturation": "0.65 + 0.35 * t / 10", "gas_pressure": 1e5,
+...               "liquid_pressure": 1e5}, "material": {"porosity": 0.4,
+...               "permeability": 1e-20}}, column(0.02, 4))
+>>> _ = f.update(10.0)
+>>> f.get_value("saturation").tolist()
+[1.0, 1.0, 1.0, 1.0]
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from coupler.expressions import Expression
+from coupler.interface import Component, StepReport, Variable
+from coupler.schema import CaseError, Key, Section
+
+__all__ = ["PrescribedFlow"]
+
+_FIELDS = ("saturation", "gas_pressure", "liquid_pressure")
+
+
+class _FieldError(ValueError):
+    """A prescribed field with values it cannot have."""
+
+    def __init__(self, name: str, message: str):
+        self.name, self.message = name, message
+        super().__init__(f"flow.fields.{name}: {message}")
+
+
+class PrescribedFlow(Component):
+    """Saturation and pressures as given functions of position and time."""
+
+    kind = "flow"
+    model = "prescribed"
+    summary = "saturation and pressures given as expressions of x, y, z, t"
+    schema = {
+        "fields": Section("The prescribed fields, expressions of x, y, z [m] and t [s].", {
+            "saturation": Key("expression", "liquid saturation S_l", default=1.0,
+                              unit="1", minimum=0.0, maximum=1.0),
+            "gas_pressure": Key("expression", "gas pressure P_g", default=101325.0,
+                                unit="Pa", exclusive_minimum=0.0),
+            "liquid_pressure": Key("expression", "liquid pressure P_l", default=101325.0,
+                                   unit="Pa"),
+        }),
+        "material": Section("Properties reported to mechanics; mechanics may update them.", {
+            "porosity": Key("number", "porosity φ", default=0.3, unit="1",
+                            exclusive_minimum=0.0, exclusive_maximum=1.0),
+            "permeability": Key("number", "absolute permeability k", default=1e-15,
+                                unit="m2", minimum=0.0),
+        }),
+    }
+    variables = (
+        Variable("saturation", "1", "liquid saturation"),
+        Variable("gas_pressure", "Pa", "gas pressure"),
+        Variable("liquid_pressure", "Pa", "liquid pressure"),
+        Variable("porosity", "1", "porosity"),
+        Variable("permeability", "m2", "absolute permeability of the connection",
+                 location="element"),
+    )
+    input_var_names = ("porosity", "permeability")
+    output_var_names = ("saturation", "gas_pressure", "liquid_pressure", "porosity",
+                        "permeability")
+
+    def initialize(self, config: Mapping[str, Any], grid) -> None:
+        self.grid = grid
+        self.time = 0.0
+        self._expr = {name: Expression(config["fields"][name]) for name in _FIELDS}
+        self._porosity = np.full(grid.n_nodes, float(config["material"]["porosity"]))
+        self._permeability = np.full(grid.n_elements,
+                                     float(config["material"]["permeability"]))
+        try:
+            self._evaluate()
+        except _FieldError as exc:
+            raise CaseError(f"flow.fields.{exc.name}", exc.message) from None
+
+    def _evaluate(self) -> None:
+        values = {name: e.on_points(self.grid.x, self.time) for name, e in self._expr.items()}
+        for name, v in values.items():
+            if not np.all(np.isfinite(v)):
+                raise _FieldError(name, f"not finite at t = {self.time:g} s")
+        s = values["saturation"]
+        if s.min() < 0.0 or s.max() > 1.0:
+            raise _FieldError("saturation", f"values {s.min():g} … {s.max():g} outside [0, 1] "
+                                           f"at t = {self.time:g} s")
+        if values["gas_pressure"].min() <= 0.0:
+            raise _FieldError("gas_pressure", f"not positive at t = {self.time:g} s")
+        self._values = values
+
+    def update(self, dt: float) -> StepReport:
+        if dt <= 0:
+            raise ValueError(f"dt must be > 0, got {dt}")
+        self.time += dt
+        try:
+            self._evaluate()
+        except _FieldError as exc:
+            raise RuntimeError(f"prescribed flow: {exc}") from None
+        return StepReport(substeps=1, last_dt=dt)
+
+    def get_value(self, name: str) -> np.ndarray:
+        if name == "porosity":
+            return self._porosity.copy()
+        if name == "permeability":
+            return self._permeability.copy()
+        if name in self._values:
+            return self._values[name].copy()
+        raise KeyError(f"prescribed: no output {name!r}; outputs: {', '.join(self.output_var_names)}")
+
+    def set_value(self, name: str, value) -> None:
+        value = self._check_input(name, value)
+        if name == "porosity":
+            self._porosity = value
+        else:
+            self._permeability = value
+
+    def checkpoint(self) -> dict:
+        return {"time": self.time, "porosity": self._porosity.copy(),
+                "permeability": self._permeability.copy()}
+
+    def restore(self, state: dict) -> None:
+        self.time = float(state["time"])
+        self._porosity = state["porosity"].copy()
+        self._permeability = state["permeability"].copy()
+        self._evaluate()

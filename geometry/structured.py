@@ -1,0 +1,134 @@
+"""Structured grids for scenes that need no more: regular boxes and 1-D columns.
+
+They are :class:`~geometry.grid.Grid` objects like the random Voronoi grids, so flow and
+mechanics cannot tell them apart. A column is a 3-D box of ``1 × 1 × N`` cells: the
+swelling case's 20 nodes and 19 elements over 20 mm, each facet the full cross section.
+
+>>> g = column(length=0.02, cells=20, cross_section=4e-4)
+>>> g.n_nodes, g.n_elements, float(g.area[0])
+(20, 19, 0.0004)
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .grid import Grid
+
+__all__ = ["regular_grid", "column"]
+
+_AXES = "xyz"
+
+
+def regular_grid(size, cells, origin=None, thickness: float = 1.0) -> Grid:
+    """A box of ``prod(cells)`` equal cells, nodes at the cell centres.
+
+    Parameters
+    ----------
+    size : sequence of float, length 2 or 3
+        Edge lengths of the box [m].
+    cells : sequence of int
+        Number of cells along each axis (≥ 1).
+    origin : sequence of float, optional
+        Lower corner [m]; zero by default.
+    thickness : float
+        Out-of-plane thickness of a 2-D grid [m].
+    """
+    size = np.asarray(size, dtype=float)
+    cells = np.asarray(cells, dtype=np.int64)
+    dim = size.size
+    if dim not in (2, 3) or cells.shape != size.shape:
+        raise ValueError(f"size and cells must both have 2 or 3 entries, got {size.tolist()} "
+                         f"and {cells.tolist()}")
+    if np.any(size <= 0) or np.any(cells < 1):
+        raise ValueError(f"size must be > 0 and cells ≥ 1, got {size.tolist()}, {cells.tolist()}")
+    origin = np.zeros(dim) if origin is None else np.asarray(origin, dtype=float)
+    b = 1.0 if dim == 3 else float(thickness)
+    h = size / cells
+    n = int(np.prod(cells))
+    idx = np.indices(cells).reshape(dim, -1).T          # (n, dim), C order
+    strides = np.array([int(np.prod(cells[a + 1:])) for a in range(dim)])
+    x = origin + (idx + 0.5) * h
+    cell_volume = float(np.prod(h)) * b
+    eye = np.eye(dim)
+
+    elem, normal, length, area, centroid, moments, axes, verts = [], [], [], [], [], [], [], []
+    bnode, bnormal, barea, bcentroid, bsurface = [], [], [], [], []
+    names = []
+    for a in range(dim):
+        others = [o for o in range(dim) if o != a]
+        facet_area = float(np.prod(h[others])) * b
+        # principal moments about the facet's in-plane axes (rectangle or segment)
+        if dim == 3:
+            ws, wt = h[others[0]], h[others[1]]
+            mom = [ws * wt ** 3 / 12.0, wt * ws ** 3 / 12.0]   # I_ss = ∫ t² dA, I_tt = ∫ s² dA
+            ax = eye[others]
+            half = 0.5 * np.array([[-ws, -wt], [ws, -wt], [ws, wt], [-ws, wt]])
+            corner = half @ eye[others]                           # (4, dim)
+        else:
+            ws = h[others[0]]
+            mom = [b * ws ** 3 / 12.0]
+            ax = eye[others]
+            corner = 0.5 * np.array([[-ws], [ws]]) @ eye[others]  # (2, dim)
+        inner = np.flatnonzero(idx[:, a] < cells[a] - 1)
+        k = inner.size
+        elem.append(np.stack([inner, inner + strides[a]], axis=1))
+        normal.append(np.tile(eye[a], (k, 1)))
+        length.append(np.full(k, h[a]))
+        area.append(np.full(k, facet_area))
+        c = x[inner] + 0.5 * h[a] * eye[a]
+        centroid.append(c)
+        moments.append(np.tile(mom, (k, 1)))
+        axes.append(np.tile(ax, (k, 1, 1)))
+        verts.append((c[:, None, :] + corner[None]).reshape(-1, dim))
+        for side, sign, at in (("min", -1.0, 0), ("max", 1.0, cells[a] - 1)):
+            on = np.flatnonzero(idx[:, a] == at)
+            names.append(f"{_AXES[a]}{side}")
+            bnode.append(on)
+            bnormal.append(np.tile(sign * eye[a], (on.size, 1)))
+            barea.append(np.full(on.size, facet_area))
+            bcentroid.append(x[on] + sign * 0.5 * h[a] * eye[a])
+            bsurface.append(np.full(on.size, len(names) - 1))
+
+    element_nodes = np.concatenate(elem).astype(np.int64)
+    m = element_nodes.shape[0]
+    nv = 4 if dim == 3 else 2
+    length = np.concatenate(length)
+    kind = "column" if dim == 3 and cells[0] == cells[1] == 1 else "regular"
+    return Grid(
+        x=x, volume=np.full(n, cell_volume), centroid=x.copy(),
+        element_nodes=element_nodes, area=np.concatenate(area),
+        facet_centroid=np.concatenate(centroid), normal=np.concatenate(normal),
+        length=length, d=np.stack([0.5 * length, 0.5 * length], axis=1),
+        facet_moments=np.concatenate(moments).reshape(m, dim - 1),
+        facet_axes=np.concatenate(axes).reshape(m, dim - 1, dim),
+        facet_vertex_offsets=np.arange(m + 1, dtype=np.int64) * nv,
+        facet_vertices=np.concatenate(verts).reshape(-1, dim),
+        boundary_node=np.concatenate(bnode).astype(np.int64),
+        boundary_area=np.concatenate(barea), boundary_normal=np.concatenate(bnormal),
+        boundary_centroid=np.concatenate(bcentroid),
+        boundary_surface=np.concatenate(bsurface).astype(np.int64),
+        surface_names=tuple(names), thickness=b,
+        description=f"{kind} grid, {'x'.join(map(str, cells.tolist()))} cells, "
+                    f"size {'x'.join(f'{s:g}' for s in size)} m",
+    )
+
+
+def column(length: float, cells: int, cross_section: float = 1.0,
+           origin=None) -> Grid:
+    """A vertical column of ``cells`` cells along z: a ``1 × 1 × cells`` box.
+
+    Parameters
+    ----------
+    length : float
+        Height of the column [m].
+    cells : int
+        Number of cells (= nodes); ``cells - 1`` connections.
+    cross_section : float
+        Area of the square cross section [m²]; every facet has this area.
+    origin : sequence of float, optional
+        Lower corner [m].
+    """
+    if cross_section <= 0 or length <= 0:
+        raise ValueError(f"length and cross_section must be > 0, got {length}, {cross_section}")
+    side = float(np.sqrt(cross_section))
+    return regular_grid([side, side, length], [1, 1, int(cells)], origin=origin)

@@ -7,7 +7,8 @@ Life cycle, driven by the coupler, which owns the clock::
 
     comp = Model()                       # found by name through coupler.registry
     comp.initialize(config, grid)        # config: the validated case section
-    comp.set_value("saturation", s)      # fields from the other component
+    comp.set_value("saturation", s)      # fields from the other component; values set
+                                         # before the first update are the state at t = 0
     report = comp.update(dt)             # advance by the dt the coupler chose
     s = comp.get_value("saturation")     # fields for the other component
     state = comp.checkpoint(); comp.restore(state)

@@ -81,9 +81,8 @@ def prepare(case: Case) -> Setup:
     flow.initialize(cfg["flow"], grid)
     mech = registry.create("mechanics", cfg["mechanics"]["model"])
     if mech is not None:
-        exchange(flow, mech)
         mech.initialize(cfg["mechanics"], grid)
-        exchange(flow, mech)
+        exchange(flow, mech)  # the initial state (t = 0) of mechanics' inputs
     return Setup(case=case, grid=grid, flow=flow, mechanics=mech, probes=probes)
 
 

@@ -1,0 +1,211 @@
+"""Boundary-conforming Voronoi grids from a node set (PHYSICS.md §1).
+
+The nodes and their mirror images across the sample's boundary are triangulated by
+Qhull (``scipy.spatial.Delaunay``). Voronoi vertices are the circumcentres of the
+Delaunay simplices; the facet of a Delaunay edge ``i–j`` is the polygon of the
+circumcentres of the simplices around that edge, ordered by angle (3-D), or the segment
+between the two circumcentres of the triangles beside it (2-D). A facet between a node
+and a mirror image of itself lies on the boundary: it becomes a boundary facet. Across
+a planar face the image is the exact reflection, so the cells are clipped exactly; a
+curved face is reflected across its tangent plane at the closest point, an
+approximation whose volume error :func:`voronoi_grid` reports.
+
+Everything is vectorised over simplices, edges and facets: no Python loop over them.
+
+Cell volumes come from pyramids on the facets, ``V_i = (1/dim) Σ_f A_f h_f / 2``
+(the node-to-facet distance is ``h/2`` on a Voronoi facet), so that the tiling error
+is that of the clipping only.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import Delaunay
+
+from . import _kernels
+from .grid import Grid
+
+__all__ = ["Images", "TessellationInfo", "voronoi_grid"]
+
+
+@dataclass(frozen=True)
+class TessellationInfo:
+    """Diagnostics of a tessellation."""
+
+    #: nodes and images triangulated
+    n_points: int
+    #: Delaunay simplices
+    n_simplices: int
+    #: facets dropped as degenerate (cospherical neighbours)
+    n_dropped: int
+    #: total area of facets between a node and another node's image [m²]; zero when
+    #: the images close every cell inside the sample
+    stray_area: float
+    #: largest distance from a node to a vertex of its cell [m] (the covering radius
+    #: of the node set over the sample)
+    covering_radius: float
+
+
+@dataclass(frozen=True)
+class Images:
+    """Mirror images of nodes across the boundary.
+
+    Attributes
+    ----------
+    points : (k, dim) image positions [m]
+    owner : (k,) index of the node each image reflects
+    surface : (k,) index (into ``surface_names``) of the face it was reflected across
+    """
+
+    points: np.ndarray
+    owner: np.ndarray
+    surface: np.ndarray
+
+
+def _fix_flat(cc: np.ndarray, tri: Delaunay, p: np.ndarray) -> np.ndarray:
+    """Give flat simplices (cospherical vertices) the circumcentre of a neighbour on the
+    same sphere, which is the Voronoi vertex they share."""
+    bad = np.flatnonzero(~np.isfinite(cc[:, 0]))
+    for _ in range(8):
+        if bad.size == 0:
+            break
+        nb = tri.neighbors[bad]                             # (b, dim+1)
+        verts = p[tri.simplices[bad]]                       # (b, dim+1, dim)
+        best = np.full((bad.size, p.shape[1]), np.nan)
+        best_err = np.full(bad.size, np.inf)
+        for k in range(nb.shape[1]):
+            cand = cc[nb[:, k]]
+            valid = (nb[:, k] >= 0) & np.isfinite(cand[:, 0])
+            r = np.linalg.norm(verts - cand[:, None, :], axis=2)
+            err = np.where(valid, np.ptp(r, axis=1) / np.maximum(r.mean(axis=1), 1e-300),
+                           np.inf)
+            take = err < best_err
+            best[take], best_err[take] = cand[take], err[take]
+        good = best_err < 1e-8
+        cc[bad[good]] = best[good]
+        bad = bad[~good]
+    if bad.size:
+        raise ValueError(f"{bad.size} degenerate Delaunay simplices could not be resolved; "
+                         f"perturb the nodes slightly")
+    return cc
+
+
+def voronoi_grid(nodes: np.ndarray, images: Images, surface_names, thickness: float = 1.0,
+                 description: str = "",
+                 min_facet_fraction: float = 1e-9) -> tuple[Grid, TessellationInfo]:
+    """The Voronoi grid of ``nodes`` clipped by their mirror ``images``.
+
+    Parameters
+    ----------
+    nodes : (n, dim) node positions [m]
+    images : Images
+        Mirror images across the boundary, enough to close every cell (all nodes
+        within the largest cell radius of a face reflected across it).
+    surface_names : sequence of str
+        Names of the boundary surfaces that ``images.surface`` indexes.
+    thickness : float
+        Out-of-plane thickness of a 2-D grid [m].
+    min_facet_fraction : float
+        Facets smaller than this fraction of the mean facet area (degenerate,
+        cospherical neighbours) are dropped.
+    """
+    nodes = np.asarray(nodes, dtype=float)
+    n, dim = nodes.shape
+    pts = np.vstack([nodes, images.points])
+    owner = np.concatenate([np.arange(n), images.owner])
+    surf = np.concatenate([np.full(n, -1), images.surface])
+    tri = Delaunay(pts)
+    if tri.coplanar.size:
+        raise ValueError(f"{tri.coplanar.shape[0]} points were dropped by Qhull as duplicates "
+                         f"(nodes or images closer than round-off)")
+    simp = tri.simplices
+    cc = _kernels.circumcentres(pts, simp)
+    if not np.all(np.isfinite(cc)):
+        cc = _fix_flat(cc, tri, pts)
+    # (edge, simplex) incidences for edges with at least one real node, grouped by edge
+    pairs = np.array([(a, b) for a in range(dim + 1) for b in range(a + 1, dim + 1)])
+    ei = simp[:, pairs[:, 0]].ravel()
+    ej = simp[:, pairs[:, 1]].ravel()
+    lo, hi = np.minimum(ei, ej), np.maximum(ei, ej)
+    keep = np.flatnonzero(lo < n)
+    key = lo[keep].astype(np.int64) * pts.shape[0] + hi[keep]
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    inc_simplex = keep[order] // pairs.shape[0]
+    first = np.concatenate([[True], key[1:] != key[:-1]])
+    offsets = np.concatenate([np.flatnonzero(first), [key.size]])
+    edge_key = key[first]
+    ea = (edge_key // pts.shape[0]).astype(np.int64)
+    eb = (edge_key % pts.shape[0]).astype(np.int64)
+    vec = pts[eb] - pts[ea]
+    h = np.linalg.norm(vec, axis=1)
+    e = vec / h[:, None]
+    centres = cc[inc_simplex]
+    counts = np.diff(offsets)
+
+    if dim == 3:
+        if np.any(counts < 3):
+            raise ValueError("a Voronoi facet with fewer than 3 vertices: a cell is not closed "
+                             "(images missing near the boundary?)")
+        verts, area, fc, moments, axes = _kernels.facets_3d(centres, offsets, e)
+    else:
+        if np.any(counts != 2):
+            raise ValueError("a Voronoi facet is unbounded: a cell is not closed (images "
+                             "missing near the boundary?)")
+        verts = centres
+        seg = verts[1::2] - verts[0::2]
+        length = np.linalg.norm(seg, axis=1)
+        area = length * thickness
+        fc = 0.5 * (verts[0::2] + verts[1::2])
+        moments = (thickness * length ** 3 / 12.0)[:, None]
+        tangent = np.stack([-e[:, 1], e[:, 0]], axis=1)
+        axes = tangent[:, None, :]
+
+    big = area > min_facet_fraction * area.mean()
+    real_j = eb < n
+    is_elem = big & real_j
+    is_bnd = big & ~real_j & (owner[eb] == ea)             # a node and its own image
+    # facets between a node and another node's image lie outside the sample when the
+    # images close every cell; they must be negligible
+    stray = big & ~real_j & (owner[eb] != ea)
+    # pyramids on the facets: volume and centroid of each cell
+    pyr = area * 0.5 * h / dim
+    frac = 0.75 if dim == 3 else 2.0 / 3.0
+    own = is_elem | is_bnd
+    vol = (np.bincount(ea[own], pyr[own], minlength=n)
+           + np.bincount(eb[is_elem], pyr[is_elem], minlength=n))
+    cen = np.zeros((n, dim))
+    for sel, node in ((own, ea), (is_elem, eb)):
+        wc = pyr[sel, None] * (pts[node[sel]] + frac * (fc[sel] - pts[node[sel]]))
+        for k in range(dim):
+            cen[:, k] += np.bincount(node[sel], wc[:, k], minlength=n)
+    cen /= np.where(vol > 0, vol, 1.0)[:, None]
+    # covering radius: farthest facet vertex from its node, over all kept facets
+    fv_node = np.repeat(ea, counts)
+    fv_keep = np.repeat(own, counts)
+    reach = np.linalg.norm(verts[fv_keep] - pts[fv_node[fv_keep]], axis=1)
+    covering = float(reach.max()) if reach.size else 0.0
+
+    el = np.flatnonzero(is_elem)
+    bd = np.flatnonzero(is_bnd)
+    keep_v = np.repeat(is_elem, np.diff(offsets))
+    el_counts = np.diff(offsets)[el]
+    grid = Grid(
+        x=nodes, volume=vol, centroid=cen,
+        element_nodes=np.stack([ea[el], eb[el]], axis=1),
+        area=area[el], facet_centroid=fc[el], normal=e[el], length=h[el],
+        d=np.stack([0.5 * h[el], 0.5 * h[el]], axis=1),
+        facet_moments=moments[el].reshape(-1, dim - 1),
+        facet_axes=axes[el].reshape(-1, dim - 1, dim),
+        facet_vertex_offsets=np.concatenate([[0], np.cumsum(el_counts)]).astype(np.int64),
+        facet_vertices=verts[keep_v],
+        boundary_node=ea[bd], boundary_area=area[bd], boundary_normal=e[bd],
+        boundary_centroid=fc[bd], boundary_surface=surf[eb[bd]].astype(np.int64),
+        surface_names=tuple(surface_names), thickness=thickness if dim == 2 else 1.0,
+        description=description,
+    )
+    info = TessellationInfo(n_points=pts.shape[0], n_simplices=simp.shape[0],
+                            n_dropped=int(np.count_nonzero(~big & (real_j | (owner[eb] == ea)))),
+                            stray_area=float(area[stray].sum()), covering_radius=covering)
+    return grid, info

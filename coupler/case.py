@@ -43,8 +43,70 @@ def _grid_options() -> dict:
             "thickness": Key("number", "out-of-plane thickness of a 2-D grid", default=1.0,
                              unit="m", exclusive_minimum=0.0),
         }),
+        "voronoi": ("A saturated random node set in a gmsh sample and its boundary-conforming "
+                    "Voronoi grid (PHYSICS.md §1), with reference fractures mapped onto it.", {
+                        "sample": Variants("The sample geometry (gmsh).", "shape", _sample_options),
+                        "l_m": Key("expression", "minimum distance between nodes; an "
+                                                 "expression of x, y, z for a graded density",
+                                   unit="m", exclusive_minimum=0.0),
+                        "seed": Key("integer", "random seed of the node set", default=0,
+                                    minimum=0),
+                        "margin": Key("number", "nodes keep margin × l_m from the boundary",
+                                      default=0.3, minimum=0.05, maximum=0.5),
+                        "thickness": Key("number", "out-of-plane thickness of a 2-D grid",
+                                         default=1.0, unit="m", exclusive_minimum=0.0),
+                        "fractures": Key("mapping", "named reference fractures (DFN)",
+                                         default={}, item=Variants(
+                                             "A reference fracture.", "type",
+                                             _fracture_options)),
+                        "fracture_file": Key("file", "more fractures from a CSV or JSON file "
+                                                     "(see geometry.dfn.read_fractures)",
+                                             default=None),
+                    }),
         "file": ("A grid file written by `coupler grid` (NetCDF).", {
             "path": Key("file", "path of the grid file, relative to the case file"),
+        }),
+    }
+
+
+def _sample_options() -> dict:
+    point3 = dict(unit="m", length=(3,))
+    return {
+        "box": ("A box (3-D) or rectangle (2-D).", {
+            "size": Key("numbers", "edge lengths", unit="m", length=(2, 3),
+                        exclusive_minimum=0.0),
+            "origin": Key("numbers", "lower corner (zero if absent)", default=None, unit="m",
+                          length=(2, 3)),
+        }),
+        "cylinder": ("A vertical cylinder: a disk specimen.", {
+            "radius": Key("number", "radius", unit="m", exclusive_minimum=0.0),
+            "height": Key("number", "height (thickness)", unit="m", exclusive_minimum=0.0),
+            "base": Key("numbers", "centre of the base", default=[0.0, 0.0, 0.0], **point3),
+        }),
+        "disk": ("A 2-D disk.", {
+            "radius": Key("number", "radius", unit="m", exclusive_minimum=0.0),
+            "centre": Key("numbers", "centre", default=[0.0, 0.0], unit="m", length=(2,)),
+        }),
+        "file": ("A convex solid or surface from a .geo, .step or .brep file.", {
+            "path": Key("file", "the geometry file, relative to the case file"),
+        }),
+    }
+
+
+def _fracture_options() -> dict:
+    return {
+        "segment": ("A 2-D fracture trace.", {
+            "a": Key("numbers", "first end", unit="m", length=(2,)),
+            "b": Key("numbers", "second end", unit="m", length=(2,)),
+        }),
+        "disk": ("A 3-D disk fracture.", {
+            "centre": Key("numbers", "centre", unit="m", length=(3,)),
+            "normal": Key("numbers", "normal direction", length=(3,)),
+            "radius": Key("number", "radius", unit="m", exclusive_minimum=0.0),
+        }),
+        "polygon": ("A planar 3-D fracture polygon.", {
+            "vertices": Key("points", "vertices in order, at least 3, coplanar", unit="m",
+                            length=(3,)),
         }),
     }
 

@@ -36,8 +36,26 @@ def _as_paraview(values: np.ndarray) -> np.ndarray:
     return full.reshape(n, 9)
 
 
+def _export_fracture_surface(ds, name: str) -> None:
+    """The facets of fracture connections as triangles (seed Fig. 4c), by fracture id."""
+    import meshio
+
+    from geometry import Grid
+    from geometry.dfn import fracture_surface
+
+    grid = Grid.from_dataset(ds)
+    verts, tris, elem = fracture_surface(grid)
+    meshio.write_points_cells(name, verts, [("triangle", tris)],
+                              cell_data={"fracture": [grid.fracture[elem].astype(float)],
+                                         "element": [elem.astype(float)]},
+                              file_format="xdmf")
+
+
 def export_xdmf(path, out) -> Path:
-    """Write ``out`` (.xdmf, and its .h5 beside it) from a results or grid file."""
+    """Write ``out`` (.xdmf, and its .h5 beside it) from a results or grid file.
+
+    For a 3-D grid file with fractures, ``<out>_fractures.xdmf`` holds the fracture
+    facets as a surface."""
     import meshio
 
     ds = open_results(path)
@@ -55,6 +73,9 @@ def export_xdmf(path, out) -> Path:
                          for n in ("area", "length", "fracture") if n in ds}
             meshio.write_points_cells(out.name, points, cells, point_data=point_data,
                                       cell_data=cell_data, file_format="xdmf")
+            if points.shape[0] and ds.sizes["dim"] == 3 and "fracture" in ds \
+                    and (ds["fracture"].values >= 0).any():
+                _export_fracture_surface(ds, out.with_name(out.stem + "_fractures.xdmf").name)
         else:
             node = [n for n, v in ds.data_vars.items()
                     if v.dims[:2] == ("time", "node")]

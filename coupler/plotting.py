@@ -105,7 +105,29 @@ def _plot_profiles(ds, plt, variables):
     return fig
 
 
+def _slice_segments(verts, off, z0):
+    """Segments where the facet polygons cross the plane z = z0, and their facets."""
+    counts = np.diff(off)
+    owner = np.repeat(np.arange(counts.size), counts)
+    nxt = np.arange(verts.shape[0]) + 1
+    nxt[off[1:] - 1] = off[:-1]
+    za, zb = verts[:, 2] - z0, verts[nxt, 2] - z0
+    cut = (za > 0) != (zb > 0)
+    t = za[cut] / (za[cut] - zb[cut])
+    pts = verts[cut] + t[:, None] * (verts[nxt][cut] - verts[cut])
+    own = owner[cut]
+    order = np.argsort(own, kind="stable")
+    pts, own = pts[order], own[order]
+    first = np.concatenate([[True], own[1:] != own[:-1]])
+    start = np.flatnonzero(first)
+    two = np.diff(np.concatenate([start, [own.size]])) == 2    # convex facets: 2 points
+    start = start[two]
+    return np.stack([pts[start, :2], pts[start + 1, :2]], axis=1), own[start]
+
+
 def _plot_grid(ds, plt):
+    import textwrap
+
     from matplotlib.collections import LineCollection, PolyCollection
 
     x = ds["x"].values
@@ -113,33 +135,41 @@ def _plot_grid(ds, plt):
     verts = ds["facet_vertices"].values
     off = ds["facet_vertex_offsets"].values
     frac = ds["fracture"].values if "fracture" in ds else np.full(off.size - 1, -1)
-    fig, ax = plt.subplots(figsize=(6.4, 6.0))
+    title = textwrap.fill(ds.attrs.get("grid_description", "grid"), 70)
     if dim == 2:
-        segs = [verts[off[k]:off[k + 1]] for k in range(off.size - 1)]
-        colors = ["tab:red" if f >= 0 else "0.5" for f in frac]
-        widths = [2.0 if f >= 0 else 0.6 for f in frac]
+        fig, ax = plt.subplots(figsize=(6.4, 6.0))
+        segs = verts.reshape(-1, 2, 2)
+        colors = np.where(frac >= 0, "tab:red", "0.55")
+        widths = np.where(frac >= 0, 2.0, 0.6)
         ax.add_collection(LineCollection(segs, colors=colors, linewidths=widths))
         ax.plot(x[:, 0], x[:, 1], ".", ms=2, color="tab:blue")
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
+        axes = [ax]
     else:
-        # a slice through the middle of z: facets crossing it drawn in plan view
-        zmid = 0.5 * (verts[:, 2].min() + verts[:, 2].max())
-        polys, colors = [], []
-        for k in range(off.size - 1):
-            p = verts[off[k]:off[k + 1]]
-            if p[:, 2].min() <= zmid <= p[:, 2].max() and np.ptp(p[:, 2]) > 0:
-                polys.append(p[:, :2])
-                colors.append("tab:red" if frac[k] >= 0 else "0.6")
-        ax.add_collection(PolyCollection(polys, facecolors="none", edgecolors=colors,
-                                         linewidths=0.6))
-        sel = np.abs(x[:, 2] - zmid) <= np.ptp(x[:, 2]) / 2 + 1e-12
-        ax.plot(x[sel, 0], x[sel, 1], ".", ms=2, color="tab:blue")
+        fig, axes = plt.subplots(1, 2, figsize=(11.0, 5.6))
+        z0 = 0.5 * (x[:, 2].min() + x[:, 2].max())
+        segs, owner = _slice_segments(verts, off, z0)
+        hit = frac[owner] >= 0
+        axes[0].add_collection(LineCollection(segs[~hit], colors="0.55", linewidths=0.6))
+        axes[0].add_collection(LineCollection(segs[hit], colors="tab:red", linewidths=1.6))
+        near = np.abs(x[:, 2] - z0) < 0.5 * np.median(ds["length"].values)
+        axes[0].plot(x[near, 0], x[near, 1], ".", ms=2, color="tab:blue")
+        axes[0].set_title(f"cells cut by z = {z0:.4g} m (fracture facets red)")
+        marked = np.flatnonzero(frac >= 0)
+        polys = [verts[off[k]:off[k + 1], :2] for k in marked[:20000]]
+        cmap = plt.get_cmap("tab10")
+        axes[1].add_collection(PolyCollection(polys, facecolors=[cmap(frac[k] % 10) for k in
+                                                                 marked[:20000]],
+                                              edgecolors="k", linewidths=0.2, alpha=0.6))
+        axes[1].set_title(f"fracture facets in plan view ({marked.size})")
+        pts = np.vstack([x, verts])
+        lo, hi = pts.min(0), pts.max(0)
+        axes[1].set_xlim(lo[0], hi[0] if hi[0] > lo[0] else lo[0] + 1.0)
+        axes[1].set_ylim(lo[1], hi[1] if hi[1] > lo[1] else lo[1] + 1.0)
+    for ax in axes:
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(f"facets crossing z = {zmid:.4g} m")
-    ax.set_aspect("equal")
-    ax.autoscale()
-    fig.suptitle(ds.attrs.get("grid_description", "grid"))
+        ax.set_aspect("equal")
+        ax.autoscale()
+    fig.suptitle(title, fontsize="medium")
     fig.tight_layout()
     return fig

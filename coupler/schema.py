@@ -41,7 +41,7 @@ class _Required:
 REQUIRED = _Required()
 
 _TYPES = ("number", "integer", "string", "bool", "expression", "numbers", "integers",
-          "strings", "file", "mapping")
+          "strings", "points", "file", "mapping")
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,8 @@ class Key:
     type : str
         ``number``, ``integer``, ``string``, ``bool``, ``expression`` (a number or a
         restricted expression of x, y, z, t), ``numbers`` / ``integers`` / ``strings``
-        (lists), ``file`` (a path, relative to the case file, that must exist) or
+        (lists), ``points`` (a list of coordinate lists, each of a length in ``length``),
+        ``file`` (a path, relative to the case file, that must exist) or
         ``mapping`` (names to values of type ``item``).
     doc : str
         One line for ``docs/cases.md``.
@@ -84,7 +85,7 @@ class Key:
     choices: tuple | None = None
     length: tuple[int, ...] | None = None
     names: tuple[str, ...] = ()
-    item: "Key | None" = None
+    item: "Key | Section | Variants | None" = None
 
     def __post_init__(self):
         if self.type not in _TYPES:
@@ -269,6 +270,14 @@ def _check_range(value: float, spec: Key, path: str) -> None:
         raise CaseError(path, f"{value:g}{unit} is outside {spec.range_text()}")
 
 
+def _validate_item(value, spec, path, ctx):
+    if isinstance(spec, Section):
+        return _validate_mapping(value, spec.keys, path, ctx)
+    if isinstance(spec, Variants):
+        return _validate_variants(value, spec, path, ctx, True)
+    return _validate_value(value, spec, path, ctx)
+
+
 def _validate_value(value, spec: Key, path, ctx):
     t = spec.type
     if t in ("number", "integer"):
@@ -295,7 +304,7 @@ def _validate_value(value, spec: Key, path, ctx):
         if spec.length is not None and len(value) not in spec.length:
             want = " or ".join(str(n) for n in spec.length)
             raise CaseError(path, f"expected a list of {want} entries, got {len(value)}")
-        items = []
+        items: list = []
         for k, v in enumerate(value):
             p = f"{path}[{k}]"
             if t == "strings":
@@ -307,6 +316,19 @@ def _validate_value(value, spec: Key, path, ctx):
                 _check_range(v, spec, p)
                 items.append(v)
         value = items
+    elif t == "points":
+        if not isinstance(value, (list, tuple)) or not value:
+            raise CaseError(path, f"expected a list of points, got {_describe(value)}")
+        pts = []
+        for k, v in enumerate(value):
+            p = f"{path}[{k}]"
+            if not isinstance(v, (list, tuple)):
+                raise CaseError(p, f"expected a point [x, y(, z)], got {_describe(v)}")
+            if spec.length is not None and len(v) not in spec.length:
+                want = " or ".join(str(n) for n in spec.length)
+                raise CaseError(p, f"expected {want} coordinates, got {len(v)}")
+            pts.append([_number(c, f"{p}[{i}]") for i, c in enumerate(v)])
+        value = pts
     elif t == "file":
         if not isinstance(value, str):
             raise CaseError(path, f"expected a file path, got {_describe(value)}")
@@ -319,7 +341,7 @@ def _validate_value(value, spec: Key, path, ctx):
             value = {}
         if not isinstance(value, Mapping):
             raise CaseError(path, f"expected a mapping of names, got {_describe(value)}")
-        value = {str(k): _validate_value(v, spec.item, _join(path, str(k)), ctx)
+        value = {str(k): _validate_item(v, spec.item, _join(path, str(k)), ctx)
                  for k, v in value.items()}
     if spec.choices is not None and value not in spec.choices:
         close = difflib.get_close_matches(str(value), [str(c) for c in spec.choices], n=1)
@@ -363,7 +385,12 @@ def _md_table(keys: Mapping[str, Any], path: str, lines: list[str]) -> list[tupl
             if spec.names:
                 allowed = (allowed + "; " if allowed else "") + \
                     "may use " + ", ".join(f"`{n}`" for n in spec.names)
-            typ = spec.type + (f" of {spec.item.type}" if spec.item else "")
+            typ = spec.type
+            if isinstance(spec.item, Key):
+                typ += f" of {spec.item.type}"
+            elif spec.item is not None:
+                typ += " of sections (below)"
+                nested.append((f"{sub}.<name>", spec.item))
             rows.append(f"| `{sub}` | {typ} | {spec.unit or '–'} | {default} | "
                         f"{allowed or '–'} | {spec.doc} |")
         else:

@@ -70,8 +70,11 @@ class Grid:
     boundary_surface: np.ndarray
     #: names of the boundary surfaces (e.g. ``xmin`` … ``zmax``, or gmsh physical groups)
     surface_names: tuple[str, ...]
-    #: (m,) fracture id per connection from the DFN mapper, -1 where none
+    #: (m,) fracture id per connection from the DFN mapper, -1 where none (the lowest id
+    #: where a connection crosses several fractures)
     fracture: np.ndarray | None = None
+    #: (k, 2) every (connection, fracture id) crossing
+    fracture_crossings: np.ndarray | None = None
     #: other names for groups of surfaces: ``bottom``, ``top``, ``side``
     surface_aliases: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     #: out-of-plane thickness [m] of a 2-D grid (1 for 3-D)
@@ -102,6 +105,11 @@ class Grid:
                 raise ValueError(f"Grid.{name} has shape {got}, expected {shape}")
         if self.fracture is None:
             object.__setattr__(self, "fracture", np.full(m, -1, dtype=np.int64))
+        if self.fracture_crossings is None:
+            crossed = np.flatnonzero(np.asarray(self.fracture) >= 0)
+            object.__setattr__(self, "fracture_crossings",
+                               np.stack([crossed, np.asarray(self.fracture)[crossed]], 1)
+                               .astype(np.int64))
         if not self.surface_aliases:
             aliases = _DEFAULT_ALIASES_3D if dim == 3 else _DEFAULT_ALIASES_2D
             aliases = {k: tuple(s for s in v if s in self.surface_names)
@@ -152,6 +160,24 @@ class Grid:
         """Unique nodes with a facet on surface ``name``."""
         return np.unique(self.boundary_node[self.boundary_facets(name)])
 
+    def closure(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per cell, ``Σ_f A_f n_f`` over its facets (outward) and ``Σ_f A_f``.
+
+        A closed cell has a zero vector sum (divergence theorem); returns
+        ``(n, dim)`` sums and ``(n,)`` total facet areas [m²].
+        """
+        i, j = self.element_nodes.T
+        an = self.area[:, None] * self.normal
+        acc = np.zeros((self.n_nodes, self.dim))
+        tot = np.bincount(i, self.area, self.n_nodes) + np.bincount(j, self.area, self.n_nodes)
+        tot += np.bincount(self.boundary_node, self.boundary_area, self.n_nodes)
+        ban = self.boundary_area[:, None] * self.boundary_normal
+        for k in range(self.dim):
+            acc[:, k] = (np.bincount(i, an[:, k], self.n_nodes)
+                         - np.bincount(j, an[:, k], self.n_nodes)
+                         + np.bincount(self.boundary_node, ban[:, k], self.n_nodes))
+        return acc, tot
+
     def nearest_node(self, points) -> np.ndarray:
         """Index of the node nearest to each of ``points`` (k, dim)."""
         points = np.atleast_2d(np.asarray(points, dtype=float))
@@ -201,6 +227,8 @@ class Grid:
                                  "surface index of each boundary facet"),
             "fracture": (("element",), self.fracture, None,
                          "fracture id of each connection, -1 where none"),
+            "fracture_crossings": (("crossing", "two"), self.fracture_crossings, None,
+                                   "(connection, fracture id) of every crossing"),
         }
         ds = xr.Dataset()
         for name, (dims, values, units, long_name) in data.items():
@@ -240,6 +268,8 @@ class Grid:
             kwargs[k] = kwargs[k].reshape(-1, dim)
         for k in ("boundary_node", "boundary_surface", "facet_vertex_offsets", "fracture"):
             kwargs[k] = kwargs[k].astype(np.int64)
+        if "fracture_crossings" in kwargs:
+            kwargs["fracture_crossings"] = kwargs["fracture_crossings"].reshape(-1, 2).astype(np.int64)
         return cls(surface_names=names, surface_aliases=aliases,
                    thickness=float(ds.attrs.get("thickness", 1.0)),
                    description=str(ds.attrs.get("grid_description", "")), **kwargs)

@@ -91,9 +91,89 @@ def _fix_flat(cc: np.ndarray, tri: Delaunay, p: np.ndarray) -> np.ndarray:
     return cc
 
 
+def _slab_incidences(pts, sel, core_lo, core_hi, axis, n, dim):
+    """(edge key, circumcentre) of every simplex–edge incidence whose edge's first node
+    is a real node in the core slab; None if a needed circumsphere leaves the slab."""
+    sub = pts[sel]
+    tri = Delaunay(sub)
+    if tri.coplanar.size:
+        raise ValueError(f"{tri.coplanar.shape[0]} points were dropped by Qhull as duplicates "
+                         f"(nodes or images closer than round-off)")
+    simp = tri.simplices
+    cc = _kernels.circumcentres(sub, simp)
+    if not np.all(np.isfinite(cc)):
+        cc = _fix_flat(cc, tri, sub)
+    gidx = sel[simp]                                        # global vertex indices
+    x_ax = pts[:, axis]
+    in_core = (gidx < n) & (x_ax[gidx] >= core_lo) & (x_ax[gidx] < core_hi)
+    used = np.flatnonzero(in_core.any(axis=1))
+    if sel.size < pts.shape[0]:
+        # the simplices used must be Delaunay in the whole set: their circumspheres may
+        # not reach past the slab, where points were left out
+        r = np.linalg.norm(cc[used] - sub[simp[used, 0]], axis=1)
+        lo_all, hi_all = x_ax[sel].min(), x_ax[sel].max()
+        g_lo, g_hi = x_ax.min(), x_ax.max()
+        reach_lo = (cc[used, axis] - r < lo_all) & (lo_all > g_lo)
+        reach_hi = (cc[used, axis] + r > hi_all) & (hi_all < g_hi)
+        if np.any(reach_lo | reach_hi):
+            return None
+    pairs = np.array([(a, b) for a in range(dim + 1) for b in range(a + 1, dim + 1)])
+    gu = gidx[used]
+    ei = gu[:, pairs[:, 0]].ravel()
+    ej = gu[:, pairs[:, 1]].ravel()
+    lo, hi = np.minimum(ei, ej), np.maximum(ei, ej)
+    owner_in_core = lo < n
+    if np.isfinite(core_lo) or np.isfinite(core_hi):
+        owner_in_core &= (x_ax[lo] >= core_lo) & (x_ax[lo] < core_hi)
+    keep = np.flatnonzero(owner_in_core)
+    key = lo[keep].astype(np.int64) * pts.shape[0] + hi[keep]
+    centres = cc[used[keep // pairs.shape[0]]]
+    return key, centres, simp.shape[0]
+
+
+def _incidences(pts, n, dim, workers):
+    """Edge keys, circumcentres of all incidences and the number of simplices
+    triangulated, with parallel slabs when ``workers > 1``."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    if workers is None:
+        workers = (os.cpu_count() or 1) if pts.shape[0] > 8_000 else 1
+    x = pts[:n]
+    axis = int(np.argmax(np.ptp(x, axis=0)))
+    if workers <= 1:
+        return _slab_incidences(pts, np.arange(pts.shape[0]), -np.inf, np.inf, axis, n, dim)
+    # slabs of equal node count along the longest axis; overlap from the node spacing
+    from scipy.spatial import cKDTree
+
+    nn = cKDTree(x[:: max(1, n // 5000)]).query(x[:: max(1, n // 5000)], k=2)[0][:, 1]
+    spacing = float(np.median(nn)) * (max(1, n // 5000) ** (1 / dim))
+    cuts = np.quantile(x[:, axis], np.linspace(0, 1, workers + 1))
+    cuts[0], cuts[-1] = -np.inf, np.inf
+    overlap = 4.0 * spacing
+    x_ax = pts[:, axis]
+    results = [None] * workers
+    todo = list(range(workers))
+    for _ in range(6):
+        def one(k, overlap=overlap):
+            sel = np.flatnonzero((x_ax >= cuts[k] - overlap) & (x_ax < cuts[k + 1] + overlap))
+            return _slab_incidences(pts, sel, cuts[k], cuts[k + 1], axis, n, dim)
+        with ThreadPoolExecutor(len(todo)) as ex:
+            for k, res in zip(todo, ex.map(one, todo)):
+                results[k] = res
+        todo = [k for k in todo if results[k] is None]
+        if not todo:
+            break
+        overlap *= 2.0
+    if todo:  # pragma: no cover - pathological spacing
+        return _incidences(pts, n, dim, 1)
+    return (np.concatenate([r[0] for r in results]),
+            np.concatenate([r[1] for r in results]), sum(r[2] for r in results))
+
+
 def voronoi_grid(nodes: np.ndarray, images: Images, surface_names, thickness: float = 1.0,
-                 description: str = "",
-                 min_facet_fraction: float = 1e-9) -> tuple[Grid, TessellationInfo]:
+                 description: str = "", min_facet_fraction: float = 1e-9,
+                 workers: int | None = None) -> tuple[Grid, TessellationInfo]:
     """The Voronoi grid of ``nodes`` clipped by their mirror ``images``.
 
     Parameters
@@ -109,30 +189,19 @@ def voronoi_grid(nodes: np.ndarray, images: Images, surface_names, thickness: fl
     min_facet_fraction : float
         Facets smaller than this fraction of the mean facet area (degenerate,
         cospherical neighbours) are dropped.
+    workers : int, optional
+        Threads for the Delaunay triangulation (Qhull releases the GIL); by default
+        the number of cores for more than 8k points, else 1.
     """
     nodes = np.asarray(nodes, dtype=float)
     n, dim = nodes.shape
     pts = np.vstack([nodes, images.points])
     owner = np.concatenate([np.arange(n), images.owner])
     surf = np.concatenate([np.full(n, -1), images.surface])
-    tri = Delaunay(pts)
-    if tri.coplanar.size:
-        raise ValueError(f"{tri.coplanar.shape[0]} points were dropped by Qhull as duplicates "
-                         f"(nodes or images closer than round-off)")
-    simp = tri.simplices
-    cc = _kernels.circumcentres(pts, simp)
-    if not np.all(np.isfinite(cc)):
-        cc = _fix_flat(cc, tri, pts)
-    # (edge, simplex) incidences for edges with at least one real node, grouped by edge
-    pairs = np.array([(a, b) for a in range(dim + 1) for b in range(a + 1, dim + 1)])
-    ei = simp[:, pairs[:, 0]].ravel()
-    ej = simp[:, pairs[:, 1]].ravel()
-    lo, hi = np.minimum(ei, ej), np.maximum(ei, ej)
-    keep = np.flatnonzero(lo < n)
-    key = lo[keep].astype(np.int64) * pts.shape[0] + hi[keep]
-    order = np.argsort(key, kind="stable")
-    key = key[order]
-    inc_simplex = keep[order] // pairs.shape[0]
+    inc_edge_key, centres, n_simplices = _incidences(pts, n, dim, workers)
+    order = np.argsort(inc_edge_key)        # order within an edge is set by the kernel
+    key = inc_edge_key[order]
+    centres = centres[order]
     first = np.concatenate([[True], key[1:] != key[:-1]])
     offsets = np.concatenate([np.flatnonzero(first), [key.size]])
     edge_key = key[first]
@@ -141,7 +210,6 @@ def voronoi_grid(nodes: np.ndarray, images: Images, surface_names, thickness: fl
     vec = pts[eb] - pts[ea]
     h = np.linalg.norm(vec, axis=1)
     e = vec / h[:, None]
-    centres = cc[inc_simplex]
     counts = np.diff(offsets)
 
     if dim == 3:
@@ -205,7 +273,7 @@ def voronoi_grid(nodes: np.ndarray, images: Images, surface_names, thickness: fl
         surface_names=tuple(surface_names), thickness=thickness if dim == 2 else 1.0,
         description=description,
     )
-    info = TessellationInfo(n_points=pts.shape[0], n_simplices=simp.shape[0],
+    info = TessellationInfo(n_points=pts.shape[0], n_simplices=n_simplices,
                             n_dropped=int(np.count_nonzero(~big & (real_j | (owner[eb] == ea)))),
                             stray_area=float(area[stray].sum()), covering_radius=covering)
     return grid, info

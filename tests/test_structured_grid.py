@@ -5,16 +5,6 @@ import pytest
 from geometry import Grid, column, regular_grid
 
 
-def closure(grid: Grid) -> np.ndarray:
-    """Σ_f A_f n_f per cell (outward), over connections and boundary facets."""
-    acc = np.zeros((grid.n_nodes, grid.dim))
-    an = grid.area[:, None] * grid.normal
-    np.add.at(acc, grid.element_nodes[:, 0], an)
-    np.add.at(acc, grid.element_nodes[:, 1], -an)
-    np.add.at(acc, grid.boundary_node, grid.boundary_area[:, None] * grid.boundary_normal)
-    return acc
-
-
 @pytest.mark.parametrize("size, cells", [([0.02, 0.02, 0.02], [1, 1, 20]),
                                          ([1.0, 2.0, 3.0], [3, 4, 5]),
                                          ([2.0, 1.0], [5, 7])])
@@ -23,7 +13,7 @@ def test_tiling_and_closure(size, cells):
     thickness = 1.0
     assert g.volume.sum() == pytest.approx(np.prod(size) * thickness, rel=1e-12)
     area_scale = np.max(g.area)
-    assert np.abs(closure(g)).max() <= 1e-12 * area_scale
+    assert np.abs(g.closure()[0]).max() <= 1e-12 * area_scale
     np.testing.assert_allclose(g.d.sum(axis=1), g.length, rtol=1e-14)
     np.testing.assert_allclose(np.linalg.norm(g.normal, axis=1), 1.0)
     # facet centroid on the perpendicular bisector of the node pair

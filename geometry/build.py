@@ -1,0 +1,64 @@
+"""From a sample and a node density to the shared grid, in one call."""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Sequence
+
+import numpy as np
+
+from .dfn import map_fractures
+from .grid import Grid
+from .nodes import NodeSet, saturated_nodes
+from .voronoi import TessellationInfo, voronoi_grid
+
+__all__ = ["GridReport", "random_grid"]
+
+
+@dataclass(frozen=True)
+class GridReport:
+    """How a random grid was made, and how well it tiles its sample."""
+
+    nodes: NodeSet
+    tessellation: TessellationInfo
+    #: volume of the sample from gmsh [m³]
+    sample_volume: float
+    #: (Σ cell volumes − sample volume) / sample volume
+    volume_error: float
+
+
+def random_grid(sample, l_m, seed: int = 0, margin: float = 0.3,
+                fractures: Sequence = (), thickness: float = 1.0) -> tuple[Grid, GridReport]:
+    """A saturated random node set in ``sample``, its clipped Voronoi grid, and the DFN.
+
+    Parameters
+    ----------
+    sample : geometry.sample.Sample
+    l_m : float or callable
+        Minimum node distance [m], or a function of positions for graded density.
+    seed : int
+        Random seed of the node set.
+    margin : float
+        Nodes keep ``margin * l_m`` from the boundary.
+    fractures : sequence of Segment, Polygon or Disk
+        Reference fractures to map onto the grid.
+    thickness : float
+        Out-of-plane thickness of a 2-D grid [m].
+    """
+    nodes = saturated_nodes(sample, l_m, seed=seed, margin=margin)
+    lmax = float(np.max(l_m(nodes.x))) if callable(l_m) else float(l_m)
+    # a cell reaches at most the covering radius of the whole sample from its node:
+    # below (1 + margin) l_m for a saturated set; images within that reach close it
+    reach = (1.0 + margin) * lmax * 1.05
+    images = sample.images(nodes.x, reach)
+    scale = thickness if sample.dim == 2 else 1.0
+    grid, info = voronoi_grid(nodes.x, images, sample.surface_names, thickness=thickness,
+                              description=f"Voronoi grid of {nodes.x.shape[0]} saturated random "
+                                          f"nodes, l_m = {nodes.l_m:g} m, seed {seed}, in a "
+                                          f"{sample.description}")
+    if fractures:
+        marks = map_fractures(grid, fractures)
+        grid = replace(grid, fracture=marks.fracture, fracture_crossings=marks.crossings)
+    sample_volume = sample.volume * scale
+    err = (grid.volume.sum() - sample_volume) / sample_volume
+    return grid, GridReport(nodes=nodes, tessellation=info, sample_volume=sample_volume,
+                            volume_error=float(err))

@@ -39,3 +39,30 @@ def test_wetting_column(tmp_path):
     assert 6.0 <= t99 <= 10.0
     pg = probe_series(ds, "P1", "gas_pressure")
     assert pg.max() > pg[0] * 1.2 and pg[-1] < pg.max()
+
+
+def test_fractured_block(tmp_path):
+    """Two intersecting fractures: both mapped, one connected network, exact tiling."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from coupler import prepare
+    from geometry.dfn import facet_adjacency
+
+    case = load_case(CASES / "fractured_block.yaml", ["grid.l_m=0.008"])
+    setup = prepare(case)
+    g = setup.grid
+    assert g.volume.sum() == pytest.approx(0.1 * 0.1 * 0.05, rel=1e-10)
+    marked = np.flatnonzero(g.fracture >= 0)
+    assert set(g.fracture[marked].tolist()) == {0, 1}
+    pairs, _ = facet_adjacency(g, marked)
+    index = np.full(g.n_elements, -1)
+    index[marked] = np.arange(marked.size)
+    adj = coo_matrix((np.ones(len(pairs)), (index[pairs[:, 0]], index[pairs[:, 1]])),
+                     shape=(marked.size,) * 2)
+    assert connected_components(adj, directed=False)[0] == 1
+    assert run(case, tmp_path / "fb.nc", setup=setup).status == "completed"
+    ds = open_results(tmp_path / "fb.nc")
+    node = int(ds["probe_node"].values[0])
+    x = ds["x"].values[node, 0]
+    assert probe_series(ds, "centre", "liquid_pressure")[-1] == pytest.approx(2e5 - 1e6 * x)

@@ -204,3 +204,80 @@ def test_dfn_2d_segment_and_files(tmp_path):
     with pytest.raises(ValueError, match="unknown fracture type"):
         (tmp_path / "g.csv").write_text("type,ax\nplane,0\n")
         read_fractures(tmp_path / "g.csv")
+
+
+@pytest.mark.parametrize("suffix", [".brep", ".step"])
+def test_cad_files(tmp_path, suffix):
+    import gmsh
+
+    path = tmp_path / f"c{suffix}"
+    gmsh.initialize(readConfigFiles=False)
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.model.occ.addCylinder(0, 0, 0, 0, 0, 0.01, 0.05)
+    gmsh.model.occ.synchronize()
+    gmsh.write(str(path))
+    gmsh.finalize()
+    s = Sample.from_file(path)
+    assert s.volume == pytest.approx(np.pi * 0.05 ** 2 * 0.01, rel=1e-9)
+    assert s.surface_names == ("zmin", "zmax", "side")
+    grid, report = random_grid(s, 0.006, seed=0)
+    assert abs(report.volume_error) < 5e-3
+
+
+VORONOI_CASE = """
+grid:
+  type: voronoi
+  sample: {shape: box, size: [0.1, 0.1, 0.05]}
+  l_m: 0.012
+  seed: 3
+  fractures:
+    f1: {type: disk, centre: [0.05, 0.05, 0.025], normal: [1, 0, 0], radius: 0.03}
+    f2: {type: polygon, vertices: [[0, 0, 0.02], [0.1, 0, 0.02], [0.1, 0.1, 0.03]]}
+time: {end: 1, step: 1}
+flow: {model: prescribed}
+"""
+
+
+def test_voronoi_grid_cli(write_case, cli, tmp_path):
+    import subprocess
+    import sys
+
+    from coupler.results import open_results
+    from tests.test_results import CHECK
+
+    case = write_case(VORONOI_CASE)
+    out = tmp_path / "g.nc"
+    code, text, err = cli("grid", case, "-o", out)
+    assert code == 0, err
+    ds = open_results(out)
+    assert float(ds["volume"].sum()) == pytest.approx(0.1 * 0.1 * 0.05, rel=1e-10)
+    assert set(np.unique(ds["fracture"].values)) == {-1, 0, 1}
+    assert ds["fracture"].dims == ("element",) and ds["area"].attrs["units"] == "m2"
+    if CHECK.is_file():
+        r = subprocess.run([sys.executable, CHECK, out], capture_output=True, text=True)
+        assert r.returncode == 0, r.stdout
+    assert cli("export", out, "-o", tmp_path / "g.xdmf")[0] == 0
+    assert (tmp_path / "g_fractures.xdmf").exists()
+    assert cli("plot", out, "-o", tmp_path / "g.png")[0] == 0
+    # the same grid twice from the same seed
+    assert cli("grid", case, "-o", tmp_path / "h.nc")[0] == 0
+    np.testing.assert_array_equal(open_results(tmp_path / "h.nc")["x"].values, ds["x"].values)
+
+
+@pytest.mark.parametrize("override, path, words", [
+    ("grid.sample.shape=sphere", "grid.sample.shape", "unknown shape 'sphere'"),
+    ("grid.l_m=-0.01", "grid.l_m", "outside > 0"),
+    ("grid.l_m=0.01 - 10 * x", "grid", "l_m must be positive"),
+    ("grid.fractures.f1.type=segment", "grid.fractures.f1.centre", "unknown key"),
+    ("grid.fractures.f1.radius=-1", "grid.fractures.f1.radius", "outside > 0"),
+    ("grid.fractures.f2.vertices=[[0, 0], [1, 1], [1, 0]]", "grid.fractures.f2.vertices[0]",
+     "expected 3 coordinates"),
+    ("grid.fractures.f2.vertices=[[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 1]]",
+     "grid.fractures.f2", "not coplanar"),
+    ("grid.fracture_file=none.csv", "grid.fracture_file", "file not found"),
+    ("grid.margin=0.9", "grid.margin", "outside [0.05, 0.5]"),
+])
+def test_voronoi_validation(write_case, cli, override, path, words):
+    code, _, err = cli("validate", write_case(VORONOI_CASE), "--set", override)
+    assert code == 2, err
+    assert f"{path}:" in err and words in err, err

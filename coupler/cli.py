@@ -5,7 +5,8 @@
     coupler run CASE.yaml [-o OUT.nc] [--set key=value ...]
     coupler validate CASE.yaml [--set key=value ...]
     coupler info OUT.nc
-    coupler plot OUT.nc [-o OUT.png] [--var NAME ...] [--probe NAME ...]
+    coupler plot OUT.nc [OUT2.nc ...] [-o OUT.png] [--kind auto|fields|cracks|load]
+                 [--var NAME ...] [--probe NAME ...]
     coupler export OUT.nc -o OUT.xdmf
     coupler grid CASE.yaml -o GRID.nc|GRID.xdmf
     coupler schema [--markdown]
@@ -55,9 +56,12 @@ def _parser() -> argparse.ArgumentParser:
     q = sub.add_parser("info", help="summarise a results or grid file")
     q.add_argument("file", type=Path)
 
-    q = sub.add_parser("plot", help="plot a results or grid file to PNG")
-    q.add_argument("file", type=Path)
+    q = sub.add_parser("plot", help="plot results or grid files to PNG")
+    q.add_argument("file", type=Path, nargs="+", help="one file, or several for load curves")
     q.add_argument("-o", "--output", type=Path, help="PNG file (default: FILE.png)")
+    q.add_argument("--kind", choices=("auto", "fields", "cracks", "load"), default="auto",
+                   help="fields (probes or profiles), cracks (broken facets), load "
+                        "(load–displacement, one curve per file); auto picks")
     q.add_argument("--var", action="append", default=[], help="variable(s) to plot")
     q.add_argument("--probe", action="append", default=[], help="probe(s) to plot")
 
@@ -142,10 +146,10 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-    from .plotting import plot_file
+    from .plotting import plot_files
 
-    out = args.output or args.file.with_suffix(".png")
-    plot_file(args.file, out, variables=args.var, probes=args.probe)
+    out = args.output or args.file[0].with_suffix(".png")
+    plot_files(args.file, out, variables=args.var, probes=args.probe, kind=args.kind)
     print(f"wrote {out}")
     return EXIT_OK
 

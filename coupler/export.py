@@ -51,11 +51,30 @@ def _export_fracture_surface(ds, name: str) -> None:
                               file_format="xdmf")
 
 
+def _export_cracks(ds, name: str) -> None:
+    """The broken facets at the last output time as a surface, with their crack opening."""
+    import meshio
+
+    from geometry import Grid
+    from geometry.dfn import fracture_surface
+
+    from .plotting import _grid_part
+
+    grid = Grid.from_dataset(_grid_part(ds, name))
+    broken = np.flatnonzero(ds["damage"].values[-1] >= 1)
+    verts, tris, elem = fracture_surface(grid, broken)
+    meshio.write_points_cells(name, verts, [("triangle", tris)],
+                              cell_data={"crack_opening": [ds["crack_opening"].values[-1][elem]],
+                                         "element": [elem.astype(float)]},
+                              file_format="xdmf")
+
+
 def export_xdmf(path, out) -> Path:
     """Write ``out`` (.xdmf, and its .h5 beside it) from a results or grid file.
 
     For a 3-D grid file with fractures, ``<out>_fractures.xdmf`` holds the fracture
-    facets as a surface."""
+    facets as a surface; for a 3-D result with broken elements, ``<out>_cracks.xdmf``
+    holds the broken facets at the last output time."""
     import meshio
 
     ds = open_results(path)
@@ -81,6 +100,8 @@ def export_xdmf(path, out) -> Path:
                     if v.dims[:2] == ("time", "node")]
             elem = [n for n, v in ds.data_vars.items()
                     if v.dims[:2] == ("time", "element")]
+            if "damage" in ds and ds.sizes["dim"] == 3 and (ds["damage"].values[-1] >= 1).any():
+                _export_cracks(ds, out.with_name(out.stem + "_cracks.xdmf").name)
             with meshio.xdmf.TimeSeriesWriter(out.name) as w:
                 w.write_points_cells(points, cells)
                 for k, t in enumerate(ds["time"].values):

@@ -39,7 +39,9 @@ class Variable:
     long_name : str
         Description written to the results file.
     location : str
-        ``"node"`` (one value per cell) or ``"element"`` (per connection).
+        ``"node"`` (one value per cell), ``"element"`` (per connection) or ``"global"``
+        (one value for the whole model, such as the load of a displacement-controlled
+        test).
     components : tuple of str
         Extra dimensions after the location: ``("dim",)`` for a vector,
         ``("dim", "dim2")`` for a tensor.
@@ -52,12 +54,14 @@ class Variable:
     components: tuple[str, ...] = ()
 
     def __post_init__(self):
-        if self.location not in ("node", "element"):
-            raise ValueError(f"Variable {self.name!r}: location must be 'node' or 'element', "
-                             f"got {self.location!r}")
+        if self.location not in ("node", "element", "global"):
+            raise ValueError(f"Variable {self.name!r}: location must be 'node', 'element' or "
+                             f"'global', got {self.location!r}")
 
     @property
     def dims(self) -> tuple[str, ...]:
+        if self.location == "global":
+            return tuple(self.components)
         return (self.location, *self.components)
 
     def shape(self, grid) -> tuple[int, ...]:

@@ -10,7 +10,7 @@ from .post import is_grid_file, probe_series
 from .results import open_results
 from .schema import CaseError
 
-__all__ = ["plot_file"]
+__all__ = ["plot_file", "plot_files"]
 
 _DAY = 86400.0
 
@@ -32,16 +32,119 @@ def _time_axis(t: np.ndarray):
     return t, "time [s]"
 
 
-def plot_file(path, out, variables: Sequence[str] = (), probes: Sequence[str] = ()) -> Path:
-    """Plot a results file (probe time series, or profiles) or a grid file to PNG."""
+def plot_files(paths: Sequence, out, variables: Sequence[str] = (),
+               probes: Sequence[str] = (), kind: str = "auto") -> Path:
+    """Plot one or more results files to PNG.
+
+    ``kind``: ``auto`` (probe time series or profiles; load–displacement when the file
+    has a load), ``cracks`` (plan view of the broken facets), ``load`` (load against
+    load displacement, one curve per file), ``fields``.
+    """
+    paths = list(paths)
+    if kind == "auto" and len(paths) > 1:
+        kind = "load"
+    if kind == "load":
+        return _plot_load(paths, out)
+    if len(paths) != 1:
+        raise CaseError("plot", f"{kind} plots take one file, got {len(paths)}")
+    if kind == "cracks":
+        return _plot_cracks(paths[0], out)
+    return plot_file(paths[0], out, variables, probes, auto=(kind == "auto"))
+
+
+def _plot_load(paths, out) -> Path:
+    plt = _pyplot()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for p in paths:
+        ds = open_results(p)
+        if "load" not in ds or "load_displacement" not in ds:
+            raise CaseError("plot", f"{p} has no load and load_displacement")
+        label = ds.attrs.get("overrides") or ds.attrs.get("case_name", str(p))
+        ax.plot(ds["load_displacement"].values * 1e3, ds["load"].values * 1e-3, label=label)
+    ax.set_xlabel("displacement [mm]")
+    ax.set_ylabel("load [kN]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def _plot_cracks(path, out) -> Path:
+    """Broken facets at the last output time in plan view (3-D) or in the plane (2-D)."""
+    from matplotlib.collections import LineCollection, PolyCollection
+
+    from geometry import Grid
+
+    ds = open_results(path)
+    if "damage" not in ds:
+        raise CaseError("plot", f"{path} has no damage: not a mechanics result")
+    plt = _pyplot()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    grid = Grid.from_dataset(_grid_part(ds, path))
+    damage = ds["damage"].values[-1]
+    broken = np.flatnonzero(damage >= 1.0)
+    fig, ax = plt.subplots(figsize=(6.0, 6.0))
+    off, verts = grid.facet_vertex_offsets, grid.facet_vertices
+    if grid.dim == 2:
+        segs = [verts[off[k]:off[k + 1]] for k in broken]
+        ax.add_collection(LineCollection(segs, colors="k", linewidths=1.5))
+        partial = np.flatnonzero((damage > 0) & (damage < 1))
+        ax.add_collection(LineCollection([verts[off[k]:off[k + 1]] for k in partial],
+                                         colors="tab:orange", linewidths=0.6))
+        ax.set_ylabel("y [m]")
+    else:
+        polys = [verts[off[k]:off[k + 1], :2] for k in broken]
+        ax.add_collection(PolyCollection(polys, facecolors="0.2", edgecolors="k",
+                                         linewidths=0.2, alpha=0.5))
+        ax.set_ylabel("y [m]")
+    lo, hi = grid.bounds
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    t = ds["time"].values[-1]
+    ax.set_title(f"{ds.attrs.get('case_name', '')}: {broken.size} broken facets at t = {t:.4g} s")
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def _grid_part(ds, path):
+    """The grid of a results file: results files keep only part of it, so rebuild it
+    from the case text they carry."""
+    from .case import load_text
+    from .grids import build_grid
+
+    case = load_text(ds.attrs["case"])
+    return build_grid(case.config["grid"]).to_dataset()
+
+
+def plot_file(path, out, variables: Sequence[str] = (), probes: Sequence[str] = (),
+              auto: bool = True) -> Path:
+    """Plot a results file (probe time series, or profiles) or a grid file to PNG.
+
+    With ``auto``, a file with a load is drawn as a load–displacement curve and a
+    mechanics result without node fields as a crack pattern."""
     ds = open_results(path)
     plt = _pyplot()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    if auto and "load" in ds and "load_displacement" in ds and not variables and not probes:
+        plt.close("all")
+        return _plot_load([path], out)
     if is_grid_file(ds):
         fig = _plot_grid(ds, plt)
     else:
         node_vars = [n for n, v in ds.data_vars.items() if v.dims == ("time", "node")]
+        if auto and not node_vars and "damage" in ds:
+            plt.close("all")
+            return _plot_cracks(path, out)
         chosen = list(variables) or node_vars
         for name in chosen:
             if name not in ds:

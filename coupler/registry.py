@@ -26,6 +26,7 @@ _ENTRIES: dict[str, dict[str, object]] = {
     },
     "mechanics": {
         "none": None,
+        "rbsn": "lattice.rbsn:RBSN",
     },
 }
 

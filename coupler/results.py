@@ -80,7 +80,7 @@ class ResultsWriter:
         t.attrs.update({"units": "s", "long_name": "time", "standard_name": "time"})
         for v in variables:
             var = f.create_variable(v.name, ("time", *v.dims), dtype="f8",
-                                    chunks=(1, *[dims[d] or 1 for d in v.dims]))
+                                    chunks=(1, *[max(dims[d] or 1, 1) for d in v.dims]))
             var.attrs.update({"units": v.units, "long_name": v.long_name})
         coords = "x element_nodes" + (" probe_x" if len(names) else "")
         f.attrs.update({

@@ -188,6 +188,8 @@ def _validate_mapping(data, keys, path, ctx) -> dict:
         sub = _join(path, name)
         present = name in data
         if isinstance(spec, Key):
+            if present and data[name] is None and spec.default is None:
+                present = False  # an explicit null where null is the default
             if not present:
                 if spec.required:
                     raise CaseError(sub, f"missing required key ({spec.doc})")

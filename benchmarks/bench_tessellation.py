@@ -6,7 +6,7 @@ about 10k and 100k nodes. For each: the time to insert the nodes, to tessellate 
 the nodes alone; the ratio tessellation / Delaunay is the figure of merit (goal: ≤ 3).
 Also the cell-volume error against the cylinder's volume.
 
-Usage: ``.venv/bin/python benchmarks/tessellation.py [--sizes 10000 100000]``;
+Usage: ``.venv/bin/python benchmarks/bench_tessellation.py [--sizes 10000 100000]``;
 writes ``benchmarks/results/tessellation.json``.
 """
 from __future__ import annotations

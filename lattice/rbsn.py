@@ -1,0 +1,507 @@
+"""The Rigid-Body-Spring Network component (``mechanics.model: rbsn``), with fracture.
+
+Each coupling step the component receives saturation and pressures, turns them into
+prestress forces on the normal springs (swelling/shrinkage eigenstrain, Eqs. 10–11;
+Biot pore pressure, Eq. 9 with the pore pressure of Eq. 6, 7 or 8; initial stress), and
+advances the lattice from the state at the start of the step (λ = 0) to the state at
+its end (λ = 1), all loads and prescribed displacements interpolated linearly in λ.
+
+Fracture is event by event (seed §2.2.2): for the current stiffness the response is
+affine in λ, so each element's stress ratio ``ρ = σ_R / σ̂`` (Eqs. 3–4) reaches 1 at a
+root of a quadratic. The element with the smallest critical λ (or the largest ρ > 1)
+breaks: it moves to its next saw-tooth (reduced stiffness and strength, see
+:mod:`lattice.softening`), the system is solved again, and the search goes on from the
+same λ until none is critical up to λ = 1. Only one element breaks per solve.
+
+>>> RBSN.model, "crack_opening" in RBSN.output_var_names
+('rbsn', True)
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from coupler.expressions import Expression
+from coupler.interface import Component, StepReport, Variable
+from coupler.schema import CaseError, Key, Section
+
+from . import elements as el
+from .softening import SawTooth
+
+__all__ = ["RBSN"]
+
+_DOFS = {3: ("ux", "uy", "uz", "rx", "ry", "rz"), 2: ("ux", "uy", "rz")}
+_TOL = 1e-9
+
+
+def _support_item():
+    return Section("A set of nodes with prescribed displacements or rotations.", {
+        "surface": Key("string", "boundary surface (or alias: bottom, top, side; boundary: "
+                                 "every boundary node)", default=None),
+        "nodes": Key("expression", "selector: nodes where this expression of x, y, z is "
+                                   "positive (with or instead of surface)", default=None),
+        "fix": Key("strings", "DOFs held: ux, uy, uz, rx, ry, rz (2-D: ux, uy, rz); "
+                              "default all", default=None),
+        "displacement": Key("mapping", "prescribed values of fixed DOFs, DOF name → "
+                                       "expression of x, y, z, t [m or rad]; the other "
+                                       "fixed DOFs stay 0", default={},
+                            item=Key("expression", "prescribed value", unit="m")),
+    })
+
+
+class RBSN(Component):
+    """Rigid-Body-Spring Network with saw-tooth fracture, assembled through dolfinx."""
+
+    kind = "mechanics"
+    model = "rbsn"
+    summary = ("Rigid-Body-Spring Network (seed §2.2): springs on the Voronoi facets, "
+               "fracture by saw-tooth softening, dolfinx assembly, PETSc solve")
+    schema = {
+        "material": Section("Elasticity and fracture (Eqs. 1–4).", {
+            "youngs_modulus": Key("expression", "Young's modulus E, may use S (saturation) "
+                                                "and x, y, z", unit="Pa", names=("S",),
+                                  exclusive_minimum=0.0),
+            "tensile_strength": Key("expression", "tensile strength f_t, may use S and x, "
+                                                  "y, z (default: no fracture)", unit="Pa",
+                                    names=("S",), default=None, exclusive_minimum=0.0),
+            "fracture_energy": Key("expression", "fracture energy G_F, may use S and x, y, z",
+                                   unit="J/m2", names=("S",), default=None,
+                                   exclusive_minimum=0.0),
+            "softening": Key("string", "tensile softening envelope", default="linear",
+                             choices=("linear", "bilinear")),
+            "teeth": Key("integer", "saw-tooth steps to complete fracture", default=10,
+                         minimum=1),
+            "min_projection": Key("number", "lower bound of c = F_n / F_R in A_P = A c "
+                                            "(Eq. 4): 0 is the seed's criterion, whose "
+                                            "σ_R diverges for shear-dominated facets",
+                                  default=0.5, minimum=0.0, maximum=1.0),
+            "beta1": Key("number", "shear/normal spring ratio β1 (Eq. 1)", default=1.0,
+                         exclusive_minimum=0.0),
+            "beta2": Key("number", "normal spring factor β2 (Eq. 1)", default=1.0,
+                         exclusive_minimum=0.0),
+        }, optional=False),
+        "coupling": Section("How flow fields load the lattice (seed §2.3).", {
+            "swelling_coefficient": Key("number", "α_s of Eq. 10: eigenstrain per unit "
+                                                  "saturation change", default=0.0),
+            "biot_coefficient": Key("number", "α_p of Eqs. 5 and 9", default=0.0,
+                                    minimum=0.0, maximum=1.0),
+            "pore_pressure": Key("string", "pore pressure: max of the phases (Eq. 6), "
+                                           "saturation average (Eq. 7) or Bishop (Eq. 8)",
+                                 default="max", choices=("max", "average", "bishop")),
+            "bishop_chi": Key("expression", "Bishop's χ(S) for pore_pressure: bishop",
+                              default="S", names=("S",)),
+        }),
+        "initial_stress": Key("number", "initial isotropic stress, tension positive",
+                              default=0.0, unit="Pa"),
+        "supports": Key("mapping", "named sets of supported or displaced nodes; where two "
+                                   "overlap, the first listed holds the DOF", default={},
+                        item=_support_item()),
+        "load_support": Key("string", "support whose reaction and displacement are "
+                                      "written as load and load_displacement", default=None),
+        "solver": Section("Linear solver.", {
+            "type": Key("string", "direct: sparse Cholesky (MUMPS); cg: CG with GAMG and "
+                                  "the rigid-body near-nullspace", default="direct",
+                        choices=("direct", "cg")),
+            "rtol": Key("number", "relative tolerance of CG", default=1e-10,
+                        exclusive_minimum=0.0),
+        }),
+        "max_events": Key("integer", "most fracture events in one coupling step",
+                          default=100000, minimum=1),
+    }
+    variables = (
+        Variable("saturation", "1", "liquid saturation"),
+        Variable("gas_pressure", "Pa", "gas pressure"),
+        Variable("liquid_pressure", "Pa", "liquid pressure"),
+        Variable("displacement", "m", "node displacement", components=("dim",)),
+        Variable("stress", "Pa", "Voronoi-cell average stress, tension positive",
+                 components=("dim", "dim2")),
+        Variable("normal_stress", "Pa", "element normal stress, tension positive",
+                 location="element"),
+        Variable("damage", "1", "element damage ω", location="element"),
+        Variable("crack_opening", "m", "element crack opening", location="element"),
+        Variable("load", "N", "reaction force of the load support", location="global"),
+        Variable("load_displacement", "m", "mean prescribed displacement of the load support",
+                 location="global"),
+    )
+    input_var_names = ("saturation", "gas_pressure", "liquid_pressure")
+    output_var_names = ("displacement", "stress", "normal_stress", "damage", "crack_opening")
+
+    # ------------------------------------------------------------ set-up
+    def initialize(self, config: Mapping[str, Any], grid) -> None:
+        from ._dolfinx import LatticeAssembler
+        from .solver import LinearSolver
+
+        self.grid = g = grid
+        self.time = 0.0
+        self.cfg = config
+        dim = g.dim
+        self.nd = el.ndof_per_node(dim)
+        mat = config["material"]
+        self.E_expr = Expression(mat["youngs_modulus"], names=("S",))
+        self.ft_expr = (Expression(mat["tensile_strength"], names=("S",))
+                        if mat["tensile_strength"] is not None else None)
+        if self.ft_expr is not None and mat["fracture_energy"] is None:
+            raise CaseError("mechanics.material.fracture_energy",
+                            "required when tensile_strength is given")
+        self.gf_expr = (Expression(mat["fracture_energy"], names=("S",))
+                        if mat["fracture_energy"] is not None else None)
+        self.sawtooth = SawTooth(mat["softening"], mat["teeth"])
+        self.cmin = mat["min_projection"]
+        cp = config["coupling"]
+        self.alpha_s = cp["swelling_coefficient"]
+        self.alpha_p = cp["biot_coefficient"]
+        self.pp_choice = cp["pore_pressure"]
+        self.chi = Expression(cp["bishop_chi"], names=("S",))
+        self.sigma0 = config["initial_stress"]
+        # geometry that never changes
+        self.R = el.frames(g)
+        i, j = g.element_nodes.T
+        self.B = el.b_matrix(self.R, g.facet_centroid - g.x[i], g.facet_centroid - g.x[j])
+        self.edofs = (g.element_nodes[:, :, None] * self.nd + np.arange(self.nd)).reshape(-1, 2 * self.nd)
+        self.centre = g.facet_centroid
+        self._supports(config)
+        # state
+        m = g.n_elements
+        self.u = np.zeros(g.n_nodes * self.nd)
+        self.tooth = np.zeros(m, dtype=np.int64)
+        self.table_f = np.zeros((m, self.sawtooth.teeth + 1))
+        self.table_k = np.ones((m, self.sawtooth.teeth + 1))
+        self.events: list[tuple] = []        # (time, element, tooth after, load u, load F)
+        self.path: list[tuple] = []          # (time, load displacement, load) at every solve
+        self.inputs = {"saturation": np.ones(g.n_nodes),
+                       "gas_pressure": np.full(g.n_nodes, 101325.0),
+                       "liquid_pressure": np.full(g.n_nodes, 101325.0)}
+        self.ref = None                      # inputs at t = 0 (set before the first update)
+        self.prev = None                     # inputs at the start of the step
+        self.assembler = LatticeAssembler(g)
+        self.solver = LinearSolver(config["solver"]["type"], config["solver"]["rtol"])
+        self._s = np.zeros((m, self.nd))
+        self._load = (0.0, 0.0)
+
+    def _supports(self, config):
+        g = self.grid
+        names = _DOFS[g.dim]
+        rows, exprs, owner = [], [], []
+        self.support_dofs = {}
+        for name, sup in config["supports"].items():
+            path = f"mechanics.supports.{name}"
+            sel = np.ones(g.n_nodes, bool)
+            if sup["surface"] is None and sup["nodes"] is None:
+                raise CaseError(path, "give a surface, a nodes selector, or both")
+            if sup["surface"] is not None:
+                try:
+                    on = (np.unique(g.boundary_node) if sup["surface"] == "boundary"
+                          else g.boundary_nodes(sup["surface"]))
+                except KeyError as exc:
+                    raise CaseError(f"{path}.surface", str(exc.args[0])) from None
+                mask = np.zeros(g.n_nodes, bool)
+                mask[on] = True
+                sel &= mask
+            if sup["nodes"] is not None:
+                sel &= Expression(sup["nodes"]).on_points(g.x, 0.0) > 0
+            nodes = np.flatnonzero(sel)
+            if nodes.size == 0:
+                raise CaseError(path, "selects no node")
+            comps = []
+            fix = list(names) if sup["fix"] is None else sup["fix"]
+            for d in fix:
+                if d not in names:
+                    raise CaseError(f"{path}.fix", f"unknown DOF {d!r}; a {g.dim}-D lattice "
+                                                   f"has {', '.join(names)}")
+                comps.append(names.index(d))
+            dofs = (nodes[:, None] * self.nd + np.array(comps)[None]).ravel()
+            rows.append(dofs)
+            for d in sup["displacement"]:
+                if d not in fix:
+                    raise CaseError(f"{path}.displacement.{d}", f"{d} is not in fix")
+            per = [Expression(sup["displacement"][d]) if d in sup["displacement"] else None
+                   for d in fix]
+            exprs.append((per, nodes))
+            self.support_dofs[name] = (nodes, np.array(comps))
+        if not rows:
+            raise CaseError("mechanics.supports", "the lattice needs supports")
+        all_rows = np.concatenate(rows)
+        # where supports overlap (corners, edges), the first one listed holds the DOF
+        _, first = np.unique(all_rows, return_index=True)
+        self.bc_keep = np.sort(first)
+        self.bc_rows = all_rows[self.bc_keep]
+        self.bc_exprs = exprs
+        ls = config["load_support"]
+        if ls is not None and ls not in self.support_dofs:
+            raise CaseError("mechanics.load_support", f"unknown support {ls!r}; supports: "
+                                                      f"{', '.join(self.support_dofs)}")
+        self.load_support = ls
+        if ls is not None:  # load outputs only with a load support
+            self.output_var_names = type(self).output_var_names + ("load", "load_displacement")
+
+    # ------------------------------------------------------------ values
+    def set_value(self, name: str, value) -> None:
+        self.inputs[name] = self._check_input(name, value)
+
+    def get_value(self, name: str) -> np.ndarray:
+        g = self.grid
+        self._ensure_started()
+        if name == "displacement":
+            return self.u.reshape(-1, self.nd)[:, :g.dim].copy()
+        if name == "stress":
+            fint = el.internal_forces(self.B, self._s, g.element_nodes, g.n_nodes)
+            reactions = np.zeros((g.n_nodes, self.nd))
+            rows = self.bc_rows
+            reactions.ravel()[rows] = fint[rows]         # free DOFs are in equilibrium
+            return el.nodal_stress(g, self.R, self._s, reactions[:, :g.dim])
+        if name == "normal_stress":
+            return self._s[:, 0] / g.area
+        if name == "damage":
+            return 1.0 - self._factor()
+        if name == "crack_opening":
+            return self._crack_opening()
+        if name == "load":
+            return np.asarray(self._load[1])
+        if name == "load_displacement":
+            return np.asarray(self._load[0])
+        if name in self.inputs:
+            return self.inputs[name].copy()
+        raise KeyError(f"rbsn: no output {name!r}")
+
+    # ------------------------------------------------------- constitutive
+    def _elem(self, nodal: np.ndarray) -> np.ndarray:
+        i, j = self.grid.element_nodes.T
+        return 0.5 * (nodal[i] + nodal[j])
+
+    def _pore_pressure(self, inp) -> np.ndarray:
+        S, pg, pl = inp["saturation"], inp["gas_pressure"], inp["liquid_pressure"]
+        if self.pp_choice == "max":                          # Eq. 6
+            return np.maximum(pg, pl)
+        if self.pp_choice == "average":                      # Eq. 7
+            return S * pl + (1.0 - S) * pg
+        chi = self.chi.on_points(self.grid.x, self.time, S=S)  # Eq. 8
+        return chi * pl + (1.0 - chi) * pg
+
+    def _field(self, expr, S_elem) -> np.ndarray:
+        return expr.on_points(self.centre, self.time, S=S_elem)
+
+    def _factor(self) -> np.ndarray:
+        return self.table_k[np.arange(self.grid.n_elements), self.tooth]
+
+    def _prestress(self, inp, k0) -> np.ndarray:
+        """Local prestress forces q (m, nd): s = D B u + q."""
+        g = self.grid
+        q = np.zeros((g.n_elements, self.nd))
+        fac = self._factor()
+        S_e = self._elem(inp["saturation"])
+        S0_e = self._elem(self.ref["saturation"])
+        eps_s = self.alpha_s * (S_e - S0_e)                  # Eq. 10, summed over steps
+        dp = self._elem(self._pore_pressure(inp)) - self._elem(self._pore_pressure(self.ref))
+        q[:, 0] = fac * (-k0[:, 0] * eps_s * g.length         # Eq. 11: σ'_n = E (ε_n − ε_s)
+                         + g.area * (self.sigma0 - self.alpha_p * dp))   # Eqs. 5, 9
+        return q
+
+    def _bc_values(self, t: float) -> np.ndarray:
+        vals = []
+        for per, nodes in self.bc_exprs:
+            block = np.zeros((nodes.size, len(per)))
+            for c, expr in enumerate(per):
+                if expr is not None:
+                    block[:, c] = expr.on_points(self.grid.x[nodes], t)
+            vals.append(block.ravel())
+        return np.concatenate(vals)[self.bc_keep]
+
+    def _crack_opening(self) -> np.ndarray:
+        g = self.grid
+        fac = self._factor()
+        k0n = self._k0[:, 0]
+        delta = np.einsum("mai,mi->ma", self.B, self.u[self.edofs])
+        S_e = self._elem(self.inputs["saturation"])
+        eps_s = self.alpha_s * (S_e - self._elem(self.ref["saturation"])) if self.ref else 0.0
+        w = delta[:, 0] - eps_s * g.length - self._s[:, 0] / k0n
+        return np.where(fac < 1.0, np.maximum(w, 0.0), 0.0)
+
+    # --------------------------------------------------------------- step
+    def _assemble(self, k0):
+        fac = self._factor()
+        self.assembler.set_element_data(k0 * fac[:, None], self.R, np.zeros_like(k0))
+        K = self.assembler.matrix()
+        return K
+
+    def _load_vector(self, q) -> np.ndarray:
+        # −Σ Bᵀ q in grid order, converted to PETSc order
+        f = -el.internal_forces(self.B, q, self.grid.element_nodes, self.grid.n_nodes)
+        return self.assembler.from_grid(f.reshape(-1, self.nd))
+
+    def _solve(self, K, qa, qb, bca, bcb):
+        P = self.assembler.perm
+        self.solver.set_operator(K, P[self.bc_rows])
+        ua = self.solver.solve(self._load_vector(qa), bca)
+        ub = self.solver.solve(self._load_vector(qb), bcb)
+        return (self.assembler.to_grid(ua).ravel(), self.assembler.to_grid(ub).ravel())
+
+    def _forces(self, u, q, k):
+        return k * np.einsum("mai,mi->ma", self.B, u[self.edofs]) + q
+
+    def _load_state(self, s) -> tuple[float, float]:
+        if not self.load_support:
+            return (0.0, 0.0)
+        nodes, comps = self.support_dofs[self.load_support]
+        fint = el.internal_forces(self.B, s, self.grid.element_nodes, self.grid.n_nodes)
+        # the first DOF with a prescribed value, else the first fixed one
+        per = self.bc_exprs[list(self.support_dofs).index(self.load_support)][0]
+        moving = [k for k, e in enumerate(per) if e is not None]
+        c = comps[moving[0] if moving else 0]
+        force = float(fint.reshape(-1, self.nd)[nodes, c].sum())
+        disp = float(self.u.reshape(-1, self.nd)[nodes, c].mean())
+        return disp, force
+
+    def update(self, dt: float) -> StepReport:
+        g = self.grid
+        self._ensure_started()
+        t_a, t_b = self.time, self.time + dt
+        inp_a, inp_b = self.prev, self.inputs
+        # stiffness and strength from the saturation at the end of the step (staggered)
+        S_b = self._elem(inp_b["saturation"])
+        self._k0 = el.spring_stiffness(g, self._field(self.E_expr, S_b),
+                                       self.cfg["material"]["beta1"], self.cfg["material"]["beta2"])
+        k0 = self._k0
+        ft = self._field(self.ft_expr, S_b) if self.ft_expr else np.full(g.n_elements, np.inf)
+        gf = self._field(self.gf_expr, S_b) if self.gf_expr else None
+        bca, bcb = self._bc_values(t_a), self._bc_values(t_b)
+        K = self._assemble(k0)
+        broken = 0
+        lam = 0.0
+        while True:
+            k = k0 * self._factor()[:, None]
+            qa, qb = self._prestress(inp_a, k0), self._prestress(inp_b, k0)
+            ua, ub = self._solve(K, qa, qb, bca, bcb)
+            sa, sb = self._forces(ua, qa, k), self._forces(ub, qb, k)
+            strength = np.where(self.tooth == 0, ft,
+                                self.table_f[np.arange(g.n_elements), self.tooth])
+            strength = np.where(self.tooth >= self.sawtooth.teeth, np.inf, strength)
+            self.u = ua + lam * (ub - ua)
+            s = sa + lam * (sb - sa)
+            self._s = s
+            self.path.append((t_a + lam * dt, *self._load_state(s)))
+            if not np.isfinite(ft).any():
+                break
+            rho = el.resultant_stress(s, g.area, g.dim, self.cmin) / strength
+            e = int(np.argmax(rho))
+            if rho[e] < 1.0 - _TOL:
+                lam_next, e = self._next_critical(sa, sb, strength, lam)
+                if e < 0:
+                    break
+                lam = lam_next
+                self.u = ua + lam * (ub - ua)
+                s = sa + lam * (sb - sa)
+                self._s = s
+                self.path.append((t_a + lam * dt, *self._load_state(s)))
+            K = self._break(e, s, k0, ft, gf, K)
+            broken += 1
+            self.events.append((t_a + lam * dt, e, int(self.tooth[e]), *self.path[-1][1:]))
+            if broken > self.cfg["max_events"]:
+                raise RuntimeError(f"more than {self.cfg['max_events']} fracture events in one "
+                                   f"step at t = {t_a:g} s: shorten the coupling step")
+        self.u = ub
+        self._s = sb
+        self._load = self._load_state(sb)
+        self.time = t_b
+        self.prev = {k: v.copy() for k, v in self.inputs.items()}
+        return StepReport(substeps=1, broken_elements=broken, last_dt=dt)
+
+    def _ensure_started(self):
+        """The inputs set before the first update are the state at t = 0."""
+        if self.ref is not None:
+            return
+        self.ref = {k: v.copy() for k, v in self.inputs.items()}
+        self.prev = {k: v.copy() for k, v in self.inputs.items()}
+        g = self.grid
+        S = self._elem(self.ref["saturation"])
+        self._k0 = el.spring_stiffness(g, self._field(self.E_expr, S),
+                                       self.cfg["material"]["beta1"], self.cfg["material"]["beta2"])
+        q = self._prestress(self.ref, self._k0)
+        self._s = q.copy()
+
+    def _next_critical(self, sa, sb, strength, lam0):
+        """Smallest λ in (λ0, 1] where some element reaches ρ = 1, and that element.
+
+        With c = F_n / F_R ≥ c_min, ρ = 1 is ``|F|² = σ̂ A F_n`` (quadratic in λ); with
+        c < c_min it is ``|F| = σ̂ A c_min`` with ``F_n > 0`` (also quadratic after
+        squaring). Roots of both are candidates, kept where their own regime holds.
+        """
+        dim = self.grid.dim
+        live = np.isfinite(strength)
+        Fa = np.where(live[:, None], sa[:, :dim], 0.0)
+        dF = np.where(live[:, None], (sb - sa)[:, :dim], 0.0)
+        A = self.grid.area * np.where(live, strength, 0.0)
+        cmin = self.cmin
+        aa = np.einsum("ma,ma->m", dF, dF)
+        ab = np.einsum("ma,ma->m", Fa, dF)
+        ac = np.einsum("ma,ma->m", Fa, Fa)
+        quads = [(aa, 2.0 * ab - A * dF[:, 0], ac - A * Fa[:, 0], "projected")]
+        if cmin > 0:
+            quads.append((aa, 2.0 * ab, ac - (A * cmin) ** 2, "capped"))
+        best, who = np.inf, -1
+        for a, b, c, regime in quads:
+            disc2 = b * b - 4 * a * c
+            with np.errstate(divide="ignore", invalid="ignore"):
+                disc = np.sqrt(np.maximum(disc2, 0.0))
+                q = -0.5 * (b + np.copysign(disc, b))
+                r1 = np.where(a > 0, q / a, np.where(b != 0, -c / b, np.inf))
+                r2 = np.where(q != 0, c / q, np.inf)
+            for r in (r1, r2):
+                ok = live & np.isfinite(r) & (r > lam0) & (r <= 1.0 + 1e-12) & (disc2 >= 0)
+                lam = np.where(ok, r, 0.0)
+                F = Fa + lam[:, None] * dF
+                fn = F[:, 0]
+                fr = np.linalg.norm(F, axis=1)
+                ok &= fn > 0
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    cc = np.where(fr > 0, fn / fr, 1.0)
+                ok &= (cc >= cmin) if regime == "projected" else (cc < cmin)
+                if ok.any():
+                    k = np.flatnonzero(ok)[np.argmin(r[ok])]
+                    if r[k] < best:
+                        best, who = float(r[k]), int(k)
+        return min(best, 1.0), who
+
+    def _break(self, e, s, k0, ft, gf, K):
+        """Move element e to its next tooth; update K in place (rank ≤ 2·ndof change)."""
+        from petsc4py import PETSc
+
+        g = self.grid
+        old = self._factor()[e]
+        if self.tooth[e] == 0:
+            fr = np.linalg.norm(s[e, :g.dim])
+            c = max(abs(s[e, 0]) / fr if fr > 0 else 1.0, self.cmin)
+            f_tab, k_tab = self.sawtooth.table(ft[[e]], gf[[e]],
+                                               k0[[e], 0] * g.length[[e]] / g.area[[e]],
+                                               g.length[[e]] * c)
+            self.table_f[e], self.table_k[e] = f_tab[0], k_tab[0]
+        self.tooth[e] += 1
+        new = self._factor()[e]
+        dK = (new - old) * el.element_stiffness(self.B[[e]], k0[[e]])[0]
+        rows = self.assembler.perm[self.edofs[e]].astype(PETSc.IntType)
+        K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
+        K.assemble()
+        return K
+
+    # ------------------------------------------------------------ state
+    def checkpoint(self) -> dict:
+        return {"time": self.time, "u": self.u.copy(), "tooth": self.tooth.copy(),
+                "table_f": self.table_f.copy(), "table_k": self.table_k.copy(),
+                "inputs": {k: v.copy() for k, v in self.inputs.items()},
+                "ref": None if self.ref is None else {k: v.copy() for k, v in self.ref.items()},
+                "prev": None if self.prev is None else {k: v.copy() for k, v in self.prev.items()},
+                "s": self._s.copy(), "load": self._load, "n_events": len(self.events),
+                "n_path": len(self.path)}
+
+    def restore(self, state: dict) -> None:
+        self.time = state["time"]
+        self.u = state["u"].copy()
+        self.tooth = state["tooth"].copy()
+        self.table_f, self.table_k = state["table_f"].copy(), state["table_k"].copy()
+        self.inputs = {k: v.copy() for k, v in state["inputs"].items()}
+        self.ref = None if state["ref"] is None else {k: v.copy() for k, v in state["ref"].items()}
+        self.prev = None if state["prev"] is None else {k: v.copy() for k, v in state["prev"].items()}
+        self._s = state["s"].copy()
+        self._load = state["load"]
+        del self.events[state["n_events"]:]
+        del self.path[state["n_path"]:]

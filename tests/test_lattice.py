@@ -1,0 +1,209 @@
+"""RBSN lattice: kernels against the NumPy reference, rigid-body modes, patch tests,
+modulus, confined swelling, saw-tooth energy, fracture through softening.
+
+References: rigid-body invariance and the RBSN patch test (Bolander and Saito 1998:
+with β1 = β2 = 1 a uniform strain ε gives facet tractions E ε n and cell stresses
+E ε); confined swelling σ = −E α_s ΔS (seed Eqs. 10–11, PHYSICS.md §3); the fracture
+energy balance W_ext = G_F × crack area (seed §2.2.2, Fig. 2).
+"""
+import numpy as np
+import pytest
+
+from coupler import load_case, load_text, prepare, run
+from geometry import Sample, random_grid
+from lattice import elements as el
+from lattice._dolfinx import LatticeAssembler
+from lattice.softening import SawTooth
+from lattice.solver import LinearSolver, rigid_body_modes
+from tests.conftest import CASES
+
+
+@pytest.fixture(scope="module", params=[3, 2], ids=["3d", "2d"])
+def lattice(request):
+    dim = request.param
+    sample = Sample.box([1.0, 0.8, 0.9][:dim])
+    g, _ = random_grid(sample, 0.16 if dim == 3 else 0.07, seed=4)
+    R = el.frames(g)
+    i, j = g.element_nodes.T
+    B = el.b_matrix(R, g.facet_centroid - g.x[i], g.facet_centroid - g.x[j])
+    return g, R, B, LatticeAssembler(g)
+
+
+def _dense_reference(g, B, k):
+    nd = el.ndof_per_node(g.dim)
+    Ke = el.element_stiffness(B, k)
+    N = g.n_nodes * nd
+    dofs = (g.element_nodes[:, :, None] * nd + np.arange(nd)).reshape(-1, 2 * nd)
+    rows = np.repeat(dofs, 2 * nd, axis=1).ravel()
+    cols = np.tile(dofs, (1, 2 * nd)).ravel()
+    K = np.zeros(N * N)
+    np.add.at(K, rows * N + cols, Ke.ravel())
+    return K.reshape(N, N)
+
+
+def test_kernel_matches_numpy(lattice):
+    g, R, B, asm = lattice
+    rng = np.random.default_rng(0)
+    k = el.spring_stiffness(g, 1e9) * rng.uniform(0.1, 1.0, (g.n_elements, 1))
+    q = rng.normal(size=k.shape) * 1e3
+    asm.set_element_data(k, R, q)
+    A = asm.matrix().convert("dense").getDenseArray()
+    P = asm.perm
+    K = _dense_reference(g, B, k)
+    assert np.abs(A[np.ix_(P, P)] - K).max() <= 1e-12 * np.abs(K).max()
+    assert np.abs(A - A.T).max() <= 1e-14 * np.abs(A).max()
+    b = asm.to_grid(asm.vector().array).ravel()
+    ref = -el.internal_forces(B, q, g.element_nodes, g.n_nodes)
+    assert np.abs(b - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_rigid_body_modes_free(lattice):
+    g, R, B, asm = lattice
+    k = el.spring_stiffness(g, 1e9)
+    asm.set_element_data(k, R, np.zeros_like(k))
+    K = asm.matrix()
+    nd = el.ndof_per_node(g.dim)
+    for mode in rigid_body_modes(g.x, nd):
+        v = K.createVecRight()
+        v.array[:] = asm.from_grid(mode.reshape(-1, nd))
+        r = K.createVecLeft()
+        K.mult(v, r)
+        assert np.abs(r.array).max() <= 1e-12 * K.norm() * np.abs(mode).max()
+
+
+def test_patch_test(lattice):
+    """An affine field with consistent rotations is the solution, and gives E ε exactly."""
+    g, R, B, asm = lattice
+    E = 2e9
+    dim, nd = g.dim, el.ndof_per_node(g.dim)
+    k = el.spring_stiffness(g, E)
+    asm.set_element_data(k, R, np.zeros_like(k))
+    K = asm.matrix()
+    rng = np.random.default_rng(1)
+    G = rng.normal(size=(dim, dim)) * 1e-3
+    eps, W = 0.5 * (G + G.T), 0.5 * (G - G.T)
+    U = np.zeros((g.n_nodes, nd))
+    U[:, :dim] = g.x @ G.T
+    U[:, dim:] = [W[2, 1], W[0, 2], W[1, 0]] if dim == 3 else [W[1, 0]]
+    bnodes = np.unique(g.boundary_node)
+    rows = (bnodes[:, None] * nd + np.arange(nd)).ravel()
+    solver = LinearSolver("direct")
+    solver.set_operator(K, asm.perm[rows])
+    u = asm.to_grid(solver.solve(np.zeros(g.n_nodes * nd), U.ravel()[rows]))
+    assert np.abs(u - U).max() <= 1e-10 * np.abs(U).max()
+    edofs = (g.element_nodes[:, :, None] * nd + np.arange(nd)).reshape(-1, 2 * nd)
+    s = k * el.element_deformation(B, u.ravel()[edofs])
+    expect = E * np.einsum("ma,ab,mb->m", g.normal, eps, g.normal)
+    np.testing.assert_allclose(s[:, 0] / g.area, expect, rtol=0, atol=1e-10 * np.abs(expect).max())
+    sigma = el.nodal_stress(g, R, s)
+    inner = np.setdiff1d(np.arange(g.n_nodes), bnodes)
+    assert inner.size > 10
+    assert np.abs(sigma[inner] - E * eps).max() <= 1e-10 * np.abs(E * eps).max()
+
+
+def test_modulus_from_compression():
+    """A random prism compressed between its end layers of nodes: E within 2 %."""
+    case = load_text("""
+grid:
+  type: voronoi
+  sample: {shape: box, size: [0.04, 0.04, 0.08]}
+  l_m: 0.006
+  seed: 2
+time: {end: 1, step: 1}
+flow: {model: prescribed}
+mechanics:
+  model: rbsn
+  material: {youngs_modulus: 20.0e9}
+  supports:
+    base: {surface: bottom, fix: [uz]}
+    pin: {nodes: "(z < 0.006) * (x < 0.008) * (y < 0.008)", fix: [ux, uy, rx, ry, rz]}
+    top: {surface: top, fix: [uz], displacement: {uz: "-8.0e-5 * t"}}
+  load_support: top
+""")
+    setup = prepare(case)
+    run(case, _tmp("comp.nc"), setup=setup)
+    g, m = setup.grid, setup.mechanics
+    gauge = g.x[g.boundary_nodes("top"), 2].mean() - g.x[g.boundary_nodes("bottom"), 2].mean()
+    E_app = -m.get_value("load") / (0.04 * 0.04) / (8e-5 / gauge)
+    assert E_app == pytest.approx(20e9, rel=0.02)
+
+
+def _tmp(name):
+    import tempfile
+    from pathlib import Path
+
+    return Path(tempfile.mkdtemp()) / name
+
+
+def test_confined_swelling_stress():
+    """20 mm cube, S 0.65 → 1, α_s = 0.794, E = 18 MPa, held on every face:
+    σ = −E α_s ΔS = −5.0022 MPa in every element and every interior cell."""
+    case = load_text("""
+grid:
+  type: voronoi
+  sample: {shape: box, size: [0.02, 0.02, 0.02]}
+  l_m: 0.004
+time: {end: 864000, step: 172800}
+flow: {model: prescribed, fields: {saturation: "0.65 + 0.35 * t / 864000"}}
+mechanics:
+  model: rbsn
+  material: {youngs_modulus: 18.0e6}
+  coupling: {swelling_coefficient: 0.794}
+  supports: {walls: {surface: boundary}}
+""")
+    setup = prepare(case)
+    run(case, _tmp("sw.nc"), setup=setup)
+    m, g = setup.mechanics, setup.grid
+    target = -18e6 * 0.794 * 0.35
+    np.testing.assert_allclose(m.get_value("normal_stress"), target, rtol=1e-6)
+    inner = np.setdiff1d(np.arange(g.n_nodes), g.boundary_node)
+    sigma = m.get_value("stress")[inner]
+    np.testing.assert_allclose(np.einsum("nii->ni", sigma), target, rtol=1e-6)
+    # cells whose boundary facets lie in one face carry the support reactions exactly
+    faces = [np.unique(g.boundary_surface[g.boundary_node == n]).size for n in range(g.n_nodes)]
+    flat = np.flatnonzero(np.array(faces) == 1)
+    np.testing.assert_allclose(np.einsum("nii->ni", m.get_value("stress")[flat]), target,
+                               rtol=1e-6)
+
+
+@pytest.mark.parametrize("law", ["linear", "bilinear"])
+def test_sawtooth_dissipates_fracture_energy(law):
+    """The teeth dissipate G_F per unit projected area for any element length."""
+    st = SawTooth(law, teeth=10)
+    rng = np.random.default_rng(3)
+    ft = rng.uniform(1e5, 5e6, 50)
+    gf = rng.uniform(5.0, 200.0, 50)
+    E = rng.uniform(1e7, 5e10, 50)
+    L = rng.uniform(1e-4, 0.1, 50)
+    f, fac = st.table(ft, gf, E, L)
+    np.testing.assert_allclose(st.dissipation(f, fac, E, L), gf, rtol=1e-9)
+    assert np.all(np.diff(fac, axis=1) <= 0) and np.all(fac[:, -1] == 0)
+    np.testing.assert_allclose(f[:, 0], ft)
+    assert np.all(np.diff(f, axis=1) <= 0)
+
+
+def _tension(case_file, l_m, tmp_path):
+    case = load_case(case_file, [f"grid.l_m={l_m}"])
+    setup = prepare(case)
+    outcome = run(case, tmp_path / f"t{l_m}.nc", setup=setup)
+    assert outcome.status == "completed"
+    m, g = setup.mechanics, setup.grid
+    path = np.array(m.path)
+    u, F = path[:, 1], path[:, 2]
+    work = float(np.sum(0.5 * (F[1:] + F[:-1]) * np.diff(u)))
+    return m, g, u, F, work
+
+
+@pytest.mark.slow
+def test_uniaxial_tension_2d_energy(tmp_path):
+    """Energy dissipated = G_F × cross-section within 5 % on three node densities; the
+    crack crosses the specimen (the load returns to zero); one element per event."""
+    area = 0.05 * 1.0
+    for l_m in (0.004, 0.003, 0.0025):
+        m, g, u, F, work = _tension(CASES / "uniaxial_tension_2d.yaml", l_m, tmp_path)
+        assert work / (100.0 * area) == pytest.approx(1.0, abs=0.05)
+        assert abs(F[-1]) < 1e-6 * F.max()
+        assert F.max() == pytest.approx(3e6 * 0.75 * area, rel=0.15)
+        broken = m.get_value("damage") >= 1.0
+        assert broken.any()
+        assert len(m.events) == int(m.tooth.sum())

@@ -46,9 +46,14 @@ def run(n_target: int) -> dict:
     f = np.zeros(grid.n_nodes * nd)
     top = grid.boundary_nodes("zmax")
     f[asm.perm[top * nd + 2]] = 1.0
+    asm.matrix("baij")
+    t0 = time.perf_counter()
+    asm.matrix("baij")
+    t_baij = time.perf_counter() - t0
     out = {"nodes": grid.n_nodes, "elements": grid.n_elements, "dofs": grid.n_nodes * nd,
            "t_setup_s": t_setup, "t_assembly_s": t_asm,
-           "assembly_elements_per_s": grid.n_elements / t_asm}
+           "assembly_elements_per_s": grid.n_elements / t_asm,
+           "assembly_baij_elements_per_s": grid.n_elements / t_baij}
     direct = LinearSolver("direct")
     t0 = time.perf_counter()
     direct.set_operator(K, rows)
@@ -77,11 +82,12 @@ def main(argv=None):
     p.add_argument("--sizes", type=int, nargs="+", default=[10_000, 50_000])
     args = p.parse_args(argv)
     rows = [run(n) for n in args.sizes]
-    print(f"{'nodes':>7} {'elements':>9} {'assembly s':>10} {'elem/s':>10} {'factor s':>9} "
+    print(f"{'nodes':>7} {'elements':>9} {'assembly s':>10} {'elem/s':>10} {'baij e/s':>9} {'factor s':>9} "
           f"{'solve s':>8} {'CG s':>7} {'CG it':>6} {'event s':>8}")
     for r in rows:
         print(f"{r['nodes']:7d} {r['elements']:9d} {r['t_assembly_s']:10.3f} "
-              f"{r['assembly_elements_per_s']:10.3g} {r['t_factor_s']:9.2f} "
+              f"{r['assembly_elements_per_s']:10.3g} {r['assembly_baij_elements_per_s']:9.3g} "
+              f"{r['t_factor_s']:9.2f} "
               f"{r['t_direct_solve_s']:8.3f} {r['t_cg_s']:7.2f} {r['cg_iterations']:6d} "
               f"{r['t_fracture_event_s']:8.2f}")
     out = Path(__file__).parent / "results" / "lattice.json"

@@ -13,7 +13,7 @@ grid:
   type: voronoi
   sample: {shape: box, size: [0.03, 0.03, 0.06]}
   l_m: 0.005
-  seed: 1
+  seed: 2
 
 time:
   end: 300.0          # s: top displaced 3.0e-4 m

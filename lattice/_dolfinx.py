@@ -224,10 +224,13 @@ class LatticeAssembler:
         self.coef.x.scatter_forward()
 
     # ------------------------------------------------------------ assembly
-    def matrix(self):
-        """The stiffness matrix (PETSc Mat, dolfinx's dof order)."""
+    def matrix(self, mat_type: str = "aij"):
+        """The stiffness matrix (PETSc Mat, dolfinx's dof order).
+
+        ``aij`` suits MUMPS Cholesky; ``baij`` (blocks of ndof) assembles about three
+        times faster, PETSc's insertion being the cost, and suits CG/GAMG."""
         cpp = self._cpp
-        A = cpp.fem.petsc.create_matrix(self.a)
+        A = cpp.fem.petsc.create_matrix(self.a, mat_type)
         A.zeroEntries()
         cpp.fem.petsc.assemble_matrix(A, self.a, cpp.fem.pack_constants(self.a),
                                       cpp.fem.pack_coefficients(self.a), [])

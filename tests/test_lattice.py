@@ -207,3 +207,36 @@ def test_uniaxial_tension_2d_energy(tmp_path):
         broken = m.get_value("damage") >= 1.0
         assert broken.any()
         assert len(m.events) == int(m.tooth.sum())
+
+
+@pytest.mark.slow
+def test_uniaxial_tension_3d_energy(tmp_path):
+    """3-D prism: energy = G_F × cross-section within 5 % on three node densities."""
+    area = 0.03 * 0.03
+    for l_m in (0.0075, 0.0065, 0.0055):
+        m, g, u, F, work = _tension(CASES / "uniaxial_tension_3d.yaml", l_m, tmp_path)
+        assert work / (100.0 * area) == pytest.approx(1.0, abs=0.05), l_m
+        assert abs(F[-1]) < 1e-6 * F.max()
+        broken = np.flatnonzero(m.get_value("damage") >= 1.0)
+        z = g.facet_centroid[broken, 2]
+        assert np.median(np.abs(z - 0.03)) < 0.01   # the crack runs through the weak band
+
+
+def test_crack_plot_and_export(tmp_path, cli):
+    """A small 3-D run: crack pattern PNG, broken facets as an XDMF surface, contract."""
+    import subprocess
+    import sys
+
+    from tests.test_results import CHECK
+
+    out = tmp_path / "t.nc"
+    code, _, err = cli("run", CASES / "uniaxial_tension_3d.yaml", "-o", out, "--progress", "none",
+                       "--set", "grid.l_m=0.009", "--set", "time.output_interval=30")
+    assert code == 0, err
+    assert cli("plot", out, "--kind", "cracks", "-o", tmp_path / "c.png")[0] == 0
+    assert cli("plot", out, out, "-o", tmp_path / "l.png")[0] == 0
+    assert cli("export", out, "-o", tmp_path / "t.xdmf")[0] == 0
+    assert (tmp_path / "t_cracks.xdmf").exists()
+    if CHECK.is_file():
+        r = subprocess.run([sys.executable, CHECK, out], capture_output=True, text=True)
+        assert r.returncode == 0, r.stdout

@@ -26,7 +26,7 @@ from lattice._dolfinx import LatticeAssembler
 from lattice.solver import LinearSolver, rigid_body_modes
 
 
-def run(n_target: int) -> dict:
+def run(n_target: int, direct_max_dofs: int = 100_000) -> dict:
     sample = Sample.box([1.0, 1.0, 1.0])
     l_m = (1.0 / (1.37 * n_target)) ** (1 / 3)
     grid, _ = random_grid(sample, l_m, seed=0)
@@ -54,13 +54,17 @@ def run(n_target: int) -> dict:
            "t_setup_s": t_setup, "t_assembly_s": t_asm,
            "assembly_elements_per_s": grid.n_elements / t_asm,
            "assembly_baij_elements_per_s": grid.n_elements / t_baij}
-    direct = LinearSolver("direct")
-    t0 = time.perf_counter()
-    direct.set_operator(K, rows)
-    out["t_factor_s"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    u = direct.solve(f, np.zeros(rows.size))
-    out["t_direct_solve_s"] = time.perf_counter() - t0
+    do_direct = grid.n_nodes * nd <= direct_max_dofs
+    if do_direct:
+        direct = LinearSolver("direct")
+        t0 = time.perf_counter()
+        direct.set_operator(K, rows)
+        out["t_factor_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        u = direct.solve(f, np.zeros(rows.size))
+        out["t_direct_solve_s"] = time.perf_counter() - t0
+    else:
+        out["t_factor_s"] = out["t_direct_solve_s"] = out["t_fracture_event_s"] = float("nan")
     cg = LinearSolver("cg", rtol=1e-8)
     t0 = time.perf_counter()
     modes = np.array([asm.from_grid(m.reshape(-1, nd)) for m in rigid_body_modes(grid.x, nd)])
@@ -68,6 +72,8 @@ def run(n_target: int) -> dict:
     v = cg.solve(f, np.zeros(rows.size))
     out["t_cg_s"] = time.perf_counter() - t0
     out["cg_iterations"] = cg.ksp.getIterationNumber()
+    if not do_direct:
+        return out
     out["cg_vs_direct_rel_diff"] = float(np.abs(u - v).max() / np.abs(u).max())
     t0 = time.perf_counter()
     direct.set_operator(K, rows)
@@ -80,8 +86,10 @@ def run(n_target: int) -> dict:
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[10_000, 50_000])
+    p.add_argument("--direct-max-dofs", type=int, default=100_000,
+                   help="skip the direct factorisation above this many DOFs (minutes, GBs)")
     args = p.parse_args(argv)
-    rows = [run(n) for n in args.sizes]
+    rows = [run(n, args.direct_max_dofs) for n in args.sizes]
     print(f"{'nodes':>7} {'elements':>9} {'assembly s':>10} {'elem/s':>10} {'baij e/s':>9} {'factor s':>9} "
           f"{'solve s':>8} {'CG s':>7} {'CG it':>6} {'event s':>8}")
     for r in rows:

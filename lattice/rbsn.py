@@ -325,9 +325,10 @@ class RBSN(Component):
         return K
 
     def _load_vector(self, q) -> np.ndarray:
-        # −Σ Bᵀ q in grid order, converted to PETSc order
-        f = -el.internal_forces(self.B, q, self.grid.element_nodes, self.grid.n_nodes)
-        return self.assembler.from_grid(f.reshape(-1, self.nd))
+        """−Σ Bᵀ q assembled by the dolfinx load kernel (PETSc order)."""
+        k = self._k0 * self._factor()[:, None]
+        self.assembler.set_element_data(k, self.R, q)
+        return self.assembler.vector().array.copy()
 
     def _solve(self, K, qa, qb, bca, bcb):
         P = self.assembler.perm

@@ -3,7 +3,8 @@
 Nodes: saturated random sets in the desiccation disk (225 mm across, 16 mm thick) at
 about 10k and 100k nodes. For each: the time to insert the nodes, to tessellate them
 (mirror images, Delaunay of nodes and images, facets, cells), and scipy's Delaunay of
-the nodes alone; the ratio tessellation / Delaunay is the figure of merit (goal: ≤ 3).
+the nodes alone, each the best of three; the ratio tessellation / Delaunay is the
+figure of merit (goal: ≤ 3).
 Also the cell-volume error against the cylinder's volume.
 
 Usage: ``.venv/bin/python benchmarks/bench_tessellation.py [--sizes 10000 100000]``;
@@ -27,19 +28,27 @@ RADIUS, HEIGHT = 0.1125, 0.016
 DENSITY = 1.37
 
 
-def run(n_target: int, seed: int = 0) -> dict:
+def _best(fn, repeat: int):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), result
+
+
+def run(n_target: int, seed: int = 0, repeat: int = 3) -> dict:
     sample = Sample.cylinder(RADIUS, HEIGHT)
     l_m = (sample.volume / (DENSITY * n_target)) ** (1 / 3)
     t0 = time.perf_counter()
     nodes = saturated_nodes(sample, l_m, seed=seed)
     t_nodes = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    images = sample.images(nodes.x, 1.3 * 1.05 * l_m)
-    grid, info = voronoi_grid(nodes.x, images, sample.surface_names)
-    t_tess = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    Delaunay(nodes.x)
-    t_del = time.perf_counter() - t0
+    def tessellate():
+        images = sample.images(nodes.x, 1.3 * 1.05 * l_m)
+        return images, voronoi_grid(nodes.x, images, sample.surface_names)[0]
+
+    t_tess, (images, grid) = _best(tessellate, repeat)
+    t_del, _ = _best(lambda: Delaunay(nodes.x), repeat)
     err = grid.volume.sum() / sample.volume - 1
     return {"nodes": int(nodes.x.shape[0]), "images": int(images.points.shape[0]),
             "l_m": l_m, "connections": int(grid.n_elements),

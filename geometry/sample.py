@@ -107,12 +107,22 @@ class Sample:
     def inside(self, points, margin: float = 0.0) -> np.ndarray:
         return self.signed_distance(points) >= margin
 
-    def images(self, nodes: np.ndarray, reach: float) -> Images:
-        """Mirror images of the nodes within ``reach`` of each face, across that face."""
+    def images(self, nodes: np.ndarray, reach: float, prune: bool = True) -> Images:
+        """Mirror images across each face of the nodes whose Voronoi cells reach it.
+
+        Candidates are the nodes within ``reach`` of the face. On a planar face,
+        ``prune`` keeps only those whose cell meets the face's plane: the Voronoi
+        diagram restricted to a plane is the power diagram of the nodes' projections
+        with weights ``−d²``, whose non-empty cells are the lower convex hull of the
+        lifted points ``(c, |c|² + d²)``. An image of any other node would border no
+        cell inside the sample, so the grid is the same, from fewer points.
+        """
         pts, owner, surf = [], [], []
         for k, f in enumerate(self.faces):
             d = f.signed_distance(nodes)
             sel = np.flatnonzero(d < reach)
+            if prune and f.kind == "plane" and sel.size > self.dim + 2:
+                sel = sel[_touching(nodes[sel], d[sel], f)]
             if sel.size == 0:
                 continue
             q = nodes[sel] + 2.0 * d[sel, None] * f.outward(nodes[sel])
@@ -240,6 +250,35 @@ class Sample:
             return Face(name or "side", "curved", c, np.zeros(2), centre=c, radius=r)
         raise ValueError(f"boundary {'face' if bdim == 2 else 'curve'} {tag} of type {kind} is "
                          f"not supported (planes, cylinders, circles)")
+
+
+def _touching(x: np.ndarray, d: np.ndarray, face: Face) -> np.ndarray:
+    """Which nodes have a non-empty power cell on the face's plane (lower hull test)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    n = face.normal
+    dim = x.shape[1]
+    foot = x + d[:, None] * n                          # projection onto the plane
+    # in-plane coordinates
+    if dim == 3:
+        u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+        u /= np.linalg.norm(u)
+        w = np.cross(n, u)
+        c = np.stack([foot @ u, foot @ w], axis=1)
+    else:
+        c = (foot @ np.array([-n[1], n[0]]))[:, None]
+    c = c - c.mean(axis=0)
+    lifted = np.column_stack([c, (c ** 2).sum(axis=1) + d ** 2])
+    try:
+        hull = ConvexHull(lifted, qhull_options="Qc")
+    except QhullError:
+        return np.ones(x.shape[0], bool)
+    lower = hull.equations[:, -2] < 0                  # facets facing down
+    keep = np.zeros(x.shape[0], bool)
+    keep[np.unique(hull.simplices[lower])] = True
+    if hull.coplanar.size:                             # on a lower facet: keep, it costs nothing
+        keep[hull.coplanar[:, 0]] = True
+    return keep
 
 
 def _fit_circle(xy):

@@ -281,3 +281,23 @@ def test_voronoi_validation(write_case, cli, override, path, words):
     code, _, err = cli("validate", write_case(VORONOI_CASE), "--set", override)
     assert code == 2, err
     assert f"{path}:" in err and words in err, err
+
+
+@pytest.mark.parametrize("sample, l_m", [(Sample.box([1.0, 0.7, 0.5]), 0.08),
+                                         (Sample.box([1.0, 2.0]), 0.06),
+                                         (Sample.cylinder(0.1125, 0.016), 0.006)],
+                         ids=["box", "rectangle", "disk"])
+def test_pruned_images_give_the_same_grid(sample, l_m):
+    """Images only for nodes whose cells reach a plane (power-diagram test) change nothing."""
+    from geometry import voronoi_grid
+
+    nodes = saturated_nodes(sample, l_m, seed=5).x
+    full = sample.images(nodes, 1.4 * l_m, prune=False)
+    pruned = sample.images(nodes, 1.4 * l_m, prune=True)
+    assert pruned.points.shape[0] < full.points.shape[0]
+    a, _ = voronoi_grid(nodes, full, sample.surface_names)
+    b, _ = voronoi_grid(nodes, pruned, sample.surface_names)
+    np.testing.assert_array_equal(a.element_nodes, b.element_nodes)
+    np.testing.assert_allclose(b.area, a.area, rtol=1e-12, atol=1e-15 * a.area.max())
+    np.testing.assert_allclose(b.volume, a.volume, rtol=1e-12)
+    np.testing.assert_array_equal(np.sort(a.boundary_node), np.sort(b.boundary_node))

@@ -4,7 +4,7 @@
 VENV ?= .venv
 PY := $(VENV)/bin/python
 COUPLER := $(VENV)/bin/coupler
-MAIN_CASE ?= cases/wetting_column.yaml
+MAIN_CASE ?= cases/swelling_column.yaml
 OUT ?= results
 
 .PHONY: setup run test docs clean
@@ -15,7 +15,7 @@ setup:
 run: setup
 	@mkdir -p $(OUT)
 	$(COUPLER) run $(MAIN_CASE) -o $(OUT)/main.nc
-	$(COUPLER) plot $(OUT)/main.nc -o $(OUT)/main.png
+	$(COUPLER) plot $(OUT)/main.nc -o $(OUT)/main.png --probe P1 --var saturation --var gas_pressure --var stress_zz
 	@echo "results: $(OUT)/main.nc, figure: $(OUT)/main.png"
 
 test: setup

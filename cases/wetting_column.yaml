@@ -5,7 +5,7 @@
 # closed at the top, with an effective moisture
 # diffusivity chosen so that the whole column saturates in about 9 days, as in the
 # seed's bentonite swelling test (PHYSICS.md §5). Gas pressure rises while trapped air
-# is compressed and relaxes as it dissolves: a smooth bump of 0.05 MPa.
+# is compressed and relaxes as it dissolves: a smooth bump of 0.3 MPa at the top.
 case:
   name: wetting_column
   description: prescribed wetting of a 20 x 20 x 20 mm column from its base
@@ -24,12 +24,13 @@ time:
 flow:
   model: prescribed
   fields:
-    # Column wetted at z = 0, closed at z = L = 0.02 m: the first two modes of the
-    # diffusion series (Crank 1975, Eq. 4.17 form), clipped to [S0, 1]:
-    # S = S0 + (1 - S0) (1 - 4/pi sum sin((2n+1) pi z / 2L) exp(-(2n+1)^2 b t) / (2n+1))
-    # with S0 = 0.65, b = pi^2 D / (4 L^2) = 5.55e-6 1/s (D = 9e-10 m2/s).
-    saturation: "0.65 + 0.35 * clip(1 - 4 / pi * (sin(pi * z / 0.04) * exp(-5.55e-6 * t) + sin(3 * pi * z / 0.04) * exp(-9 * 5.55e-6 * t) / 3), 0, 1)"
-    gas_pressure: "1.0e5 + 5.0e4 * (t / 259200) * exp(1 - t / 259200) * z / 0.02"
+    # Column wetted at z = 0 (S = 1), closed at z = L = 0.02 m, linear diffusion with
+    # D = 8e-10 m2/s, by the method of images (Carslaw and Jaeger 1959, §2.5): the
+    # first four pairs of erfc terms, exact at t = 0 (S = S0 = 0.65 everywhere):
+    # S = S0 + (1 - S0) sum_n (-1)^n [erfc((2nL + z)/s) + erfc((2(n+1)L - z)/s)],
+    # s = 2 sqrt(D t). The whole column is above S = 0.99 after about 9 days.
+    saturation: "0.65 + 0.35 * clip(erfc(z / sqrt(3.2e-9 * t)) + erfc((0.04 - z) / sqrt(3.2e-9 * t)) - erfc((0.04 + z) / sqrt(3.2e-9 * t)) - erfc((0.08 - z) / sqrt(3.2e-9 * t)) + erfc((0.08 + z) / sqrt(3.2e-9 * t)) + erfc((0.12 - z) / sqrt(3.2e-9 * t)) - erfc((0.12 + z) / sqrt(3.2e-9 * t)) - erfc((0.16 - z) / sqrt(3.2e-9 * t)), 0, 1)"
+    gas_pressure: "1.0e5 + 3.0e5 * (t / 259200) * exp(1 - t / 259200) * z / 0.02"
     liquid_pressure: "1.0e5"
   material:
     porosity: 0.389

@@ -32,6 +32,62 @@ def _time_axis(t: np.ndarray):
     return t, "time [s]"
 
 
+def _component(ds, name: str):
+    """``stress_zz``-style names: a component of a (time, node, dim[, dim2]) variable."""
+    import re
+
+    m = re.fullmatch(r"(\w+?)_([xyz])([xyz]?)", name)
+    if name in ds or not m or m.group(1) not in ds:
+        return None
+    base = ds[m.group(1)]
+    idx = ["xyz".index(c) for c in (m.group(2) + m.group(3))]
+    if base.ndim != 2 + len(idx) or base.dims[:2] != ("time", "node"):
+        return None
+    sel = {d: i for d, i in zip(base.dims[2:], idx)}
+    v = base.isel(sel)
+    v.attrs = dict(base.attrs, long_name=f"{base.attrs.get('long_name', m.group(1))}, {name}")
+    return v
+
+
+def _with_components(ds, names):
+    for n in names:
+        if n not in ds:
+            v = _component(ds, n)
+            if v is not None:
+                ds[n] = v
+    return ds
+
+
+def _plot_overlay(paths, out, variables, probes) -> Path:
+    """Probe time series of several results files, one line per file and probe."""
+    plt = _pyplot()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    dsets = [_with_components(open_results(p), variables) for p in paths]
+    names = list(variables) or [n for n, v in dsets[0].data_vars.items()
+                                if v.dims == ("time", "node")]
+    fig, axes = plt.subplots(len(names), 1, figsize=(6.4, 2.4 * len(names) + 0.6),
+                             sharex=True, squeeze=False)
+    for ds, path in zip(dsets, paths):
+        if "probe" not in ds:
+            raise CaseError("--probe", f"{path} has no probes")
+        t, label = _time_axis(ds["time"].values)
+        for ax, name in zip(axes[:, 0], names):
+            if name not in ds:
+                raise CaseError("--var", f"{path} has no variable {name!r}")
+            for pr in probes or [str(p) for p in ds["probe"].values]:
+                tag = ds.attrs.get("overrides") or ds.attrs.get("case_name", str(path))
+                ax.plot(t, probe_series(ds, pr, name), label=f"{pr}: {tag}")
+            ax.set_ylabel(f"{name.replace('_', ' ')} [{ds[name].attrs.get('units', '')}]")
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize="x-small")
+    axes[-1, 0].set_xlabel(label)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
 def plot_files(paths: Sequence, out, variables: Sequence[str] = (),
                probes: Sequence[str] = (), kind: str = "auto") -> Path:
     """Plot one or more results files to PNG.
@@ -41,6 +97,8 @@ def plot_files(paths: Sequence, out, variables: Sequence[str] = (),
     load displacement, one curve per file), ``fields``.
     """
     paths = list(paths)
+    if kind in ("auto", "fields") and len(paths) > 1 and (variables or probes):
+        return _plot_overlay(paths, out, variables, probes)
     if kind == "auto" and len(paths) > 1:
         kind = "load"
     if kind == "load":
@@ -141,6 +199,7 @@ def plot_file(path, out, variables: Sequence[str] = (), probes: Sequence[str] = 
     if is_grid_file(ds):
         fig = _plot_grid(ds, plt)
     else:
+        ds = _with_components(ds, variables)
         node_vars = [n for n, v in ds.data_vars.items() if v.dims == ("time", "node")]
         if auto and not node_vars and "damage" in ds:
             plt.close("all")

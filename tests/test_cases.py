@@ -18,15 +18,22 @@ def test_case_validates(path, cli):
     assert code == 0, err
 
 
-def _wetting_series(z, t, s0=0.65, length=0.02, b=5.55e-6):
-    """Two modes of the diffusion series for a column wetted at z = 0 (Crank 1975)."""
-    u = 1 - 4 / math.pi * (np.sin(math.pi * z / (2 * length)) * np.exp(-b * t)
-                           + np.sin(3 * math.pi * z / (2 * length)) * np.exp(-9 * b * t) / 3)
-    return s0 + (1 - s0) * np.clip(u, 0, 1)
+def _wetting_series(z, t, s0=0.65, length=0.02, diffusivity=8e-10, pairs=4):
+    """Column wetted at z = 0, closed at z = L: method of images (Carslaw and Jaeger)."""
+    from scipy.special import erfc
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = 2 * np.sqrt(diffusivity * np.asarray(t, dtype=float))
+        u = sum((-1) ** n * (erfc((2 * n * length + z) / s)
+                             + erfc((2 * (n + 1) * length - z) / s)) for n in range(pairs))
+    return s0 + (1 - s0) * np.clip(np.nan_to_num(u, nan=0.0), 0, 1)
 
 
 def test_wetting_column(tmp_path):
-    """P1 (z = 14.5 mm) rises from 0.65 to above 0.99 between 8 and 10 days."""
+    """P1 (z = 14.5 mm) rises from 0.65 to above 0.99 between 8 and 10 days.
+
+    Reference: the diffusion series by images, computed here independently of the
+    case's expression evaluator."""
     case = load_case(CASES / "wetting_column.yaml", ["time.output_interval=43200"])
     assert run(case, tmp_path / "w.nc").status == "completed"
     ds = open_results(tmp_path / "w.nc")
@@ -34,9 +41,9 @@ def test_wetting_column(tmp_path):
     s = probe_series(ds, "P1", "saturation")
     z = ds["x"].values[int(ds["probe_node"].values[0]), 2]
     np.testing.assert_allclose(s, _wetting_series(z, t), rtol=1e-12)
-    assert s[0] == pytest.approx(0.65, abs=1e-3)
+    assert s[0] == 0.65
     t99 = t[np.argmax(s > 0.99)] / 86400
-    assert 6.0 <= t99 <= 10.0
+    assert 8.0 <= t99 <= 10.0
     pg = probe_series(ds, "P1", "gas_pressure")
     assert pg.max() > pg[0] * 1.2 and pg[-1] < pg.max()
 
@@ -66,3 +73,31 @@ def test_fractured_block(tmp_path):
     node = int(ds["probe_node"].values[0])
     x = ds["x"].values[node, 0]
     assert probe_series(ds, "centre", "liquid_pressure")[-1] == pytest.approx(2e5 - 1e6 * x)
+
+
+def test_swelling_column(tmp_path):
+    """Confined column: one force, σ = −(E α_s ⟨ΔS⟩ + 0.12 MPa) − α_p ⟨ΔP⟩ (seed Eqs. 6,
+    9–11; PHYSICS.md §5), 5.12 MPa when saturated; α_p shifts it by the gas pressure."""
+    res = {}
+    for alpha in (0.0, 1.0):
+        case = load_case(CASES / "swelling_column.yaml",
+                         [f"mechanics.coupling.biot_coefficient={alpha}",
+                          "time.output_interval=86400"])
+        assert run(case, tmp_path / f"s{alpha}.nc").status == "completed"
+        res[alpha] = open_results(tmp_path / f"s{alpha}.nc")
+    ds = res[0.0]
+    S = ds["saturation"].values
+    Se = 0.5 * (S[:, 1:] + S[:, :-1])
+    expect = -(18e6 * 0.794 * (Se - Se[0]).mean(axis=1) + 0.12e6)
+    szz = probe_series(ds.assign(szz=ds["stress"][..., 2, 2]), "P1", "szz")
+    np.testing.assert_allclose(szz, expect, rtol=1e-9)
+    assert szz[0] == pytest.approx(-0.12e6, rel=1e-12)
+    assert 5.0e6 < -szz[-1] < 5.13e6
+    # saturated: E α_s (1 − 0.65) + 0.12 MPa = 5.1222 MPa, the seed's 5.12
+    assert 18e6 * 0.794 * 0.35 + 0.12e6 == pytest.approx(5.12e6, rel=1e-3)
+    P = np.maximum(ds["gas_pressure"].values, ds["liquid_pressure"].values)
+    Pe = 0.5 * (P[:, 1:] + P[:, :-1])
+    one = res[1.0]
+    szz1 = probe_series(one.assign(szz=one["stress"][..., 2, 2]), "P1", "szz")
+    np.testing.assert_allclose(szz1 - szz, -(Pe - Pe[0]).mean(axis=1), rtol=1e-9, atol=1e-3)
+    assert (szz1 - szz).min() < -1e4       # the trapped-air over-pressure shows

@@ -68,7 +68,9 @@ class LinearSolver:
         self.rows = np.asarray(rows, dtype=PETSc.IntType)
         A = K.copy()
         A.zeroRowsColumns(self.rows, 1.0)
-        A.setOption(PETSc.Mat.Option.SPD, True)
+        # symmetric, not SPD: MUMPS then factors with LDLᵀ (SYM = 2), which detects
+        # null pivots (a lattice free to move) instead of returning garbage
+        A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
         if self.ksp is None:
             self.ksp = PETSc.KSP().create(K.getComm())
         ksp = self.ksp
@@ -78,6 +80,9 @@ class LinearSolver:
             ksp.setType("preonly")
             pc.setType("cholesky")
             pc.setFactorSolverType("mumps")
+            pc.setFactorSetUpSolverType()
+            pc.getFactorMatrix().setMumpsIcntl(24, 1)   # detect null pivots
+            pc.getFactorMatrix().setMumpsCntl(3, 1e-10)  # |pivot| ≤ 1e-10 ‖A‖ is null
         else:
             ksp.setType("cg")
             pc.setType("gamg")
@@ -94,6 +99,12 @@ class LinearSolver:
         except PETSc.Error as exc:
             raise RuntimeError(f"lattice factorisation failed ({exc}); is part of the lattice "
                                f"free to move as a rigid body (missing supports)?") from None
+        if self.kind == "direct":
+            null = pc.getFactorMatrix().getMumpsInfog(28)
+            if null > 0:
+                raise RuntimeError(f"the lattice stiffness is singular ({null} null pivots): "
+                                   f"part of it can move as a rigid body; add supports, or "
+                                   f"check for elements that fracture has isolated")
         self.A = A
         self.factorisations += 1
 

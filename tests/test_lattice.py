@@ -240,3 +240,55 @@ def test_crack_plot_and_export(tmp_path, cli):
     if CHECK.is_file():
         r = subprocess.run([sys.executable, CHECK, out], capture_output=True, text=True)
         assert r.returncode == 0, r.stdout
+
+
+MECH_CASE = """
+grid: {type: regular, size: [0.02, 0.02, 0.04], cells: [2, 2, 4]}
+time: {end: 2, step: 1}
+flow: {model: prescribed, fields: {saturation: "0.6 + 0.1 * t"}}
+mechanics:
+  model: rbsn
+  material: {youngs_modulus: 1.0e7}
+  coupling: {swelling_coefficient: 0.1}
+  supports:
+    base: {surface: bottom}
+"""
+
+
+def test_free_rigid_body_fails_clearly(write_case, cli, tmp_path):
+    """Only uz held: the lattice can slide and spin; the run stops with exit 1."""
+    case = write_case(MECH_CASE.replace("base: {surface: bottom}",
+                                        "base: {surface: bottom, fix: [uz]}"))
+    code, _, err = cli("run", case, "-o", tmp_path / "r.nc", "--progress", "none")
+    assert code == 1
+    assert "singular (3 null pivots)" in err and "rigid body" in err
+    assert open_results_status(tmp_path / "r.nc").startswith("failed")
+
+
+def open_results_status(path):
+    from coupler.results import open_results
+
+    return open_results(path).attrs["status"]
+
+
+@pytest.mark.parametrize("override, path, words", [
+    ("mechanics.supports.base.fix=[uq]", "mechanics.supports.base.fix", "unknown DOF 'uq'"),
+    ("mechanics.supports.base.nodes=z - 1", "mechanics.supports.base", "selects no node"),
+    ("mechanics.supports.base.surface=lid", "mechanics.supports.base.surface",
+     "unknown boundary surface 'lid'"),
+    ("mechanics.load_support=top", "mechanics.load_support", "unknown support 'top'"),
+    ("mechanics.material.tensile_strength=1e6", "mechanics.material.fracture_energy",
+     "required when tensile_strength is given"),
+    ("mechanics.supports.base.displacement={rz: 1e-3}", "mechanics.supports.base.displacement.rz",
+     "not in fix"),
+    ("mechanics.material.youngs_modulus=-1", "mechanics.material.youngs_modulus", "outside > 0"),
+    ("mechanics.coupling.pore_pressure=mean", "mechanics.coupling.pore_pressure",
+     "not allowed"),
+    ("mechanics.supports={}", "mechanics.supports", "needs supports"),
+])
+def test_mechanics_validation(write_case, cli, override, path, words):
+    case = write_case(MECH_CASE.replace("base: {surface: bottom}",
+                                        "base: {surface: bottom, fix: [ux, uy, uz]}"))
+    code, _, err = cli("validate", case, "--set", override)
+    assert code == 2, err
+    assert f"{path}:" in err and words in err, err

@@ -227,7 +227,7 @@ class LatticeAssembler:
     def matrix(self, mat_type: str = "aij"):
         """The stiffness matrix (PETSc Mat, dolfinx's dof order).
 
-        ``aij`` suits MUMPS Cholesky; ``baij`` (blocks of ndof) assembles about three
+        ``aij`` suits the MUMPS factorisation; ``baij`` (blocks of ndof) assembles about three
         times faster, PETSc's insertion being the cost, and suits CG/GAMG."""
         cpp = self._cpp
         A = cpp.fem.petsc.create_matrix(self.a, mat_type)

@@ -100,8 +100,8 @@ class RBSN(Component):
         "load_support": Key("string", "support whose reaction and displacement are "
                                       "written as load and load_displacement", default=None),
         "solver": Section("Linear solver.", {
-            "type": Key("string", "direct: sparse Cholesky (MUMPS); cg: CG with GAMG and "
-                                  "the rigid-body near-nullspace", default="direct",
+            "type": Key("string", "direct: sparse symmetric factorisation (MUMPS LDLᵀ); cg: "
+                                  "CG with GAMG and the rigid-body near-nullspace", default="direct",
                         choices=("direct", "cg")),
             "rtol": Key("number", "relative tolerance of CG", default=1e-10,
                         exclusive_minimum=0.0),

@@ -1,10 +1,11 @@
-"""Linear solves of the lattice with PETSc: sparse Cholesky (MUMPS) by default, or CG with
-GAMG and the rigid-body near-nullspace for large lattices.
+"""Linear solves of the lattice with PETSc: a sparse symmetric factorisation (MUMPS LDLᵀ,
+which reports null pivots: a lattice free to move) by default, or CG with GAMG and the
+rigid-body near-nullspace for large lattices.
 
 Prescribed DOFs are eliminated symmetrically: rows and columns of a copy of the
 stiffness matrix are zeroed with a unit diagonal, and the right-hand side carries
 ``f − K u_D`` on the free rows and ``u_D`` on the prescribed ones, so the system stays
-symmetric positive definite for Cholesky and CG.
+symmetric (and positive definite when the supports hold every rigid-body mode).
 """
 from __future__ import annotations
 

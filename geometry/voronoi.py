@@ -86,16 +86,50 @@ def _fix_flat(cc: np.ndarray, tri: Delaunay, p: np.ndarray) -> np.ndarray:
         cc[bad[good]] = best[good]
         bad = bad[~good]
     if bad.size:
+        # a sliver that is nearly, not exactly, cospherical (the triangulation's jitter
+        # picked it): no point is equidistant from its vertices; its dual vertex sits
+        # next to its neighbours', so the best neighbour centre is used
+        nb = tri.neighbors[bad]
+        verts = p[tri.simplices[bad]]
+        best = np.full((bad.size, p.shape[1]), np.nan)
+        best_err = np.full(bad.size, np.inf)
+        for k in range(nb.shape[1]):
+            cand = cc[nb[:, k]]
+            valid = (nb[:, k] >= 0) & np.isfinite(cand[:, 0])
+            r = np.linalg.norm(verts - cand[:, None, :], axis=2)
+            err = np.where(valid, np.ptp(r, axis=1), np.inf)
+            take = err < best_err
+            best[take], best_err[take] = cand[take], err[take]
+        ok = np.isfinite(best_err)
+        cc[bad[ok]] = best[ok]
+        bad = bad[~ok]
+    if bad.size:
         raise ValueError(f"{bad.size} degenerate Delaunay simplices could not be resolved; "
                          f"perturb the nodes slightly")
     return cc
+
+
+#: Qhull triangulates the points jittered by this fraction of their extent (a fixed
+#: seed), while every circumcentre is computed from the exact points. Mirror images make
+#: many cospherical sets, on which Qhull spends most of its time merging facets; any
+#: triangulation of a cospherical set is a Delaunay triangulation of it, and the jitter
+#: picks one without the merging (half of Qhull's time at 10k nodes). Simplices that
+#: are flat in exact coordinates take the circumcentre of a neighbour on the same sphere.
+#: Only a configuration within this fraction of degeneracy could come out differently,
+#: and then by that much.
+_JITTER = 1e-8
 
 
 def _slab_incidences(pts, sel, core_lo, core_hi, axis, n, dim):
     """(edge key, circumcentre) of every simplex–edge incidence whose edge's first node
     is a real node in the core slab; None if a needed circumsphere leaves the slab."""
     sub = pts[sel]
-    tri = Delaunay(sub)
+    if _JITTER:
+        scale = np.ptp(sub, axis=0).max()
+        jit = np.random.default_rng(12345).standard_normal(sub.shape) * _JITTER * scale
+        tri = Delaunay(sub + jit)
+    else:
+        tri = Delaunay(sub)
     if tri.coplanar.size:
         raise ValueError(f"{tri.coplanar.shape[0]} points were dropped by Qhull as duplicates "
                          f"(nodes or images closer than round-off)")

@@ -63,6 +63,26 @@ class Images:
     surface: np.ndarray
 
 
+def _best_neighbour_centre(cc, tri, p, bad, relative: bool):
+    """For simplices ``bad``, the neighbour circumcentre closest to equidistant from their
+    vertices, and its spread of distances (relative to their mean, or absolute)."""
+    nb = tri.neighbors[bad]                                 # (b, dim+1)
+    verts = p[tri.simplices[bad]]                           # (b, dim+1, dim)
+    best = np.full((bad.size, p.shape[1]), np.nan)
+    best_err = np.full(bad.size, np.inf)
+    for k in range(nb.shape[1]):                            # the dim+1 faces
+        cand = cc[nb[:, k]]
+        valid = (nb[:, k] >= 0) & np.isfinite(cand[:, 0])
+        r = np.linalg.norm(verts - cand[:, None, :], axis=2)
+        spread = np.ptp(r, axis=1)
+        if relative:
+            spread = spread / np.maximum(r.mean(axis=1), 1e-300)
+        err = np.where(valid, spread, np.inf)
+        take = err < best_err
+        best[take], best_err[take] = cand[take], err[take]
+    return best, best_err
+
+
 def _fix_flat(cc: np.ndarray, tri: Delaunay, p: np.ndarray) -> np.ndarray:
     """Give flat simplices (cospherical vertices) the circumcentre of a neighbour on the
     same sphere, which is the Voronoi vertex they share."""
@@ -70,37 +90,16 @@ def _fix_flat(cc: np.ndarray, tri: Delaunay, p: np.ndarray) -> np.ndarray:
     for _ in range(8):
         if bad.size == 0:
             break
-        nb = tri.neighbors[bad]                             # (b, dim+1)
-        verts = p[tri.simplices[bad]]                       # (b, dim+1, dim)
-        best = np.full((bad.size, p.shape[1]), np.nan)
-        best_err = np.full(bad.size, np.inf)
-        for k in range(nb.shape[1]):
-            cand = cc[nb[:, k]]
-            valid = (nb[:, k] >= 0) & np.isfinite(cand[:, 0])
-            r = np.linalg.norm(verts - cand[:, None, :], axis=2)
-            err = np.where(valid, np.ptp(r, axis=1) / np.maximum(r.mean(axis=1), 1e-300),
-                           np.inf)
-            take = err < best_err
-            best[take], best_err[take] = cand[take], err[take]
-        good = best_err < 1e-8
+        best, err = _best_neighbour_centre(cc, tri, p, bad, relative=True)
+        good = err < 1e-8
         cc[bad[good]] = best[good]
         bad = bad[~good]
     if bad.size:
         # a sliver that is nearly, not exactly, cospherical (the triangulation's jitter
         # picked it): no point is equidistant from its vertices; its dual vertex sits
         # next to its neighbours', so the best neighbour centre is used
-        nb = tri.neighbors[bad]
-        verts = p[tri.simplices[bad]]
-        best = np.full((bad.size, p.shape[1]), np.nan)
-        best_err = np.full(bad.size, np.inf)
-        for k in range(nb.shape[1]):
-            cand = cc[nb[:, k]]
-            valid = (nb[:, k] >= 0) & np.isfinite(cand[:, 0])
-            r = np.linalg.norm(verts - cand[:, None, :], axis=2)
-            err = np.where(valid, np.ptp(r, axis=1), np.inf)
-            take = err < best_err
-            best[take], best_err[take] = cand[take], err[take]
-        ok = np.isfinite(best_err)
+        best, err = _best_neighbour_centre(cc, tri, p, bad, relative=False)
+        ok = np.isfinite(err)
         cc[bad[ok]] = best[ok]
         bad = bad[~ok]
     if bad.size:

@@ -124,11 +124,19 @@ def _cmd_run(args) -> int:
     from .runner import SilentProgress, prepare, run
 
     case = load_case(args.case, args.set)
-    setup = prepare(case)
-    out = _output_path(case, args.output)
     mode = args.progress
     if mode == "auto":
         mode = "bar" if sys.stderr.isatty() else "plain"
+    t0 = _time.perf_counter()
+    if mode != "none":
+        print(f"setting up {case.name}: grid ({case.config['grid']['type']}), "
+              f"{case.config['flow']['model']} flow, {case.config['mechanics']['model']} "
+              f"mechanics …", file=sys.stderr, flush=True)
+    setup = prepare(case)
+    if mode != "none":
+        print(f"set up in {_time.perf_counter() - t0:.1f} s: {setup.grid.n_nodes} nodes, "
+              f"{setup.grid.n_elements} elements", file=sys.stderr, flush=True)
+    out = _output_path(case, args.output)
     progress = {"bar": _BarProgress, "plain": _PlainProgress, "none": SilentProgress}[mode]()
     with _sigterm_as_interrupt():
         outcome = run(case, out, progress=progress, setup=setup)

@@ -150,9 +150,11 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
         status = "interrupted"
         message = (f"interrupted at t = {t:g} s; {writer.n_times} output time(s) kept in "
                    f"{writer.path}")
-    except (RuntimeError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+    except Exception as exc:  # any failure of a component ends the run, results kept
         status = "failed"
-        message = (f"failed at t = {t:g} s: {exc}; {writer.n_times} output time(s) kept in "
+        what = str(exc) if isinstance(exc, (RuntimeError, ValueError, ArithmeticError)) \
+            else f"{type(exc).__name__}: {exc}"
+        message = (f"failed at t = {t:g} s: {what}; {writer.n_times} output time(s) kept in "
                    f"{writer.path}")
     finally:
         writer.close(status if status != "failed" else f"failed: {message}")

@@ -146,3 +146,28 @@ def test_prescribed_checkpoint_restore():
         f.set_value("saturation", np.ones(4))
     with pytest.raises(ValueError, match="shape"):
         f.set_value("porosity", np.ones(3))
+
+
+class BrokenFlow(LinearSaturationFlow):
+    """Fails in its third step with an unexpected error type."""
+
+    model = "broken"
+
+    def update(self, dt):
+        if self.time >= 2.0:
+            raise KeyError("an internal table is missing")
+        return super().update(dt)
+
+
+def test_unexpected_failure_keeps_results(tmp_path, cli, write_case):
+    """Any exception in a component: exit 1, a message naming it, earlier outputs kept."""
+    from coupler.results import open_results
+
+    with registry.registered("flow", "broken", BrokenFlow):
+        case = write_case(BASE % ("broken", "s0: 0.5", "none"))
+        code, _, err = cli("run", case, "-o", tmp_path / "b.nc", "--progress", "none")
+    assert code == 1
+    assert "failed at t = 2 s: KeyError" in err and "internal table" in err
+    ds = open_results(tmp_path / "b.nc")
+    np.testing.assert_allclose(ds["time"].values, [0.0, 1.0, 2.0])
+    assert ds.attrs["status"].startswith("failed")

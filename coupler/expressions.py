@@ -7,8 +7,11 @@ numpy on arrays; Python's ``eval`` is never called.
 
 Allowed: numbers, the variables ``x``, ``y``, ``z``, ``t`` (and any extra names the
 caller declares), the constants ``pi`` and ``e``, ``+ - * / ** %``, unary ``-``/``+``,
-comparisons (giving 0/1), ``a if cond else b`` (element-wise), and the functions in
-:data:`FUNCTIONS`.
+comparisons (giving 0/1), ``a if cond else b`` (element-wise), the functions in
+:data:`FUNCTIONS`, and tables: ``interp(v, [x0, x1, …], [y0, y1, …])`` interpolates
+linearly in a table with increasing ``x`` (constant beyond its ends), e.g. a Young's
+modulus measured at a few saturations, ``interp(S, [0.6, 0.8, 1.0], [9e7, 4e7, 1e7])``.
+Lists of numbers are allowed there only.
 
 >>> f = Expression("1 + 2 * x")
 >>> f(x=3.0)
@@ -43,7 +46,7 @@ FUNCTIONS: dict[str, Callable] = {
     "sinh": np.sinh, "cosh": np.cosh, "tanh": np.tanh, "erf": None, "erfc": None,
     "min": np.minimum, "max": np.maximum, "clip": np.clip, "where": np.where,
     "heaviside": lambda a: np.heaviside(a, 0.5), "floor": np.floor, "ceil": np.ceil,
-    "sign": np.sign,
+    "sign": np.sign, "interp": np.interp,
 }
 
 
@@ -169,6 +172,9 @@ def _check(node: ast.AST, allowed: set[str]) -> None:
     elif isinstance(node, ast.IfExp):
         for child in (node.test, node.body, node.orelse):
             _check(child, allowed)
+    elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
+            and node.func.id == "interp":
+        _check_table(node, allowed)
     elif isinstance(node, ast.Call):
         if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
             name = node.func.id if isinstance(node.func, ast.Name) else ast.unparse(node.func)
@@ -182,6 +188,37 @@ def _check(node: ast.AST, allowed: set[str]) -> None:
             _check(arg, allowed)
     else:
         raise ExpressionError(f"{type(node).__name__} is not allowed in an expression")
+
+
+def _number_list(node: ast.AST) -> list[float] | None:
+    """The numbers of a list literal such as ``[0.6, -1, 2e3]``, or None."""
+    if not isinstance(node, (ast.List, ast.Tuple)):
+        return None
+    out = []
+    for item in node.elts:
+        sign = 1.0
+        if isinstance(item, ast.UnaryOp) and isinstance(item.op, (ast.USub, ast.UAdd)):
+            sign = -1.0 if isinstance(item.op, ast.USub) else 1.0
+            item = item.operand
+        if not isinstance(item, ast.Constant) or isinstance(item.value, bool) \
+                or not isinstance(item.value, (int, float)):
+            return None
+        out.append(sign * float(item.value))
+    return out
+
+
+def _check_table(node: ast.Call, allowed: set[str]) -> None:
+    if node.keywords or len(node.args) != 3:
+        raise ExpressionError("interp takes three arguments: interp(v, [x...], [y...])")
+    _check(node.args[0], allowed)
+    xs, ys = _number_list(node.args[1]), _number_list(node.args[2])
+    if xs is None or ys is None:
+        raise ExpressionError("interp needs lists of numbers: interp(v, [x0, x1, ...], [y0, y1, ...])")
+    if len(xs) != len(ys) or len(xs) < 2:
+        raise ExpressionError(f"interp tables need as many x as y values, at least 2 "
+                              f"(got {len(xs)} and {len(ys)})")
+    if any(b <= a for a, b in zip(xs, xs[1:])):
+        raise ExpressionError("interp: the x values must increase strictly")
 
 
 def _eval(node: ast.AST, values: Mapping[str, object]):
@@ -205,6 +242,9 @@ def _eval(node: ast.AST, values: Mapping[str, object]):
         return np.where(_eval(node.test, values), _eval(node.body, values),
                         _eval(node.orelse, values))
     if isinstance(node, ast.Call):
+        if node.func.id == "interp":
+            return np.interp(_eval(node.args[0], values), _number_list(node.args[1]),
+                             _number_list(node.args[2]))
         func = FUNCTIONS[node.func.id]
         return func(*[_eval(a, values) for a in node.args])
     raise ExpressionError(f"{type(node).__name__} is not allowed")  # unreachable after _check

@@ -60,3 +60,23 @@ def test_rejected(text, message):
 def test_missing_variable_at_evaluation():
     with pytest.raises(ExpressionError, match="needs t"):
         Expression("x + t")(x=1.0)
+
+
+def test_interp_tables():
+    """Linear interpolation in a table, constant beyond its ends (numpy.interp)."""
+    f = Expression("interp(S, [0.6, 0.8, 1.0], [9e7, 4e7, 1e7])", names=("S",))
+    np.testing.assert_allclose(f(S=np.array([0.5, 0.6, 0.7, 0.9, 1.0, 1.2])),
+                               [9e7, 9e7, 6.5e7, 2.5e7, 1e7, 1e7])
+    assert Expression("interp(x, [-1, 1], [-2, 2])")(x=0.5) == 1.0
+
+
+@pytest.mark.parametrize("text, message", [
+    ("interp(x, [0, 1], [1, 2, 3])", "as many x as y"),
+    ("interp(x, [1, 0], [1, 2])", "increase strictly"),
+    ("interp(x, [0, y], [1, 2])", "lists of numbers"),
+    ("interp(x, [0, 1])", "three arguments"),
+    ("sin([0, 1])", "List is not allowed"),
+])
+def test_interp_rejected(text, message):
+    with pytest.raises(ExpressionError, match=message):
+        Expression(text)

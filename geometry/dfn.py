@@ -87,14 +87,10 @@ class Polygon:
 
     def crossing(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
         v, c, u, w, n = self._frame()
-        sp, sq = (p - c) @ n, (q - c) @ n
-        hit = (sp > 0) != (sq > 0)
         out = np.zeros(p.shape[0], bool)
-        idx = np.flatnonzero(hit)
+        idx, x = _plane_crossing(p, q, c, n)
         if idx.size == 0:
             return out
-        t = sp[idx] / (sp[idx] - sq[idx])
-        x = p[idx] + t[:, None] * (q[idx] - p[idx])
         xy = np.stack([(x - c) @ u, (x - c) @ w], 1)
         poly = np.stack([(v - c) @ u, (v - c) @ w], 1)
         out[idx] = _inside_polygon(xy, poly)
@@ -117,14 +113,19 @@ class Disk:
         c = np.asarray(self.centre, float)
         n = np.asarray(self.normal, float)
         n = n / np.linalg.norm(n)
-        sp, sq = (p - c) @ n, (q - c) @ n
-        hit = (sp > 0) != (sq > 0)
         out = np.zeros(p.shape[0], bool)
-        idx = np.flatnonzero(hit)
-        t = sp[idx] / (sp[idx] - sq[idx])
-        x = p[idx] + t[:, None] * (q[idx] - p[idx])
+        idx, x = _plane_crossing(p, q, c, n)
         out[idx] = np.linalg.norm(x - c, axis=1) <= self.radius
         return out
+
+
+def _plane_crossing(p: np.ndarray, q: np.ndarray, c: np.ndarray, n: np.ndarray):
+    """Segments p→q that cross the plane through c with normal n (a node exactly on the
+    plane counts on its negative side): their indices and crossing points."""
+    sp, sq = (p - c) @ n, (q - c) @ n
+    idx = np.flatnonzero((sp > 0) != (sq > 0))
+    t = sp[idx] / (sp[idx] - sq[idx])
+    return idx, p[idx] + t[:, None] * (q[idx] - p[idx])
 
 
 def _inside_polygon(xy: np.ndarray, poly: np.ndarray) -> np.ndarray:

@@ -284,14 +284,22 @@ class RBSN(Component):
     def _factor(self) -> np.ndarray:
         return self.table_k[np.arange(self.grid.n_elements), self.tooth]
 
+    def _springs(self, saturation: np.ndarray) -> np.ndarray:
+        """Undamaged spring constants (Eq. 1) with E at the given node saturations."""
+        mat = self.cfg["material"]
+        return el.spring_stiffness(self.grid, self._field(self.E_expr, self._elem(saturation)),
+                                   mat["beta1"], mat["beta2"])
+
+    def _eigenstrain(self, inp) -> np.ndarray:
+        """Swelling/shrinkage strain per element since t = 0 (Eq. 10, summed over steps)."""
+        return self.alpha_s * (self._elem(inp["saturation"]) - self._elem(self.ref["saturation"]))
+
     def _prestress(self, inp, k0) -> np.ndarray:
         """Local prestress forces q (m, nd): s = D B u + q."""
         g = self.grid
         q = np.zeros((g.n_elements, self.nd))
         fac = self._factor()
-        S_e = self._elem(inp["saturation"])
-        S0_e = self._elem(self.ref["saturation"])
-        eps_s = self.alpha_s * (S_e - S0_e)                  # Eq. 10, summed over steps
+        eps_s = self._eigenstrain(inp)
         dp = self._elem(self._pore_pressure(inp)) - self._elem(self._pore_pressure(self.ref))
         q[:, 0] = fac * (-k0[:, 0] * eps_s * g.length         # Eq. 11: σ'_n = E (ε_n − ε_s)
                          + g.area * (self.sigma0 - self.alpha_p * dp))   # Eqs. 5, 9
@@ -312,8 +320,7 @@ class RBSN(Component):
         fac = self._factor()
         k0n = self._k0[:, 0]
         delta = np.einsum("mai,mi->ma", self.B, self.u[self.edofs])
-        S_e = self._elem(self.inputs["saturation"])
-        eps_s = self.alpha_s * (S_e - self._elem(self.ref["saturation"])) if self.ref else 0.0
+        eps_s = self._eigenstrain(self.inputs)
         w = delta[:, 0] - eps_s * g.length - self._s[:, 0] / k0n
         return np.where(fac < 1.0, np.maximum(w, 0.0), 0.0)
 
@@ -360,9 +367,7 @@ class RBSN(Component):
         inp_a, inp_b = self.prev, self.inputs
         # stiffness and strength from the saturation at the end of the step (staggered)
         S_b = self._elem(inp_b["saturation"])
-        self._k0 = el.spring_stiffness(g, self._field(self.E_expr, S_b),
-                                       self.cfg["material"]["beta1"], self.cfg["material"]["beta2"])
-        k0 = self._k0
+        self._k0 = k0 = self._springs(inp_b["saturation"])
         ft = self._field(self.ft_expr, S_b) if self.ft_expr else np.full(g.n_elements, np.inf)
         gf = self._field(self.gf_expr, S_b) if self.gf_expr else None
         bca, bcb = self._bc_values(t_a), self._bc_values(t_b)
@@ -413,10 +418,7 @@ class RBSN(Component):
             return
         self.ref = {k: v.copy() for k, v in self.inputs.items()}
         self.prev = {k: v.copy() for k, v in self.inputs.items()}
-        g = self.grid
-        S = self._elem(self.ref["saturation"])
-        self._k0 = el.spring_stiffness(g, self._field(self.E_expr, S),
-                                       self.cfg["material"]["beta1"], self.cfg["material"]["beta2"])
+        self._k0 = self._springs(self.ref["saturation"])
         q = self._prestress(self.ref, self._k0)
         self._s = q.copy()
 

@@ -23,6 +23,8 @@ KINDS = ("flow", "mechanics")
 _ENTRIES: dict[str, dict[str, object]] = {
     "flow": {
         "prescribed": "flow.prescribed:PrescribedFlow",
+        "richards": "flow.richards:RichardsFlow",
+        "two-phase": "flow.twophase:TwoPhaseFlow",
     },
     "mechanics": {
         "none": None,

@@ -1,0 +1,393 @@
+"""What the Richards and two-phase components share: case keys, boundaries, sources,
+time stepping, mass accounting and the component interface.
+
+A concrete model supplies an *equations* object (``flow.richards.RichardsEquations``,
+``flow.twophase.TwoPhaseEquations``) with the physics; :class:`FiniteVolumeFlow` holds
+the state, drives :class:`flow.fv.TimeStepper`, keeps the mass ledger and answers the
+coupler.
+
+Boundary conditions are TOUGH's: a ``fixed`` boundary is a boundary cell of infinite
+volume (its state never changes) linked to each facet's cell over the node-to-facet
+distance, the limit of TOUGH's huge-volume cell; ``evaporation`` is seed Eq. 15, vapour
+leaving through a still-air layer of thickness δ; ``flux`` is a given mass flux. Facets
+without a boundary condition are closed.
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from coupler.expressions import Expression
+from coupler.interface import Component, StepReport, Variable
+from coupler.schema import CaseError, Key, Section, Variants
+
+from .constitutive import relperm_from, relperm_options, retention_from, retention_options
+from .fv import Connections, Controls, LinearSolver, System, TimeStepper
+
+__all__ = ["FiniteVolumeFlow", "boundary_schema", "common_schema", "BoundarySet"]
+
+FIXED, EVAPORATION, FLUX = 1, 2, 3
+_KINDS = {"fixed": FIXED, "evaporation": EVAPORATION, "flux": FLUX}
+
+
+def boundary_schema() -> Section:
+    return Section("A boundary condition on a named surface of the grid.", {
+        "surface": Key("string", "boundary surface or alias (bottom, top, side)"),
+        "type": Key("string", "fixed: a boundary cell of fixed state (TOUGH's infinite-"
+                              "volume cell); evaporation: vapour loss through a still-air "
+                              "layer (seed Eq. 15); flux: given mass fluxes",
+                    choices=tuple(_KINDS)),
+        "saturation": Key("number", "fixed: liquid saturation of the boundary cell",
+                          default=None, minimum=0.0, maximum=1.0),
+        "liquid_pressure": Key("number", "fixed: liquid pressure of the boundary cell",
+                               default=None, unit="Pa"),
+        "gas_pressure": Key("number", "fixed and evaporation: gas pressure outside",
+                            default=101325.0, unit="Pa", exclusive_minimum=0.0),
+        "relative_humidity": Key("number", "fixed (dry cell) and evaporation: relative "
+                                           "humidity outside", default=None,
+                                 exclusive_minimum=0.0, maximum=1.0),
+        "air_mass_fraction": Key("number", "fixed, saturated: dissolved air mass fraction "
+                                           "(default: water in equilibrium with air at "
+                                           "1 atm)", default=None, minimum=0.0),
+        "resistance_length": Key("number", "evaporation: thickness δ of the still-air "
+                                           "layer (Eq. 15)", default=0.37, unit="m",
+                                 exclusive_minimum=0.0),
+        "vapour_diffusivity": Key("number", "evaporation: vapour diffusivity D_v in air",
+                                  default=2.83e-5, unit="m2/s", exclusive_minimum=0.0),
+        "water": Key("expression", "flux: water mass flux into the domain, of t",
+                     default=0.0, unit="kg/(m2 s)"),
+        "air": Key("expression", "flux: air mass flux into the domain, of t (two-phase)",
+                   default=0.0, unit="kg/(m2 s)"),
+    })
+
+
+def _source_schema() -> Section:
+    return Section("A point source or sink at the node nearest to a position.", {
+        "position": Key("numbers", "where", unit="m", length=(2, 3)),
+        "component": Key("string", "water or air", default="water", choices=("water", "air")),
+        "rate": Key("expression", "mass rate into the domain (negative: a sink), of t",
+                    unit="kg/s"),
+    })
+
+
+def common_schema(initial: Section) -> dict:
+    """The keys of a finite-volume flow section; ``initial`` is the model's own."""
+    return {
+        "material": Section("Rock or soil properties.", {
+            "porosity": Key("expression", "porosity φ, of x, y, z", unit="1",
+                            exclusive_minimum=0.0, exclusive_maximum=1.0),
+            "permeability": Key("expression", "absolute permeability k, of x, y, z",
+                                unit="m2", exclusive_minimum=0.0),
+            "temperature": Key("number", "temperature (isothermal)", default=298.15,
+                               unit="K", minimum=273.16, maximum=373.0),
+        }, optional=False),
+        "capillary_pressure": Variants("Capillary pressure law.", "model", retention_options),
+        "relative_permeability": Variants("Relative permeability law.", "model",
+                                          relperm_options),
+        "initial": initial,
+        "gravity": Key("number", "gravitational acceleration, along −z (−y in 2-D)",
+                       default=9.81, unit="m/s2", minimum=0.0),
+        "boundaries": Key("mapping", "named boundary conditions; facets without one are "
+                                     "closed; where two overlap the first listed wins",
+                          default={}, item=boundary_schema()),
+        "sources": Key("mapping", "named sources and sinks", default={},
+                       item=_source_schema()),
+        "time_stepping": Section("Adaptive time steps inside a coupling step (TOUGH's).", {
+            "initial": Key("number", "first time step", default=1.0, unit="s",
+                           exclusive_minimum=0.0),
+            "maximum": Key("number", "largest time step (default: the coupling step)",
+                           default=None, unit="s", exclusive_minimum=0.0),
+            "minimum": Key("number", "the run stops if a cut takes the step below this",
+                           default=1e-6, unit="s", exclusive_minimum=0.0),
+            "grow": Key("number", "step growth factor", default=2.0, minimum=1.0),
+            "cut": Key("number", "step reduction after a failed Newton solve",
+                       default=0.25, exclusive_minimum=0.0, exclusive_maximum=1.0),
+            "grow_below": Key("integer", "grow the step after at most this many Newton "
+                                         "iterations", default=4, minimum=1),
+            "max_iterations": Key("integer", "Newton iterations before the step is cut",
+                                  default=10, minimum=1),
+            "tolerance": Key("number", "Newton tolerance on |R| / (V M) per cell and "
+                                       "component", default=1e-10, exclusive_minimum=0.0),
+        }),
+        "solver": Section("Linear solver of the Newton systems.", {
+            "type": Key("string", "direct: sparse LU (scipy SuperLU); iterative: PETSc "
+                                  "GMRES", default="direct", choices=("direct", "iterative")),
+            "preconditioner": Key("string", "iterative: ilu or hypre (BoomerAMG)",
+                                  default="ilu", choices=("ilu", "hypre")),
+            "rtol": Key("number", "iterative: relative tolerance", default=1e-10,
+                        exclusive_minimum=0.0),
+        }),
+    }
+
+
+class BoundarySet:
+    """The boundary conditions of a case, resolved to boundary facets.
+
+    ``kind`` (nb,) is 0 (closed), FIXED, EVAPORATION or FLUX; ``index`` (nb,) the
+    position of the facet's condition in ``names`` (-1 where closed).
+    """
+
+    def __init__(self, config: Mapping[str, Mapping], grid, path: str):
+        nb = grid.boundary_node.shape[0]
+        self.kind = np.zeros(nb, dtype=np.int64)
+        self.index = np.full(nb, -1, dtype=np.int64)
+        self.names = tuple(config)
+        self.specs = [dict(config[n]) for n in self.names]
+        for k, (name, spec) in enumerate(zip(self.names, self.specs)):
+            try:
+                facets = grid.boundary_facets(spec["surface"])
+            except KeyError as exc:
+                raise CaseError(f"{path}.{name}.surface", str(exc.args[0])) from None
+            if facets.size == 0:
+                raise CaseError(f"{path}.{name}.surface",
+                                f"surface {spec['surface']!r} has no facets")
+            free = facets[self.kind[facets] == 0]
+            self.kind[free] = _KINDS[spec["type"]]
+            self.index[free] = k
+            if spec["type"] == "flux":
+                for c in ("water", "air"):
+                    spec[f"_{c}"] = _time_function(spec[c], f"{path}.{name}.{c}")
+
+    def facets(self, kind: int) -> np.ndarray:
+        return np.flatnonzero(self.kind == kind)
+
+    def flux_rates(self, t: float, component: str) -> np.ndarray:
+        """(nb,) given mass flux [kg m⁻² s⁻¹] on the ``flux`` facets (0 elsewhere)."""
+        out = np.zeros(self.kind.shape[0])
+        for k, spec in enumerate(self.specs):
+            if spec["type"] == "flux":
+                sel = self.index == k
+                out[sel] = spec[f"_{component}"](t=t)
+        return out
+
+
+class Sources:
+    """Point sources: (n, ncomp) rates at a time."""
+
+    def __init__(self, config: Mapping[str, Mapping], grid, components: tuple[str, ...],
+                 path: str):
+        self.n, self.components = grid.n_nodes, components
+        self.items = []
+        for name, spec in config.items():
+            if spec["component"] not in components:
+                raise CaseError(f"{path}.{name}.component",
+                                f"this model has only {', '.join(components)}")
+            if len(spec["position"]) != grid.dim:
+                raise CaseError(f"{path}.{name}.position",
+                                f"needs {grid.dim} coordinates for a {grid.dim}-D grid")
+            node = int(grid.nearest_node([spec["position"]])[0])
+            self.items.append((node, components.index(spec["component"]),
+                               _time_function(spec["rate"], f"{path}.{name}.rate")))
+
+    def __call__(self, t: float) -> np.ndarray:
+        q = np.zeros((self.n, len(self.components)))
+        for node, comp, rate in self.items:
+            q[node, comp] += rate(t=t)
+        return q
+
+
+def _time_function(text, path) -> Expression:
+    e = Expression(text)
+    if e.variables - {"t"}:
+        raise CaseError(path, f"may depend on t only, not on {', '.join(sorted(e.variables - {'t'}))}")
+    return e
+
+
+def _field(cfg, name, grid, path) -> np.ndarray:
+    try:
+        v = Expression(cfg[name]).on_points(grid.x, 0.0)
+    except Exception as exc:  # an expression that cannot be evaluated here
+        raise CaseError(f"{path}.{name}", str(exc)) from None
+    return np.broadcast_to(np.asarray(v, dtype=float), (grid.n_nodes,)).copy()
+
+
+class FiniteVolumeFlow(Component):
+    """Base of the TOUGH-style flow components (state, stepping, ledger, interface).
+
+    Subclasses set ``equations_class`` and implement :meth:`_initial_state`.
+    """
+
+    kind = "flow"
+    components: tuple[str, ...] = ("water",)
+    floors: tuple[float, ...] = (1.0,)
+    equations_class: type = None
+    base_variables = (
+        Variable("saturation", "1", "liquid saturation"),
+        Variable("gas_pressure", "Pa", "gas pressure"),
+        Variable("liquid_pressure", "Pa", "liquid pressure"),
+        Variable("capillary_pressure", "Pa", "capillary pressure P_l − P_g"),
+        Variable("relative_humidity", "1", "relative humidity of the pore gas (Kelvin)"),
+        Variable("porosity", "1", "porosity"),
+        Variable("permeability", "m2", "absolute permeability of the connection",
+                 location="element"),
+        Variable("cell_permeability", "m2", "absolute permeability of the cell"),
+    )
+    input_var_names = ("porosity", "permeability", "cell_permeability")
+
+    # ----------------------------------------------------------- set-up
+    def initialize(self, config: Mapping[str, Any], grid) -> None:
+        path = "flow"
+        self.grid = grid
+        self.time = 0.0
+        self.config = config
+        mat = config["material"]
+        self.T = float(mat["temperature"])
+        porosity = _field(mat, "porosity", grid, f"{path}.material")
+        k_cell = _field(mat, "permeability", grid, f"{path}.material")
+        for name, v in (("porosity", porosity), ("permeability", k_cell)):
+            if not np.all(np.isfinite(v)) or v.min() <= 0 or (name == "porosity"
+                                                               and v.max() >= 1):
+                raise CaseError(f"{path}.material.{name}",
+                                f"values {v.min():g} … {v.max():g} are out of range")
+        self.conn = Connections.from_grid(grid, config["gravity"])
+        try:
+            self.retention = retention_from(config["capillary_pressure"])
+            self.relperm = relperm_from(config["relative_permeability"])
+        except ValueError as exc:
+            raise CaseError(f"{path}.capillary_pressure", str(exc)) from None
+        self.boundaries = BoundarySet(config["boundaries"], grid, f"{path}.boundaries")
+        self.sources = Sources(config["sources"], grid, self.components, f"{path}.sources")
+        self.eq = self.equations_class(self, porosity, k_cell)
+        x, state = self._initial_state(config["initial"], f"{path}.initial")
+        ts = config["time_stepping"]
+        controls = Controls(initial=ts["initial"], maximum=ts["maximum"] or np.inf,
+                            minimum=ts["minimum"], grow=ts["grow"], cut=ts["cut"],
+                            grow_below=ts["grow_below"], max_iterations=ts["max_iterations"],
+                            tolerance=ts["tolerance"])
+        s = config["solver"]
+        solver = LinearSolver(s["type"], s["preconditioner"], s["rtol"])
+        self.system = System(self.eq, self.conn, solver, np.array(self.floors))
+        R, cache = self.system.residual(x, state, np.zeros((grid.n_nodes, len(self.components))),
+                                        1.0, 0.0)
+        self.stepper = TimeStepper(self.system, controls, x, state, cache["acc"],
+                                   on_step=self._account)
+        self._props = cache["p"]
+        nbc = len(self.boundaries.names)
+        self.mass0 = self.mass()
+        self.inflow = np.zeros((nbc, len(self.components)))
+        self.rate = np.zeros((nbc, len(self.components)))
+        self.sourced = np.zeros(len(self.components))
+        self.throughput = np.zeros(len(self.components))
+        self.variables = self.base_variables + self.extra_variables() + self._ledger_vars()
+        self.output_var_names = tuple(v.name for v in self.variables
+                                      if v.name != "cell_permeability")
+
+    def extra_variables(self) -> tuple[Variable, ...]:
+        return ()
+
+    def _ledger_vars(self) -> tuple[Variable, ...]:
+        out = []
+        for c in self.components:
+            out.append(Variable(f"mass_{c}", "kg", f"{c} mass in the domain", "global"))
+            out.append(Variable(f"mass_balance_error_{c}", "1",
+                                f"{c} mass change − inflow − sources, relative to the "
+                                f"larger of the change, the gross throughput and 0.1 % of "
+                                f"the initial mass",
+                                "global"))
+            for b in self.boundaries.names:
+                out.append(Variable(f"inflow_{b}_{c}", "kg",
+                                    f"cumulative {c} mass into the domain through {b}",
+                                    "global"))
+                out.append(Variable(f"rate_{b}_{c}", "kg/s",
+                                    f"{c} mass rate into the domain through {b}", "global"))
+        return tuple(out)
+
+    def _initial_state(self, cfg, path):
+        raise NotImplementedError
+
+    # ---------------------------------------------------------- ledger
+    def mass(self) -> np.ndarray:
+        """(ncomp,) mass of each component in the domain [kg]."""
+        return self.conn.volume @ self.stepper.m
+
+    def _account(self, h: float, cache: dict) -> None:
+        qb = cache["qb"]
+        idx = self.boundaries.index
+        for k in range(len(self.boundaries.names)):
+            sel = idx == k
+            self.rate[k] = qb[sel].sum(axis=0)
+        self.inflow += h * self.rate
+        self.sourced += h * cache["src"].sum(axis=0)
+        self.throughput += h * (np.abs(qb).sum(axis=0) + np.abs(cache["src"]).sum(axis=0))
+        self._props = cache["p"]
+
+    def mass_balance_error(self) -> np.ndarray:
+        """(ncomp,) relative mass-balance error since t = 0."""
+        dm = self.mass() - self.mass0
+        err = dm - self.inflow.sum(axis=0) - self.sourced
+        scale = np.maximum(np.maximum(np.abs(dm), self.throughput),
+                           1e-3 * np.abs(self.mass0) + 1e-300)
+        return err / scale
+
+    # ------------------------------------------------------- interface
+    def update(self, dt: float) -> StepReport:
+        if dt <= 0:
+            raise ValueError(f"dt must be > 0, got {dt}")
+        if not np.isfinite(self.stepper.controls.maximum) and self.config["time_stepping"][
+                "maximum"] is None:
+            self.stepper.controls.maximum = dt
+        rep = self.stepper.advance(dt)
+        self.time = self.stepper.time
+        return StepReport(newton_iterations=rep["iterations"], substeps=rep["steps"],
+                          cuts=rep["cuts"], last_dt=rep["last_dt"])
+
+    def get_value(self, name: str) -> np.ndarray:
+        p = self._props
+        eq = self.eq
+        simple = {"porosity": lambda: eq.porosity.copy(),
+                  "permeability": lambda: eq.k_conn.copy(),
+                  "cell_permeability": lambda: eq.k_cell.copy()}
+        if name in simple:
+            return simple[name]()
+        for c_i, c in enumerate(self.components):
+            if name == f"mass_{c}":
+                return np.asarray(self.mass()[c_i])
+            if name == f"mass_balance_error_{c}":
+                return np.asarray(self.mass_balance_error()[c_i])
+            for k, b in enumerate(self.boundaries.names):
+                if name == f"inflow_{b}_{c}":
+                    return np.asarray(self.inflow[k, c_i])
+                if name == f"rate_{b}_{c}":
+                    return np.asarray(self.rate[k, c_i])
+        out = eq.output(p, name)
+        if out is None:
+            raise KeyError(f"{self.model}: no output {name!r}; outputs: "
+                           f"{', '.join(self.output_var_names)}")
+        return np.array(out, dtype=float)
+
+    def set_value(self, name: str, value) -> None:
+        value = self._check_input(name, value)
+        if name == "porosity":
+            if value.min() <= 0 or value.max() >= 1:
+                raise ValueError(f"{self.model}: porosity must be in (0, 1)")
+            self.eq.porosity = value
+        elif name == "permeability":
+            if value.min() < 0:
+                raise ValueError(f"{self.model}: permeability must be >= 0")
+            self.eq.set_permeability(k_conn=value)
+        else:
+            if value.min() <= 0:
+                raise ValueError(f"{self.model}: cell permeability must be > 0")
+            self.eq.set_permeability(k_cell=value)
+
+    def checkpoint(self) -> dict:
+        st = self.stepper
+        return {"time": self.time, "x": st.x.copy(), "state": st.state.copy(),
+                "m": st.m.copy(), "dt": st.dt, "inflow": self.inflow.copy(),
+                "rate": self.rate.copy(), "sourced": self.sourced.copy(),
+                "throughput": self.throughput.copy(),
+                "porosity": self.eq.porosity.copy(), "k_conn": self.eq.k_conn.copy(),
+                "k_cell": self.eq.k_cell.copy()}
+
+    def restore(self, state: dict) -> None:
+        st = self.stepper
+        self.time = st.time = float(state["time"])
+        st.x, st.state, st.m = state["x"].copy(), state["state"].copy(), state["m"].copy()
+        st.dt = float(state["dt"])
+        self.inflow, self.rate = state["inflow"].copy(), state["rate"].copy()
+        self.sourced = state["sourced"].copy()
+        self.throughput = state["throughput"].copy()
+        self.eq.porosity = state["porosity"].copy()
+        self.eq.set_permeability(k_conn=state["k_conn"].copy(), k_cell=state["k_cell"].copy())
+        self._props = self.eq.properties(st.x, st.state)

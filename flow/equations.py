@@ -1,0 +1,62 @@
+"""Pieces every set of flow equations uses: permeability per cell and per connection,
+transmissibilities, and the upstream-weighted phase flux (PHYSICS.md §2).
+
+``F_β = T k_rβ ρ_β / μ_β |_upstream × (P_β,a − P_β,b − ρ̄_β g·(x_a − x_b))``, from a to b,
+``T = A k_ab / (d_a + d_b)`` with ``k_ab`` the distance-weighted harmonic mean of the
+two cells' permeabilities (TOUGH's default) unless a connection's value is set directly.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["Equations", "phase_flux", "series_conductance"]
+
+
+def phase_flux(T, grav, P_a, P_b, rho_a, rho_b, mob_a, mob_b):
+    """Mass flux [kg s⁻¹] of one phase from a to b and the upstream mask (True: a)."""
+    rho = 0.5 * (rho_a + rho_b)
+    dphi = P_a - P_b - rho * grav
+    up_a = dphi >= 0.0
+    return T * np.where(up_a, mob_a, mob_b) * dphi, up_a
+
+
+def series_conductance(area, d_a, G_a, d_b, G_b):
+    """``A / (d_a/G_a + d_b/G_b)``: two half-cell conductances in series, 0 if either is 0."""
+    den = d_a * G_b + d_b * G_a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, area * G_a * G_b / np.where(den > 0, den, 1.0), 0.0)
+
+
+class Equations:
+    """Per-cell porosity, cell and connection permeabilities, and transmissibilities."""
+
+    def __init__(self, owner, porosity: np.ndarray, k_cell: np.ndarray):
+        self.owner = owner
+        self.conn = owner.conn
+        self.T = owner.T
+        self.bset = owner.boundaries
+        self.porosity = np.asarray(porosity, dtype=float).copy()
+        self.k_cell = np.asarray(k_cell, dtype=float).copy()
+        self.k_conn = self._harmonic(self.k_cell)
+        self._transmissibilities()
+
+    def _harmonic(self, k_cell: np.ndarray) -> np.ndarray:
+        c = self.conn
+        return (c.d_a + c.d_b) / (c.d_a / k_cell[c.a] + c.d_b / k_cell[c.b])
+
+    def _transmissibilities(self) -> None:
+        c = self.conn
+        self.trans = c.area * self.k_conn / (c.d_a + c.d_b)
+        self.b_trans = c.b_area * self.k_cell[c.b_cell] / c.b_d
+
+    def set_permeability(self, k_conn=None, k_cell=None) -> None:
+        """New cell permeabilities (connections follow) and/or connection values."""
+        if k_cell is not None:
+            self.k_cell = np.asarray(k_cell, dtype=float).copy()
+            self.k_conn = self._harmonic(self.k_cell)
+        if k_conn is not None:
+            self.k_conn = np.asarray(k_conn, dtype=float).copy()
+        self._transmissibilities()
+
+    def sources(self, t: float) -> np.ndarray:
+        return self.owner.sources(t)

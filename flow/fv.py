@@ -1,0 +1,356 @@
+"""Integral finite differences on the shared grid, fully implicit, Newton on all cells.
+
+The machinery that the Richards and two-phase components share (PHYSICS.md §2):
+
+- :class:`Connections`: TOUGH's CONNE data from a :class:`geometry.Grid`, interior
+  connections and boundary facets, with the gravity term of each.
+- :class:`System`: residual and Jacobian of backward Euler for any set of equations that
+  gives per-cell properties, accumulation (mass per volume) and connection fluxes. The
+  Jacobian is differenced consistently, as TOUGH does: each primary variable is
+  perturbed in all cells at once; cell terms see their own perturbation, and every
+  connection flux is evaluated twice per variable, once with the upstream-end perturbed
+  and once with the downstream-end, so that no Python loop runs over cells or
+  connections. ``1 + n_var`` property evaluations and ``1 + 2 n_var`` flux evaluations
+  make one Jacobian.
+- :class:`LinearSolver`: sparse LU (scipy's SuperLU) by default: the Jacobian is
+  non-symmetric (upstream weighting), small systems are solved fastest without
+  building PETSc objects, and LU never fails to converge; PETSc GMRES with ILU(0) or
+  hypre BoomerAMG for large grids.
+- :class:`TimeStepper`: TOUGH's adaptive steps: grow after a Newton solve that took few
+  iterations, cut by a factor and restart from the last converged state after a failed
+  one, stop with a clear message below the minimum step.
+"""
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+__all__ = ["Connections", "System", "LinearSolver", "TimeStepper", "ConvergenceFailure",
+           "StepStats", "take"]
+
+
+def take(props: dict, idx) -> dict:
+    """The properties of the cells ``idx`` (a gather of every array)."""
+    return {k: v[idx] for k, v in props.items()}
+
+
+@dataclass(frozen=True)
+class Connections:
+    """Interior connections ``a → b`` and boundary facets of a grid.
+
+    ``m`` connections, ``nb`` boundary facets. ``grav`` is ``g · (x_a − x_b)``
+    [m² s⁻²], so that the flow potential difference of a phase of density ρ is
+    ``P_a − P_b − ρ grav`` (the gravity vector points along −z in 3-D, −y in 2-D).
+    """
+
+    #: (m,) first and second cell of each connection
+    a: np.ndarray
+    b: np.ndarray
+    #: (m,) facet area [m²]
+    area: np.ndarray
+    #: (m,) distances of the two nodes to the facet [m]
+    d_a: np.ndarray
+    d_b: np.ndarray
+    #: (m,) g·(x_a − x_b) [m² s⁻²]
+    grav: np.ndarray
+    #: (nb,) cell owning each boundary facet
+    b_cell: np.ndarray
+    #: (nb,) boundary facet area [m²]
+    b_area: np.ndarray
+    #: (nb,) node-to-facet distance [m]
+    b_d: np.ndarray
+    #: (nb,) g·(x_facet − x_cell) [m² s⁻²]: the exterior is side a of a boundary link
+    b_grav: np.ndarray
+    #: (n,) cell volumes [m³]
+    volume: np.ndarray
+
+    @classmethod
+    def from_grid(cls, grid, gravity: float = 9.81) -> "Connections":
+        g = np.zeros(grid.dim)
+        g[-1] = -gravity
+        i, j = grid.element_nodes.T
+        grav = (grid.x[i] - grid.x[j]) @ g
+        bc = grid.boundary_node
+        b_d = np.abs(np.einsum("kd,kd->k", grid.boundary_centroid - grid.x[bc],
+                               grid.boundary_normal))
+        b_d = np.maximum(b_d, 1e-12 * np.max(grid.length))
+        b_grav = (grid.boundary_centroid - grid.x[bc]) @ g
+        return cls(a=i.copy(), b=j.copy(), area=grid.area.copy(), d_a=grid.d[:, 0].copy(),
+                   d_b=grid.d[:, 1].copy(), grav=grav, b_cell=bc.copy(),
+                   b_area=grid.boundary_area.copy(), b_d=b_d, b_grav=b_grav,
+                   volume=grid.volume.copy())
+
+    @property
+    def n_cells(self) -> int:
+        return self.volume.shape[0]
+
+
+class ConvergenceFailure(RuntimeError):
+    """A Newton solve that did not converge (the step is cut and retried)."""
+
+
+@dataclass
+class StepStats:
+    """Time spent in one run of :class:`System`, split for the benchmark [s]."""
+
+    properties: float = 0.0
+    assembly: float = 0.0
+    solve: float = 0.0
+    iterations: int = 0
+
+    def add(self, other: "StepStats") -> None:
+        self.properties += other.properties
+        self.assembly += other.assembly
+        self.solve += other.solve
+        self.iterations += other.iterations
+
+
+class LinearSolver:
+    """Solves the Newton systems ``J dx = −R``.
+
+    Parameters
+    ----------
+    kind : str
+        ``direct`` (scipy SuperLU) or ``iterative`` (PETSc GMRES).
+    pc : str
+        Preconditioner of the iterative solver: ``ilu`` or ``hypre`` (BoomerAMG).
+    rtol : float
+        Relative tolerance of the iterative solver.
+    """
+
+    def __init__(self, kind: str = "direct", pc: str = "ilu", rtol: float = 1e-10):
+        if kind not in ("direct", "iterative"):
+            raise ValueError(f"linear solver must be 'direct' or 'iterative', got {kind!r}")
+        self.kind, self.pc, self.rtol = kind, pc, rtol
+
+    def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
+        if self.kind == "direct":
+            return spla.spsolve(A.tocsc(), b)
+        from petsc4py import PETSc
+
+        A = A.tocsr()
+        M = PETSc.Mat().createAIJ(A.shape, csr=(A.indptr.astype(PETSc.IntType),
+                                                A.indices.astype(PETSc.IntType), A.data),
+                                  comm=PETSc.COMM_SELF)
+        ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+        ksp.setOperators(M)
+        ksp.setType("gmres")
+        ksp.setGMRESRestart(200)
+        ksp.getPC().setType(self.pc)
+        ksp.setTolerances(rtol=self.rtol, atol=0.0, max_it=2000)
+        x, rhs = M.createVecs()
+        rhs.setArray(b)
+        ksp.solve(rhs, x)
+        if ksp.getConvergedReason() < 0:
+            raise ConvergenceFailure(f"GMRES did not converge (reason "
+                                     f"{ksp.getConvergedReason()})")
+        out = x.getArray().copy()
+        ksp.destroy(); M.destroy(); x.destroy(); rhs.destroy()
+        return out
+
+
+class System:
+    """Backward-Euler residual and differenced Jacobian of a set of balance equations.
+
+    ``equations`` provides ``nvar``, ``ncomp``, ``properties(x, state)``,
+    ``accumulation(p)`` (n, ncomp) [kg m⁻³], ``flux(pa, pb, geom)`` (m, ncomp) [kg s⁻¹]
+    from a to b, ``boundary_inflow(p_cells, t)`` (nb, ncomp) [kg s⁻¹] into the domain,
+    ``sources(t)`` (n, ncomp) [kg s⁻¹] and ``perturbation(x, state)`` (n, nvar).
+    """
+
+    def __init__(self, equations, conn: Connections, solver: LinearSolver,
+                 floors: np.ndarray):
+        self.eq = equations
+        self.conn = conn
+        self.solver = solver
+        self.floors = np.asarray(floors, dtype=float)
+        self.stats = StepStats()
+        n, nv, nc = conn.n_cells, equations.nvar, equations.ncomp
+        a, b = conn.a, conn.b
+        cells = np.arange(n)
+        # sparsity pattern of the four connection blocks and the diagonal, once
+        r = lambda c: (c[:, None, None] * nc + np.arange(nc)[None, :, None])  # noqa: E731
+        q = lambda c: (c[:, None, None] * nv + np.arange(nv)[None, None, :])  # noqa: E731
+        shape = lambda c: np.broadcast_to(r(c), (len(c), nc, nv))  # noqa: E731
+        rows = [shape(cells), shape(a), shape(a), shape(b), shape(b)]
+        cols = [np.broadcast_to(q(c), (len(c), nc, nv)) for c in (cells, a, b, a, b)]
+        self._rows = np.concatenate([x.ravel() for x in rows])
+        self._cols = np.concatenate([x.ravel() for x in cols])
+        self._shape = (n * nc, n * nv)
+
+    def residual(self, x, state, m_old, dt, t):
+        """Residual [kg s⁻¹] per cell and component, and what the Jacobian reuses."""
+        eq, c = self.eq, self.conn
+        t0 = _time.perf_counter()
+        p = eq.properties(x, state)
+        t1 = _time.perf_counter()
+        acc = eq.accumulation(p)
+        q = eq.flux(take(p, c.a), take(p, c.b))
+        qb = eq.boundary_inflow(take(p, c.b_cell), t)
+        src = eq.sources(t)
+        R = c.volume[:, None] * (acc - m_old) / dt - src
+        for k in range(eq.ncomp):
+            R[:, k] += (np.bincount(c.a, q[:, k], c.n_cells)
+                        - np.bincount(c.b, q[:, k], c.n_cells)
+                        - np.bincount(c.b_cell, qb[:, k], c.n_cells))
+        self.stats.properties += t1 - t0
+        self.stats.assembly += _time.perf_counter() - t1
+        return R, dict(p=p, acc=acc, q=q, qb=qb, src=src)
+
+    def scaled(self, R, cache, dt, tol) -> np.ndarray:
+        """The residual in units of what convergence allows: converged where ``≤ 1``.
+
+        TOUGH's relative measure ``|R| dt / (V max(|M|, floor)) ≤ tol``, plus an
+        allowance of 100 rounding errors of the gross flux through the cell: near
+        equilibrium, and at large steps, the residual is a difference of large,
+        nearly equal fluxes and cannot be smaller than their rounding error.
+        """
+        c = self.conn
+        n = c.n_cells
+        gross = np.abs(cache["src"]).copy()
+        aq, aqb = np.abs(cache["q"]), np.abs(cache["qb"])
+        for k in range(gross.shape[1]):
+            gross[:, k] += (np.bincount(c.a, aq[:, k], n) + np.bincount(c.b, aq[:, k], n)
+                            + np.bincount(c.b_cell, aqb[:, k], n))
+        scale = c.volume[:, None] * np.maximum(np.abs(cache["acc"]), self.floors[None, :])
+        return np.abs(R) / (tol * scale / dt + 100.0 * np.finfo(float).eps * gross)
+
+    def jacobian(self, x, state, cache, dt, t) -> sp.csr_matrix:
+        eq, c = self.eq, self.conn
+        p0, acc0, q0, qb0 = cache["p"], cache["acc"], cache["q"], cache["qb"]
+        n, nv, nc = c.n_cells, eq.nvar, eq.ncomp
+        eps = eq.perturbation(x, state)
+        d_acc = np.empty((n, nc, nv))
+        d_qa = np.empty((len(c.a), nc, nv))
+        d_qb = np.empty((len(c.a), nc, nv))
+        d_bnd = np.empty((len(c.b_cell), nc, nv))
+        pa0, pb0 = take(p0, c.a), take(p0, c.b)
+        for k in range(nv):
+            xk = x.copy()
+            xk[:, k] += eps[:, k]
+            t0 = _time.perf_counter()
+            pk = eq.properties(xk, state)
+            t1 = _time.perf_counter()
+            d_acc[:, :, k] = (eq.accumulation(pk) - acc0) / eps[:, k, None]
+            d_qa[:, :, k] = (eq.flux(take(pk, c.a), pb0) - q0) / eps[c.a, k, None]
+            d_qb[:, :, k] = (eq.flux(pa0, take(pk, c.b)) - q0) / eps[c.b, k, None]
+            d_bnd[:, :, k] = ((eq.boundary_inflow(take(pk, c.b_cell), t) - qb0)
+                              / eps[c.b_cell, k, None])
+            self.stats.properties += t1 - t0
+            self.stats.assembly += _time.perf_counter() - t1
+        t1 = _time.perf_counter()
+        diag = c.volume[:, None, None] * d_acc / dt
+        # boundary terms enter the diagonal blocks: R_n -= inflow_n
+        for a in range(nc):
+            for k in range(nv):
+                diag[:, a, k] -= np.bincount(c.b_cell, d_bnd[:, a, k], n)
+        data = np.concatenate([diag.ravel(), d_qa.ravel(), d_qb.ravel(),
+                               (-d_qa).ravel(), (-d_qb).ravel()])
+        J = sp.csr_matrix((data, (self._rows, self._cols)), shape=self._shape)
+        self.stats.assembly += _time.perf_counter() - t1
+        return J
+
+    def solve(self, J, R) -> np.ndarray:
+        t0 = _time.perf_counter()
+        dx = self.solver.solve(J, -R.ravel())
+        self.stats.solve += _time.perf_counter() - t0
+        self.stats.iterations += 1
+        return dx.reshape(-1, self.eq.nvar)
+
+
+@dataclass
+class Controls:
+    """Time-step and Newton controls (the ``time_stepping`` section of a flow model)."""
+
+    initial: float = 1.0
+    maximum: float = np.inf
+    minimum: float = 1e-6
+    grow: float = 2.0
+    cut: float = 0.25
+    grow_below: int = 4
+    max_iterations: int = 10
+    tolerance: float = 1e-9
+
+
+@dataclass
+class TimeStepper:
+    """Adaptive backward-Euler steps for one :class:`System` (TOUGH's step control).
+
+    ``x``, ``state`` and ``m`` (mass per volume, (n, ncomp)) are the last converged
+    solution; a failed Newton solve never leaves them changed.
+    """
+
+    system: System
+    controls: Controls
+    x: np.ndarray
+    state: np.ndarray
+    m: np.ndarray
+    time: float = 0.0
+    dt: float = field(default=0.0)
+    #: called after each converged step with (h, cache) for the mass accounting
+    on_step: object = None
+    #: a test hook: called with (time, h, iteration); True forces a failed iteration
+    fail_hook: object = None
+
+    def __post_init__(self):
+        if self.dt <= 0:
+            self.dt = self.controls.initial
+
+    def newton(self, h: float):
+        """One backward-Euler step of length ``h``; returns (x, state, cache, iterations)."""
+        sysm, c = self.system, self.controls
+        x, state = self.x.copy(), self.state.copy()
+        t_mid = self.time + 0.5 * h   # sources and given fluxes: midpoint rule in time
+        switched = False
+        for it in range(c.max_iterations + 1):
+            R, cache = sysm.residual(x, state, self.m, h, t_mid)
+            if not np.all(np.isfinite(R)):
+                raise ConvergenceFailure("residual is not finite")
+            err = sysm.scaled(R, cache, h, c.tolerance).max(initial=0.0)
+            if err <= 1.0 and not switched and it > 0:
+                return x, state, cache, it
+            if it == c.max_iterations:
+                break
+            if self.fail_hook is not None and self.fail_hook(self.time, h, it):
+                raise ConvergenceFailure("failure forced by a test")
+            J = sysm.jacobian(x, state, cache, h, t_mid)
+            dx = sysm.solve(J, R)
+            if not np.all(np.isfinite(dx)):
+                raise ConvergenceFailure("Newton update is not finite (singular Jacobian)")
+            x, state, switched = sysm.eq.update(x, state, dx)
+        raise ConvergenceFailure(f"no convergence in {c.max_iterations} Newton iterations "
+                                 f"(residual {err:.2e} × the tolerance {c.tolerance:g})")
+
+    def advance(self, duration: float) -> dict:
+        """Advance by ``duration`` [s] in as many steps as needed."""
+        c = self.controls
+        end = self.time + duration
+        report = dict(iterations=0, steps=0, cuts=0, last_dt=0.0)
+        while self.time < end * (1 - 1e-14) and end - self.time > 1e-12 * max(duration, 1):
+            h = min(self.dt, end - self.time, c.maximum)
+            if end - (self.time + h) < 1e-6 * h:
+                h = end - self.time
+            try:
+                x, state, cache, its = self.newton(h)
+            except (ConvergenceFailure, FloatingPointError, ValueError) as exc:
+                report["cuts"] += 1
+                self.dt = h * c.cut
+                if self.dt < c.minimum:
+                    raise RuntimeError(
+                        f"time step fell below the minimum {c.minimum:g} s at t = "
+                        f"{self.time:g} s ({exc}); the last converged state is kept") from None
+                continue
+            self.x, self.state, self.m = x, state, cache["acc"]
+            self.time = end if abs(end - (self.time + h)) < 1e-9 * h else self.time + h
+            if self.on_step is not None:
+                self.on_step(h, cache)
+            report["iterations"] += its
+            report["steps"] += 1
+            report["last_dt"] = h
+            if its <= c.grow_below and h >= self.dt * (1 - 1e-12):
+                self.dt = min(self.dt * c.grow, c.maximum)
+        return report

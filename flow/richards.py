@@ -1,0 +1,188 @@
+"""Richards flow (``flow.model: richards``): liquid water only, gas at a constant pressure.
+
+The liquid-phase part of PHYSICS.md §2 with ``P_g`` fixed: mass of water per volume
+``φ S_l(P_l − P_g) ρ_l(P_l)``, flux by Darcy with upstream relative permeability and
+gravity, primary variable ``P_l`` in every cell. For scenes that need no gas phase: a
+fraction of the cost of the two-phase model, on the same grid and interface.
+
+>>> from geometry import column
+>>> from coupler.case import load_text
+>>> case = load_text('''
+... grid: {type: column, length: 1.0, cells: 10}
+... time: {end: 3600, step: 3600}
+... flow:
+...   model: richards
+...   material: {porosity: 0.4, permeability: 1e-12}
+...   capillary_pressure: {model: van_genuchten, P0: 1e4, lambda: 0.5}
+...   relative_permeability: {model: van_genuchten_mualem, lambda: 0.5}
+...   initial: {saturation: 0.5}
+...   gravity: 0
+... ''')
+>>> f = RichardsFlow(); f.initialize(case.config["flow"], column(1.0, 10))
+>>> _ = f.update(3600.0)          # closed, no gravity: nothing moves
+>>> bool(abs(f.get_value("saturation") - 0.5).max() < 1e-12)
+True
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from coupler.schema import CaseError, Key, Section
+
+from . import properties as props
+from .component import EVAPORATION, FIXED, FLUX, FiniteVolumeFlow, _field, common_schema
+from .equations import Equations, phase_flux
+from .fv import take
+
+__all__ = ["RichardsFlow", "RichardsEquations"]
+
+
+class RichardsEquations(Equations):
+    """Water mass balance with ``P_l`` as the primary variable."""
+
+    nvar = ncomp = 1
+
+    def __init__(self, owner, porosity, k_cell):
+        super().__init__(owner, porosity, k_cell)
+        self.P_gas = owner.P_gas
+        self.ret, self.kr = owner.retention, owner.relperm
+        self.mu = float(props.liquid_viscosity(self.T))
+        self.p_sat = float(props.saturated_vapour_pressure(self.T))
+        self._exterior()
+
+    def _exterior(self) -> None:
+        """States of the fixed boundary cells, and evaporation constants, per facet."""
+        b = self.bset
+        nb = b.kind.shape[0]
+        P_ext = np.zeros(nb)
+        self.evap_coef = np.zeros(nb)   # A D_v / δ [m³ s⁻¹]
+        self.c_inf = np.zeros(nb)       # vapour density outside [kg m⁻³]
+        c_sat = self.p_sat * props.M_WATER / (props.R * self.T)
+        for k, spec in enumerate(b.specs):
+            sel = b.index == k
+            path = f"flow.boundaries.{b.names[k]}"
+            if spec["type"] == "fixed":
+                if spec["liquid_pressure"] is not None:
+                    P_ext[sel] = spec["liquid_pressure"]
+                elif spec["saturation"] is not None:
+                    S = spec["saturation"]
+                    if S <= self.ret.S_lr:
+                        raise CaseError(f"{path}.saturation",
+                                        f"{S:g} is at or below the residual saturation")
+                    P_ext[sel] = self.P_gas + self._pc_of(S)
+                else:
+                    raise CaseError(path, "a fixed boundary needs liquid_pressure or "
+                                          "saturation")
+            elif spec["type"] == "evaporation":
+                rh = spec["relative_humidity"]
+                if rh is None:
+                    raise CaseError(f"{path}.relative_humidity", "required for evaporation")
+                self.evap_coef[sel] = (self.conn.b_area[sel] * spec["vapour_diffusivity"]
+                                       / spec["resistance_length"])
+                self.c_inf[sel] = rh * c_sat
+        self.fixed = b.facets(FIXED)
+        self.evap = b.facets(EVAPORATION)
+        self.flux_facets = b.facets(FLUX)
+        x = P_ext[self.fixed, None]
+        self.ext = self.properties(x, None) if self.fixed.size else None
+
+    def _pc_of(self, S: float) -> float:
+        """The capillary pressure at saturation ``S`` (the inverse of the retention law)."""
+        return float(self.ret.capillary_pressure(np.array([S]))[0])
+
+    def properties(self, x, state):
+        P = x[:, 0]
+        Pc = P - self.P_gas
+        S = self.ret.saturation(Pc)
+        rho = props.liquid_density(P, self.T)
+        return {"P": P, "Pc": Pc, "S": S, "rho": rho, "mob": self.kr.liquid(S) * rho / self.mu}
+
+    def accumulation(self, p):
+        return (self.porosity * p["S"] * p["rho"])[:, None]
+
+    def flux(self, pa, pb):
+        q, _ = phase_flux(self.trans, self.conn.grav, pa["P"], pb["P"], pa["rho"], pb["rho"],
+                          pa["mob"], pb["mob"])
+        return q[:, None]
+
+    def vapour_density(self, p):
+        """Vapour density in equilibrium with the liquid (Kelvin) [kg m⁻³]."""
+        return (self.p_sat * props.kelvin_factor(p["Pc"], p["rho"], self.T)
+                * props.M_WATER / (props.R * self.T))
+
+    def boundary_inflow(self, pc, t):
+        c = self.conn
+        out = np.zeros((c.b_cell.shape[0], 1))
+        f = self.fixed
+        if f.size:
+            q, _ = phase_flux(self.b_trans[f], c.b_grav[f], self.ext["P"], pc["P"][f],
+                              self.ext["rho"], pc["rho"][f], self.ext["mob"], pc["mob"][f])
+            out[f, 0] = q
+        e = self.evap
+        if e.size:   # seed Eq. 15: J_v = D_v (C0 − C∞) / δ
+            out[e, 0] = -self.evap_coef[e] * (self.vapour_density(take(pc, e))
+                                              - self.c_inf[e])
+        if self.flux_facets.size:
+            out[:, 0] += c.b_area * self.bset.flux_rates(t, "water")
+        return out
+
+    def perturbation(self, x, state):
+        return 1.5e-8 * np.maximum(np.abs(x), 1e4)
+
+    def update(self, x, state, dx):
+        return x + dx, state, False
+
+    def output(self, p, name):
+        S = p["S"]
+        values = {
+            "saturation": lambda: S,
+            "liquid_pressure": lambda: p["P"],
+            "gas_pressure": lambda: np.full_like(S, self.P_gas),
+            "capillary_pressure": lambda: p["Pc"],
+            "relative_humidity": lambda: props.kelvin_factor(p["Pc"], p["rho"], self.T),
+        }
+        return values[name]() if name in values else None
+
+
+class RichardsFlow(FiniteVolumeFlow):
+    """Richards' equation on the shared grid, TOUGH-style (fully implicit, Newton)."""
+
+    model = "richards"
+    summary = ("Richards flow: liquid water only, gas at constant pressure; fully implicit "
+               "integral finite differences, Newton, adaptive steps")
+    components = ("water",)
+    floors = (1.0,)
+    equations_class = RichardsEquations
+    schema = {
+        **common_schema(Section("Initial state: saturation or liquid pressure, of x, y, z.", {
+            "saturation": Key("expression", "initial liquid saturation", default=None,
+                              unit="1", minimum=0.0, maximum=1.0),
+            "liquid_pressure": Key("expression", "initial liquid pressure (instead of "
+                                                 "saturation)", default=None, unit="Pa"),
+        }, optional=False)),
+        "gas_pressure": Key("number", "the constant gas pressure", default=101325.0,
+                            unit="Pa", exclusive_minimum=0.0),
+    }
+
+    def initialize(self, config, grid) -> None:
+        self.P_gas = float(config["gas_pressure"])
+        if config["capillary_pressure"]["model"] == "none":
+            raise CaseError("flow.capillary_pressure.model",
+                            "a Richards model needs a retention curve (van_genuchten or "
+                            "exponential)")
+        super().initialize(config, grid)
+
+    def _initial_state(self, cfg, path):
+        grid = self.grid
+        if (cfg["saturation"] is None) == (cfg["liquid_pressure"] is None):
+            raise CaseError(path, "give exactly one of saturation and liquid_pressure")
+        if cfg["liquid_pressure"] is not None:
+            P = _field(cfg, "liquid_pressure", grid, path)
+        else:
+            S = _field(cfg, "saturation", grid, path)
+            if S.min() <= self.retention.S_lr:
+                raise CaseError(f"{path}.saturation", "at or below the residual saturation")
+            P = self.P_gas + self.retention.capillary_pressure(S)
+        return P[:, None].copy(), np.ones(grid.n_nodes, dtype=np.int64)
+
+

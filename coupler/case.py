@@ -17,6 +17,7 @@ from typing import Any, Iterable, Mapping
 import yaml
 
 from . import registry
+from .feedback import feedback_schema
 from .schema import CaseError, Key, Section, Variants, markdown, validate
 
 __all__ = ["Case", "CaseError", "load_case", "load_text", "case_schema", "schema_markdown"]
@@ -146,9 +147,19 @@ def case_schema() -> dict:
         "mechanics": Variants("The mechanics component.", "model",
                               lambda: _component_options("mechanics"), default="none"),
         "coupling": Section("How flow and mechanics exchange fields.", {
-            "scheme": Key("string", "coupling scheme: explicit staggered (flow, then "
-                                    "mechanics, once per coupling step)",
-                          default="explicit", choices=("explicit",)),
+            "scheme": Key("string", "explicit: staggered, flow then mechanics once per "
+                                    "coupling step (the seed's); iterated: the step is "
+                                    "repeated until the fields mechanics feeds back to "
+                                    "flow change less than the tolerance",
+                          default="explicit", choices=("explicit", "iterated")),
+            "tolerance": Key("number", "iterated: relative change of the fed-back fields",
+                             default=1e-6, exclusive_minimum=0.0),
+            "max_iterations": Key("integer", "iterated: most repetitions of one step",
+                                  default=50, minimum=1),
+            "relaxation": Key("number", "iterated: first relaxation factor; later ones by "
+                                        "Aitken's rule", default=0.5, exclusive_minimum=0.0,
+                              maximum=1.0),
+            **feedback_schema(),
         }),
         "probes": Key("mapping", "named observation points (like TOUGH's FOFT); each "
                                  "records the fields at its nearest node",

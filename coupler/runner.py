@@ -15,11 +15,13 @@ import numpy as np
 
 from . import registry
 from .case import Case
+from .feedback import Feedback
 from .grids import build_grid, probe_nodes
 from .interface import Component, StepReport
 from .results import ResultsWriter, variables_for
 
-__all__ = ["Setup", "RunOutcome", "Progress", "SilentProgress", "prepare", "run", "exchange"]
+__all__ = ["Setup", "RunOutcome", "Progress", "SilentProgress", "prepare", "run", "exchange",
+           "coupled_step"]
 
 
 @dataclass
@@ -31,6 +33,7 @@ class Setup:
     flow: Component
     mechanics: Component | None
     probes: tuple = field(default_factory=lambda: ((), None, None))
+    feedback: Feedback | None = None
 
     @property
     def components(self) -> list[Component]:
@@ -83,7 +86,70 @@ def prepare(case: Case) -> Setup:
     if mech is not None:
         mech.initialize(cfg["mechanics"], grid)
         exchange(flow, mech)  # the initial state (t = 0) of mechanics' inputs
-    return Setup(case=case, grid=grid, flow=flow, mechanics=mech, probes=probes)
+    fb = Feedback(cfg["coupling"], flow, mech)
+    return Setup(case=case, grid=grid, flow=flow, mechanics=mech, probes=probes, feedback=fb)
+
+
+def coupled_step(setup: Setup, dt: float) -> tuple[StepReport, StepReport, int]:
+    """One coupling step; returns the two reports and the number of passes."""
+    flow, mech, fb = setup.flow, setup.mechanics, setup.feedback
+    cfg = setup.case.config["coupling"]
+    if mech is not None and cfg["scheme"] == "iterated" and fb.active:
+        return _iterated(setup, dt, cfg)
+    rf = flow.update(dt)
+    if mech is None:
+        return rf, StepReport(), 1
+    exchange(flow, mech)
+    rm = mech.update(dt)
+    exchange(mech, flow)
+    fb.apply()
+    return rf, rm, 1
+
+
+def _iterated(setup, dt, cfg):
+    """Repeat the step until the fed-back fields settle (Aitken-relaxed fixed point).
+
+    The unknown is the set of fields mechanics gives flow (porosity, permeability),
+    each scaled by its size; pass k runs flow and mechanics from the start of the step
+    with the relaxed iterate, and the step is accepted when a pass changes the fields
+    by less than ``coupling.tolerance`` (relative, maximum norm).
+    """
+    flow, mech, fb = setup.flow, setup.mechanics, setup.feedback
+    x = fb.fields()
+    names = list(x)
+    scale = {n: max(float(np.abs(x[n]).max()), 1e-300) for n in names}
+    sizes = np.cumsum([0] + [x[n].size for n in names])
+
+    def pack(d):
+        return np.concatenate([d[n] / scale[n] for n in names])
+
+    def unpack(v):
+        return {n: v[sizes[k]:sizes[k + 1]] * scale[n] for k, n in enumerate(names)}
+
+    cf, cm = flow.checkpoint(), mech.checkpoint()
+    xv, r_old, omega, r = pack(x), None, cfg["relaxation"], None
+    for it in range(1, cfg["max_iterations"] + 1):
+        if it > 1:
+            flow.restore(cf)
+            mech.restore(cm)
+            fb.apply(unpack(xv))
+        rf = flow.update(dt)
+        exchange(flow, mech)
+        rm = mech.update(dt)
+        exchange(mech, flow)
+        new = pack(fb.fields())
+        r = new - xv
+        if np.max(np.abs(r)) <= cfg["tolerance"] * max(np.max(np.abs(new)), 1e-300):
+            fb.apply(unpack(new))
+            return rf, rm, it
+        if r_old is not None:
+            dr = r - r_old
+            omega = -omega * float(r_old @ dr) / max(float(dr @ dr), 1e-300)
+        r_old = r
+        xv = xv + omega * r
+    raise RuntimeError(f"iterated coupling did not converge in {cfg['max_iterations']} "
+                       f"passes (change {np.max(np.abs(r)):.2e}); shorten time.step or raise "
+                       f"coupling.max_iterations")
 
 
 def exchange(source: Component, target: Component) -> list[str]:
@@ -133,13 +199,7 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
             dt = min(step, target - t)
             if target - (t + dt) < 1e-9 * step:  # land exactly on the output time
                 dt = target - t
-            rf = setup.flow.update(dt)
-            mech = setup.mechanics
-            rm = StepReport()
-            if mech is not None:
-                exchange(setup.flow, mech)
-                rm = mech.update(dt)
-                exchange(mech, setup.flow)
+            rf, rm, _ = coupled_step(setup, dt)
             t = target if abs(target - (t + dt)) <= 1e-9 * step else t + dt
             wrote = t >= target
             if wrote:

@@ -24,6 +24,7 @@ from coupler.schema import CaseError, Key, Section, Variants
 
 from .constitutive import relperm_from, relperm_options, retention_from, retention_options
 from .fv import Connections, Controls, LinearSolver, System, TimeStepper
+from .variables import CONTRACT
 
 __all__ = ["FiniteVolumeFlow", "boundary_schema", "common_schema", "BoundarySet"]
 
@@ -111,8 +112,9 @@ def common_schema(initial: Section) -> dict:
                                        "component", default=1e-10, exclusive_minimum=0.0),
         }),
         "solver": Section("Linear solver of the Newton systems.", {
-            "type": Key("string", "direct: sparse LU (scipy SuperLU); iterative: PETSc "
-                                  "GMRES", default="direct", choices=("direct", "iterative")),
+            "type": Key("string", "direct: sparse LU (scipy SuperLU up to 2000 unknowns, "
+                                  "PETSc MUMPS above); iterative: PETSc GMRES",
+                        default="direct", choices=("direct", "iterative")),
             "preconditioner": Key("string", "iterative: ilu or hypre (BoomerAMG)",
                                   default="ilu", choices=("ilu", "hypre")),
             "rtol": Key("number", "iterative: relative tolerance", default=1e-10,
@@ -212,15 +214,9 @@ class FiniteVolumeFlow(Component):
     components: tuple[str, ...] = ("water",)
     floors: tuple[float, ...] = (1.0,)
     equations_class: type = None
-    base_variables = (
-        Variable("saturation", "1", "liquid saturation"),
-        Variable("gas_pressure", "Pa", "gas pressure"),
-        Variable("liquid_pressure", "Pa", "liquid pressure"),
+    base_variables = CONTRACT + (
         Variable("capillary_pressure", "Pa", "capillary pressure P_l − P_g"),
         Variable("relative_humidity", "1", "relative humidity of the pore gas (Kelvin)"),
-        Variable("porosity", "1", "porosity"),
-        Variable("permeability", "m2", "absolute permeability of the connection",
-                 location="element"),
         Variable("cell_permeability", "m2", "absolute permeability of the cell"),
     )
     input_var_names = ("porosity", "permeability", "cell_permeability")

@@ -12,10 +12,10 @@ The machinery that the Richards and two-phase components share (PHYSICS.md §2):
   and once with the downstream-end, so that no Python loop runs over cells or
   connections. ``1 + n_var`` property evaluations and ``1 + 2 n_var`` flux evaluations
   make one Jacobian.
-- :class:`LinearSolver`: sparse LU (scipy's SuperLU) by default: the Jacobian is
-  non-symmetric (upstream weighting), small systems are solved fastest without
-  building PETSc objects, and LU never fails to converge; PETSc GMRES with ILU(0) or
-  hypre BoomerAMG for large grids.
+- :class:`LinearSolver`: sparse LU by default (the Jacobian is non-symmetric, from
+  upstream weighting, and LU never fails to converge): scipy's SuperLU for small
+  systems, PETSc's MUMPS for large ones; PETSc GMRES with ILU(0) or hypre BoomerAMG as
+  the iterative option for large grids.
 - :class:`TimeStepper`: TOUGH's adaptive steps: grow after a Newton solve that took few
   iterations, cut by a factor and restart from the last converged state after a failed
   one, stop with a clear message below the minimum step.
@@ -112,45 +112,67 @@ class StepStats:
 class LinearSolver:
     """Solves the Newton systems ``J dx = −R``.
 
+    ``direct`` uses scipy's SuperLU for small systems (at most ``small`` unknowns:
+    no PETSc objects to build, nothing to tune) and PETSc's MUMPS LU above: on a 3-D
+    grid of 10k cells SuperLU's column ordering fills in five times more and is five
+    times slower (``benchmarks/bench_flow.py``). The Jacobian's sparsity never changes,
+    so MUMPS keeps its symbolic analysis from one Newton iteration to the next.
+    ``iterative`` is PETSc GMRES with ILU(0) or hypre BoomerAMG.
+
     Parameters
     ----------
     kind : str
-        ``direct`` (scipy SuperLU) or ``iterative`` (PETSc GMRES).
+        ``direct`` or ``iterative``.
     pc : str
-        Preconditioner of the iterative solver: ``ilu`` or ``hypre`` (BoomerAMG).
+        Preconditioner of the iterative solver: ``ilu`` or ``hypre``.
     rtol : float
         Relative tolerance of the iterative solver.
     """
+
+    small = 2000
 
     def __init__(self, kind: str = "direct", pc: str = "ilu", rtol: float = 1e-10):
         if kind not in ("direct", "iterative"):
             raise ValueError(f"linear solver must be 'direct' or 'iterative', got {kind!r}")
         self.kind, self.pc, self.rtol = kind, pc, rtol
+        self._petsc = None
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
-        if self.kind == "direct":
+        if self.kind == "direct" and A.shape[0] <= self.small:
             return spla.spsolve(A.tocsc(), b)
         from petsc4py import PETSc
 
         A = A.tocsr()
-        M = PETSc.Mat().createAIJ(A.shape, csr=(A.indptr.astype(PETSc.IntType),
-                                                A.indices.astype(PETSc.IntType), A.data),
-                                  comm=PETSc.COMM_SELF)
-        ksp = PETSc.KSP().create(PETSc.COMM_SELF)
-        ksp.setOperators(M)
-        ksp.setType("gmres")
-        ksp.setGMRESRestart(200)
-        ksp.getPC().setType(self.pc)
-        ksp.setTolerances(rtol=self.rtol, atol=0.0, max_it=2000)
-        x, rhs = M.createVecs()
+        A.sort_indices()
+        ip, ix = A.indptr.astype(PETSc.IntType), A.indices.astype(PETSc.IntType)
+        if self._petsc is not None and self._petsc[0] == (A.shape, A.nnz):
+            _, M, ksp, x, rhs = self._petsc
+            M.zeroEntries()
+            M.setValuesCSR(ip, ix, A.data)
+            M.assemble()
+            ksp.setOperators(M)
+        else:
+            M = PETSc.Mat().createAIJ(A.shape, csr=(ip, ix, A.data), comm=PETSc.COMM_SELF)
+            ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+            ksp.setOperators(M)
+            pc = ksp.getPC()
+            if self.kind == "direct":
+                ksp.setType("preonly")
+                pc.setType("lu")
+                pc.setFactorSolverType("mumps")
+            else:
+                ksp.setType("gmres")
+                ksp.setGMRESRestart(200)
+                pc.setType(self.pc)
+                ksp.setTolerances(rtol=self.rtol, atol=0.0, max_it=2000)
+            x, rhs = M.createVecs()
+            self._petsc = ((A.shape, A.nnz), M, ksp, x, rhs)
         rhs.setArray(b)
         ksp.solve(rhs, x)
         if ksp.getConvergedReason() < 0:
-            raise ConvergenceFailure(f"GMRES did not converge (reason "
+            raise ConvergenceFailure(f"linear solver failed (PETSc reason "
                                      f"{ksp.getConvergedReason()})")
-        out = x.getArray().copy()
-        ksp.destroy(); M.destroy(); x.destroy(); rhs.destroy()
-        return out
+        return x.getArray().copy()
 
 
 class System:

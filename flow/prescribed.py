@@ -20,8 +20,10 @@ from typing import Any, Mapping
 import numpy as np
 
 from coupler.expressions import Expression
-from coupler.interface import Component, StepReport, Variable
+from coupler.interface import Component, StepReport
 from coupler.schema import CaseError, Key, Section
+
+from .variables import CONTRACT
 
 __all__ = ["PrescribedFlow"]
 
@@ -58,14 +60,7 @@ class PrescribedFlow(Component):
                                 unit="m2", minimum=0.0),
         }),
     }
-    variables = (
-        Variable("saturation", "1", "liquid saturation"),
-        Variable("gas_pressure", "Pa", "gas pressure"),
-        Variable("liquid_pressure", "Pa", "liquid pressure"),
-        Variable("porosity", "1", "porosity"),
-        Variable("permeability", "m2", "absolute permeability of the connection",
-                 location="element"),
-    )
+    variables = CONTRACT
     input_var_names = ("porosity", "permeability")
     output_var_names = ("saturation", "gas_pressure", "liquid_pressure", "porosity",
                         "permeability")

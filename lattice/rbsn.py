@@ -97,6 +97,14 @@ class RBSN(Component):
         "supports": Key("mapping", "named sets of supported or displaced nodes; where two "
                                    "overlap, the first listed holds the DOF", default={},
                         item=_support_item()),
+        "loads": Key("mapping", "named surface tractions: each boundary node of the surface "
+                                "gets traction × the area of its facets there", default={},
+                     item=Section("A traction on a boundary surface.", {
+                         "surface": Key("string", "boundary surface or alias"),
+                         "traction": Key("mapping", "traction per direction (ux, uy, uz), "
+                                                    "expressions of t", item=Key(
+                                                        "expression", "traction", unit="Pa")),
+                     })),
         "load_support": Key("string", "support whose reaction and displacement are "
                                       "written as load and load_displacement", default=None),
         "solver": Section("Linear solver.", {
@@ -120,12 +128,14 @@ class RBSN(Component):
                  location="element"),
         Variable("damage", "1", "element damage ω", location="element"),
         Variable("crack_opening", "m", "element crack opening", location="element"),
+        Variable("volumetric_strain", "1", "volume change of the Voronoi cell over its volume"),
         Variable("load", "N", "reaction force of the load support", location="global"),
         Variable("load_displacement", "m", "mean prescribed displacement of the load support",
                  location="global"),
     )
     input_var_names = ("saturation", "gas_pressure", "liquid_pressure")
-    output_var_names = ("displacement", "stress", "normal_stress", "damage", "crack_opening")
+    output_var_names = ("displacement", "stress", "normal_stress", "damage", "crack_opening",
+                        "volumetric_strain")
 
     # ------------------------------------------------------------ set-up
     def initialize(self, config: Mapping[str, Any], grid) -> None:
@@ -161,6 +171,7 @@ class RBSN(Component):
         self.edofs = (g.element_nodes[:, :, None] * self.nd + np.arange(self.nd)).reshape(-1, 2 * self.nd)
         self.centre = g.facet_centroid
         self._supports(config)
+        self._loads(config)
         # state
         m = g.n_elements
         self.u = np.zeros(g.n_nodes * self.nd)
@@ -235,6 +246,81 @@ class RBSN(Component):
         if ls is not None:  # load outputs only with a load support
             self.output_var_names = type(self).output_var_names + ("load", "load_displacement")
 
+    def _loads(self, config):
+        """Surface tractions as (grid DOF indices, per-DOF areas, expression) triples."""
+        g = self.grid
+        names = _DOFS[g.dim][:g.dim]
+        self.loads = []
+        for name, spec in config["loads"].items():
+            path = f"mechanics.loads.{name}"
+            try:
+                facets = g.boundary_facets(spec["surface"])
+            except KeyError as exc:
+                raise CaseError(f"{path}.surface", str(exc.args[0])) from None
+            area = np.bincount(g.boundary_node[facets], g.boundary_area[facets], g.n_nodes)
+            nodes = np.flatnonzero(area > 0)
+            for d, text in spec["traction"].items():
+                if d not in names:
+                    raise CaseError(f"{path}.traction.{d}", f"unknown direction; use "
+                                                            f"{', '.join(names)}")
+                self.loads.append((nodes * self.nd + names.index(d), area[nodes],
+                                   Expression(text)))
+
+    def _external(self, t: float) -> np.ndarray:
+        """Nodal forces from the tractions at time ``t``, in PETSc order."""
+        f = np.zeros(self.grid.n_nodes * self.nd)
+        for dofs, area, expr in self.loads:
+            f[dofs] += area * expr(t=t)
+        out = np.zeros_like(f)
+        out[self.assembler.perm] = f
+        return out
+
+    def _volumetric_strain(self) -> np.ndarray:
+        """ΔV/V of each Voronoi cell, ``∮ u·n dA / V`` (divergence theorem).
+
+        On a facet between two nodes ``u`` is the mean of the two rigid-body motions at
+        the facet centroid. On a boundary facet it is the cell's rigid-body motion plus
+        the stretch of the half cell between node and boundary, ``d ε_nn``, with
+        ``ε_nn`` the normal strain of the cell's elements weighted by ``A (n_e·n_b)²``
+        (elements across the facet's direction): without it a boundary cell would
+        deform by half, its outer half being rigid in the lattice.
+        """
+        g = self.grid
+        dim, nd = g.dim, self.nd
+        U = self.u.reshape(-1, nd)
+        disp, rot = U[:, :dim], U[:, dim:]
+
+        def at(nodes, points):
+            arm = points - g.x[nodes]
+            if dim == 3:
+                return disp[nodes] + np.cross(rot[nodes], arm)
+            return disp[nodes] + rot[nodes, :1] * np.stack([-arm[:, 1], arm[:, 0]], 1)
+
+        i, j = g.element_nodes.T
+        uc = 0.5 * (at(i, g.facet_centroid) + at(j, g.facet_centroid))
+        flux = g.area * np.einsum("md,md->m", uc, g.normal)
+        eps_n = np.einsum("ma,ma->m", self.B[:, 0, :], self.u[self.edofs]) / g.length
+        nn = g.normal[:, :, None] * g.normal[:, None, :]
+        W = np.zeros((g.n_nodes, dim, dim))
+        Te = np.zeros((g.n_nodes, dim, dim))
+        for a in range(dim):
+            for b in range(dim):
+                w = g.area * nn[:, a, b]
+                W[:, a, b] = np.bincount(i, w, g.n_nodes) + np.bincount(j, w, g.n_nodes)
+                Te[:, a, b] = (np.bincount(i, w * eps_n, g.n_nodes)
+                               + np.bincount(j, w * eps_n, g.n_nodes))
+        bn, nb = g.boundary_node, g.boundary_normal
+        bd = np.abs(np.einsum("bd,bd->b", g.boundary_centroid - g.x[bn], nb))
+        den = np.einsum("ka,kab,kb->k", nb, W[bn], nb)
+        num = np.einsum("ka,kab,kb->k", nb, Te[bn], nb)
+        scale = np.maximum(np.einsum("kaa->k", W[bn]), 1e-300)
+        eps_b = np.where(den > 1e-9 * scale, num / np.where(den > 0, den, 1.0), 0.0)
+        bflux = g.boundary_area * (np.einsum("bd,bd->b", at(bn, g.boundary_centroid), nb)
+                                   + bd * eps_b)
+        dv = (np.bincount(i, flux, g.n_nodes) - np.bincount(j, flux, g.n_nodes)
+              + np.bincount(bn, bflux, g.n_nodes))
+        return dv / g.volume
+
     # ------------------------------------------------------------ values
     def set_value(self, name: str, value) -> None:
         self.inputs[name] = self._check_input(name, value)
@@ -256,6 +342,8 @@ class RBSN(Component):
             return 1.0 - self._factor()
         if name == "crack_opening":
             return self._crack_opening()
+        if name == "volumetric_strain":
+            return self._volumetric_strain()
         if name == "load":
             return np.asarray(self._load[1])
         if name == "load_displacement":
@@ -337,11 +425,11 @@ class RBSN(Component):
         self.assembler.set_element_data(k, self.R, q)
         return self.assembler.vector().array.copy()
 
-    def _solve(self, K, qa, qb, bca, bcb):
+    def _solve(self, K, qa, qb, bca, bcb, fa=0.0, fb=0.0):
         P = self.assembler.perm
         self.solver.set_operator(K, P[self.bc_rows])
-        ua = self.solver.solve(self._load_vector(qa), bca)
-        ub = self.solver.solve(self._load_vector(qb), bcb)
+        ua = self.solver.solve(self._load_vector(qa) + fa, bca)
+        ub = self.solver.solve(self._load_vector(qb) + fb, bcb)
         return (self.assembler.to_grid(ua).ravel(), self.assembler.to_grid(ub).ravel())
 
     def _forces(self, u, q, k):
@@ -371,13 +459,14 @@ class RBSN(Component):
         ft = self._field(self.ft_expr, S_b) if self.ft_expr else np.full(g.n_elements, np.inf)
         gf = self._field(self.gf_expr, S_b) if self.gf_expr else None
         bca, bcb = self._bc_values(t_a), self._bc_values(t_b)
+        fa, fb = (self._external(t_a), self._external(t_b)) if self.loads else (0.0, 0.0)
         K = self._assemble(k0)
         broken = 0
         lam = 0.0
         while True:
             k = k0 * self._factor()[:, None]
             qa, qb = self._prestress(inp_a, k0), self._prestress(inp_b, k0)
-            ua, ub = self._solve(K, qa, qb, bca, bcb)
+            ua, ub = self._solve(K, qa, qb, bca, bcb, fa, fb)
             sa, sb = self._forces(ua, qa, k), self._forces(ub, qb, k)
             strength = np.where(self.tooth == 0, ft,
                                 self.table_f[np.arange(g.n_elements), self.tooth])

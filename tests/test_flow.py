@@ -8,12 +8,12 @@ equilibria; seed Eq. 15 for evaporation; IAPWS-IF97 and Kell (1975) for water.
 import numpy as np
 import pytest
 from scipy.optimize import fsolve
-from scipy.special import erfc, erfcx
 
 from coupler import load_case, prepare, run
 from coupler.case import load_text
 from coupler.results import open_results
 from flow import properties as pr
+from flow.analytic import gardner_infiltration, mcwhorter_sunada
 from flow.constitutive import Corey, Exponential, PowerLaw, VanGenuchten, VanGenuchtenMualem
 from tests.conftest import CASES
 
@@ -113,17 +113,8 @@ def test_jacobian_is_the_derivative_of_the_residual(flow_text):
 
 
 # ---------------------------------------------------------------- Richards
-def gardner_exact(depth, t, k=1e-12, phi=0.4, s_lr=0.1, alpha=2.0447785e-4, se0=0.05,
-                  se_top=0.9):
-    """Ogata–Banks solution for S(depth, t) of the Gardner infiltration case."""
-    rho = float(pr.liquid_density(101325.0, T25))
-    mu = float(pr.liquid_viscosity(T25))
-    dth = phi * (1 - s_lr)
-    D, v = k / (mu * dth * alpha), k * rho * 9.81 / (mu * dth)
-    s = 2 * np.sqrt(D * t)
-    a, b = (depth - v * t) / s, (depth + v * t) / s
-    u = se0 + (se_top - se0) / 2 * (erfc(a) + np.exp(v * depth / D - b * b) * erfcx(b))
-    return s_lr + (1 - s_lr) * u
+def gardner_exact(depth, t):
+    return gardner_infiltration(depth, t)
 
 
 def test_richards_infiltration_converges_to_the_exact_solution():
@@ -184,27 +175,12 @@ def test_porosity_change_between_steps_conserves_mass():
 
 
 # --------------------------------------------------------------- two-phase
-def mcwhorter_front(t, s_mid, phi=0.3, k=1e-12, P0=5e3, lam=0.5, si=0.2, s0=0.9):
+def mcwhorter_front(t, s_mid, P0=5e3, lam=0.5):
     """Position of saturation ``s_mid`` in McWhorter–Sunada's q_t = 0 solution."""
-    vg, kr = VanGenuchten(P0=P0, lam=lam, S_lin=1.0), VanGenuchtenMualem(lam=lam)
-    mu_w, mu_g = float(pr.liquid_viscosity(T25)), float(pr.gas_viscosity(0.0, T25))
-    s = np.linspace(si, s0, 20001)
-    m, ds = 0.5 * (s[1:] + s[:-1]), s[1] - s[0]
-    dpc = (vg.capillary_pressure(m + 1e-7) - vg.capillary_pressure(m - 1e-7)) / 2e-7
-    lw, lg = kr.liquid(m) / mu_w, kr.gas(m) / mu_g
-    D = k * lw * lg / (lw + lg) * dpc            # capillary diffusivity [m2/s]
-    F = (m - si) / (s0 - si)
-    for _ in range(500):                          # Fučík et al. (2007) iteration
-        w = D / F * ds
-        cw = np.cumsum(w[::-1])[::-1]
-        I = np.append(np.cumsum((m * w)[::-1])[::-1] - s[:-1] * cw, 0.0)
-        F_new = 0.5 * ((1 - I / I[0])[1:] + (1 - I / I[0])[:-1])
-        if np.max(np.abs(F_new - F)) < 1e-13:
-            break
-        F = F_new
-    A = np.sqrt(phi / 2 * I[0])
-    x = 2 * A / phi * np.append(cw, 0.0) / I[0] * np.sqrt(t)
-    return float(np.interp(s_mid, s, x))
+    S, x = mcwhorter_sunada(t, VanGenuchten(P0=P0, lam=lam, S_lin=1.0),
+                            VanGenuchtenMualem(lam=lam), 0.2, 0.9, 0.3, 1e-12,
+                            float(pr.liquid_viscosity(T25)), float(pr.gas_viscosity(0.0, T25)))
+    return float(np.interp(s_mid, S, x))
 
 
 def _front(z, S, s_mid):
@@ -332,6 +308,8 @@ def test_evaporation_rate_is_eq15_while_the_surface_is_wet(tmp_path):
     expected = 2.83e-5 * c0 * (1 - 0.757) / 0.37 * 1e-2       # kg/s over 0.01 m2
     rate = -ds["rate_top_water"].values[1:]
     s_top = ds["saturation"].values[1:, -1]
+    ph = ds["phase_state"].values
+    assert np.all(ph[0] == 0) and ph[-1, -1] == 1          # gas appeared at the top
     assert np.all(s_top > 0.98)
     np.testing.assert_allclose(rate, expected, rtol=1e-3)
     # the water lost is what left through the top, and the ledger balances
@@ -407,3 +385,39 @@ def test_bad_flow_input_is_reported_with_its_path(change, where, cli):
     code, out, err = cli("validate", CASES / "infiltration_column.yaml", "--set", change)
     assert code == 2, (out, err)
     assert where in err and "Traceback" not in err
+
+
+_DRY_CELLS = """
+grid: {type: column, length: 0.01, cells: 2, cross_section: 1.0e-4}
+time: {end: 3.0e7, step: 1.0e7}
+flow:
+  model: two-phase
+  material: {porosity: 0.4, permeability: 1.0e-14}
+  capillary_pressure: {model: van_genuchten, P0: 1.0e5, lambda: 0.4, P_max: 1.0e8}
+  relative_permeability: {model: van_genuchten_mualem, lambda: 0.4}
+  initial: INITIAL
+  gravity: 0
+  boundaries:
+    room: {surface: top, type: fixed, saturation: 0, relative_humidity: RH}
+"""
+
+
+@pytest.mark.parametrize("initial, rh, state", [
+    ("{saturation: 0.01, gas_pressure: 101325}", 0.001, 2),                 # dries out
+    ("{saturation: 0, gas_pressure: 101325, relative_humidity: 0.1}", 0.9, 1)])  # re-wets
+def test_liquid_disappears_and_reappears(initial, rh, state):
+    """Two-phase cells dried by a room at 0.1 % RH switch to gas-only at the room's
+    humidity; gas-only cells in a room at 90 % RH take up water (switch to two-phase)
+    until Kelvin's equilibrium."""
+    f = prepare(load_text(_DRY_CELLS.replace("INITIAL", initial)
+                          .replace("RH", repr(rh)))).flow
+    f.update(3.0e7)
+    assert np.all(f.get_value("phase_state") == state)
+    np.testing.assert_allclose(f.get_value("relative_humidity"), rh, rtol=1e-6)
+    if state == 1:
+        pc = f.get_value("capillary_pressure")
+        rho = pr.liquid_density(f.get_value("liquid_pressure"), T25)
+        np.testing.assert_allclose(pc, np.log(rh) * rho * pr.R * T25 / pr.M_WATER, rtol=1e-6)
+    else:
+        assert np.all(f.get_value("saturation") == 0.0)
+    assert_balanced(f)

@@ -1,0 +1,93 @@
+"""Mechanics → flow feedback (seed Eqs. 12–14), chosen in the case's ``coupling`` section.
+
+The coupler owns these laws, so that any flow model and any mechanics model can be
+coupled by them:
+
+- ``porosity: {model: biot}``: ``φ = φ₀ + α_b (ε_v − ε_v,0)``, ``ε_v`` the volumetric
+  strain of each cell from mechanics (incompressible grains: ``α_b = 1``); the fluid
+  mass stays and the pressure responds, which is Biot's storage coupling.
+- ``permeability: {model: kozeny_carman}``: ``k = k₀ (φ/φ₀)³ ((1 − φ₀)/(1 − φ))²`` per
+  connection, with φ the mean of its two cells.
+- ``crack_permeability: true``: a cracked connection conducts at least as a parallel
+  plate of the crack opening ``b``, ``k = b²/12`` (the seed's model).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .schema import CaseError, Key, Section
+
+__all__ = ["Feedback", "feedback_schema"]
+
+
+def feedback_schema() -> dict:
+    return {
+        "porosity": Section("Porosity from the volumetric strain of mechanics.", {
+            "model": Key("string", "none, or biot: φ = φ0 + α_b (ε_v − ε_v0)", default="none",
+                         choices=("none", "biot")),
+            "biot_coefficient": Key("number", "α_b", default=1.0, minimum=0.0, maximum=1.0),
+        }),
+        "permeability": Section("Permeability from porosity.", {
+            "model": Key("string", "none, or kozeny_carman", default="none",
+                         choices=("none", "kozeny_carman")),
+        }),
+        "crack_permeability": Key("bool", "cracked connections get k = max(k, b²/12) from "
+                                          "the crack opening b", default=False),
+    }
+
+
+class Feedback:
+    """The mechanics → flow laws of one run; :meth:`fields` gives what flow receives."""
+
+    def __init__(self, cfg, flow, mech):
+        self.cfg = cfg
+        self.flow, self.mech = flow, mech
+        self.active = mech is not None and (cfg["porosity"]["model"] != "none"
+                                            or cfg["permeability"]["model"] != "none"
+                                            or cfg["crack_permeability"])
+        if not self.active:
+            return
+        needs = {"porosity": ("volumetric_strain", "porosity"),
+                 "crack_permeability": ("crack_opening", "permeability")}
+        for key, (out, inp) in needs.items():
+            on = cfg[key] if key == "crack_permeability" else cfg[key]["model"] != "none"
+            if on and out not in mech.output_var_names:
+                raise CaseError(f"coupling.{key}", f"mechanics model {mech.model!r} has no "
+                                                   f"output {out!r}")
+            if on and inp not in flow.input_var_names:
+                raise CaseError(f"coupling.{key}", f"flow model {flow.model!r} takes no "
+                                                   f"{inp!r}")
+        if cfg["permeability"]["model"] != "none" and cfg["porosity"]["model"] == "none":
+            raise CaseError("coupling.permeability", "needs coupling.porosity (the law uses φ)")
+        self.phi0 = flow.get_value("porosity")
+        self.k0 = flow.get_value("permeability")
+        self.eps0 = (mech.get_value("volumetric_strain")
+                     if cfg["porosity"]["model"] != "none" else None)
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """The flow inputs implied by the current mechanical state."""
+        if not self.active:
+            return {}
+        cfg, out = self.cfg, {}
+        phi = self.phi0
+        if cfg["porosity"]["model"] == "biot":
+            eps = self.mech.get_value("volumetric_strain") - self.eps0
+            phi = np.clip(self.phi0 + cfg["porosity"]["biot_coefficient"] * eps, 1e-6,
+                          1 - 1e-6)
+            out["porosity"] = phi
+        k = self.k0
+        if cfg["permeability"]["model"] == "kozeny_carman":
+            i, j = self.flow.grid.element_nodes.T
+            p, p0 = 0.5 * (phi[i] + phi[j]), 0.5 * (self.phi0[i] + self.phi0[j])
+            k = self.k0 * (p / p0) ** 3 * ((1 - p0) / (1 - p)) ** 2
+            out["permeability"] = k
+        if cfg["crack_permeability"]:
+            b = self.mech.get_value("crack_opening")
+            out["permeability"] = np.maximum(k, b * b / 12.0)
+        return out
+
+    def apply(self, fields: dict | None = None) -> dict:
+        fields = self.fields() if fields is None else fields
+        for name, value in fields.items():
+            self.flow.set_value(name, value)
+        return fields

@@ -1,0 +1,12 @@
+"""The fields every flow component offers, under the results contract's names."""
+from coupler.interface import Variable
+
+SATURATION = Variable("saturation", "1", "liquid saturation")
+GAS_PRESSURE = Variable("gas_pressure", "Pa", "gas pressure")
+LIQUID_PRESSURE = Variable("liquid_pressure", "Pa", "liquid pressure")
+POROSITY = Variable("porosity", "1", "porosity")
+PERMEABILITY = Variable("permeability", "m2", "absolute permeability of the connection",
+                        location="element")
+
+#: the fields of the results contract and the two that mechanics feeds back
+CONTRACT = (SATURATION, GAS_PRESSURE, LIQUID_PRESSURE, POROSITY, PERMEABILITY)

@@ -4,7 +4,7 @@
 VENV ?= .venv
 PY := $(VENV)/bin/python
 COUPLER := $(VENV)/bin/coupler
-MAIN_CASE ?= cases/swelling_column.yaml
+MAIN_CASE ?= cases/swelling.yaml
 OUT ?= results
 
 .PHONY: setup run test docs clean
@@ -16,7 +16,11 @@ run: setup
 	@mkdir -p $(OUT)
 	$(COUPLER) run $(MAIN_CASE) -o $(OUT)/main.nc
 	$(COUPLER) plot $(OUT)/main.nc -o $(OUT)/main.png --probe P1 --var saturation --var gas_pressure --var stress_zz
-	@echo "results: $(OUT)/main.nc, figure: $(OUT)/main.png"
+	$(COUPLER) run $(MAIN_CASE) -o $(OUT)/main_biot0.5.nc --set mechanics.coupling.biot_coefficient=0.5
+	$(COUPLER) run $(MAIN_CASE) -o $(OUT)/main_biot1.nc --set mechanics.coupling.biot_coefficient=1
+	$(COUPLER) run cases/swelling_continuum.yaml -o $(OUT)/main_continuum.nc
+	$(COUPLER) plot $(OUT)/main.nc $(OUT)/main_biot0.5.nc $(OUT)/main_biot1.nc $(OUT)/main_continuum.nc -o $(OUT)/main_stress.png --probe P1 --var stress_zz --var gas_pressure
+	@echo "results: $(OUT)/main*.nc, figures: $(OUT)/main.png (Fig. 5 analog), $(OUT)/main_stress.png (Fig. 6 analog)"
 
 test: setup
 	$(PY) -m pytest -q

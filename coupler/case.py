@@ -34,6 +34,10 @@ def _grid_options() -> dict:
                                             default=1.0, unit="m2", exclusive_minimum=0.0),
                        "origin": Key("numbers", "lower corner", default=[0.0, 0.0, 0.0],
                                      unit="m", length=(3,)),
+                       "nodes": Key("string", "centres: equal cells, nodes at their centres; "
+                                              "ends: equally spaced nodes with the end "
+                                              "nodes on the end faces (half end cells)",
+                                    default="centres", choices=("centres", "ends")),
                    }),
         "regular": ("A 2-D or 3-D box of equal rectangular cells.", {
             "size": Key("numbers", "edge lengths", unit="m", length=(2, 3),

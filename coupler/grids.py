@@ -18,6 +18,7 @@ def build_grid(cfg: Mapping[str, Any]):
     try:
         if kind == "column":
             return geometry.column(cfg["length"], cfg["cells"], cfg["cross_section"],
+                                   nodes=cfg["nodes"],
                                    origin=cfg["origin"])
         if kind == "regular":
             return geometry.regular_grid(cfg["size"], cfg["cells"], origin=cfg["origin"],

@@ -29,6 +29,7 @@ _ENTRIES: dict[str, dict[str, object]] = {
     "mechanics": {
         "none": None,
         "rbsn": "lattice.rbsn:RBSN",
+        "continuum": "lattice.continuum:Continuum",
     },
 }
 

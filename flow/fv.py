@@ -77,7 +77,8 @@ class Connections:
         bc = grid.boundary_node
         b_d = np.abs(np.einsum("kd,kd->k", grid.boundary_centroid - grid.x[bc],
                                grid.boundary_normal))
-        b_d = np.maximum(b_d, 1e-12 * np.max(grid.length))
+        # a node on its boundary face (b_d = 0) is pinned to the boundary state
+        b_d = np.maximum(b_d, 1e-3 * np.max(grid.length))
         b_grav = (grid.boundary_centroid - grid.x[bc]) @ g
         return cls(a=i.copy(), b=j.copy(), area=grid.area.copy(), d_a=grid.d[:, 0].copy(),
                    d_b=grid.d[:, 1].copy(), grav=grav, b_cell=bc.copy(),

@@ -114,8 +114,8 @@ def regular_grid(size, cells, origin=None, thickness: float = 1.0) -> Grid:
 
 
 def column(length: float, cells: int, cross_section: float = 1.0,
-           origin=None) -> Grid:
-    """A vertical column of ``cells`` cells along z: a ``1 × 1 × cells`` box.
+           origin=None, nodes: str = "centres") -> Grid:
+    """A vertical column of ``cells`` cells along z.
 
     Parameters
     ----------
@@ -127,8 +127,64 @@ def column(length: float, cells: int, cross_section: float = 1.0,
         Area of the square cross section [m²]; every facet has this area.
     origin : sequence of float, optional
         Lower corner [m].
+    nodes : str
+        ``centres``: equal cells, nodes at their centres (a ``1 × 1 × cells`` box, as
+        TOUGH's MESHMAKER makes it). ``ends``: equally spaced nodes from the bottom to
+        the top face, so that the end nodes lie on the faces and the end cells are
+        half cells; a lattice on it spans the whole column, and a boundary condition
+        on an end face holds the end node's cell.
     """
     if cross_section <= 0 or length <= 0:
         raise ValueError(f"length and cross_section must be > 0, got {length}, {cross_section}")
     side = float(np.sqrt(cross_section))
-    return regular_grid([side, side, length], [1, 1, int(cells)], origin=origin)
+    if nodes == "centres":
+        return regular_grid([side, side, length], [1, 1, int(cells)], origin=origin)
+    if nodes != "ends":
+        raise ValueError(f"nodes must be 'centres' or 'ends', got {nodes!r}")
+    n = int(cells)
+    if n < 2:
+        raise ValueError("a column with nodes on its ends needs at least 2 cells")
+    o = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
+    h = length / (n - 1)
+    z = o[2] + h * np.arange(n)
+    lo = np.maximum(z - 0.5 * h, o[2])
+    hi = np.minimum(z + 0.5 * h, o[2] + length)
+    cx, cy = o[0] + 0.5 * side, o[1] + 0.5 * side
+    x = np.stack([np.full(n, cx), np.full(n, cy), z], axis=1)
+    centroid = np.stack([np.full(n, cx), np.full(n, cy), 0.5 * (lo + hi)], axis=1)
+    m = n - 1
+    fc = np.stack([np.full(m, cx), np.full(m, cy), z[:-1] + 0.5 * h], axis=1)
+    half = 0.5 * side * np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], float)
+    eye = np.eye(3)
+    bnode, bnormal, barea, bcent, bsurf = [], [], [], [], []
+    names = ("xmin", "xmax", "ymin", "ymax", "zmin", "zmax")
+    for k, (a, sign) in enumerate(((0, -1), (0, 1), (1, -1), (1, 1))):
+        bnode.append(np.arange(n))
+        bnormal.append(np.tile(sign * eye[a], (n, 1)))
+        barea.append(side * (hi - lo))
+        c = centroid.copy()
+        c[:, a] += sign * 0.5 * side
+        bcent.append(c)
+        bsurf.append(np.full(n, k))
+    for k, (node, sign, zf) in enumerate(((0, -1, o[2]), (n - 1, 1, o[2] + length)), start=4):
+        bnode.append(np.array([node]))
+        bnormal.append(sign * eye[2][None])
+        barea.append(np.array([cross_section]))
+        bcent.append(np.array([[cx, cy, zf]]))
+        bsurf.append(np.array([k]))
+    mom = side ** 4 / 12.0
+    return Grid(
+        x=x, volume=cross_section * (hi - lo), centroid=centroid,
+        element_nodes=np.stack([np.arange(m), np.arange(1, n)], axis=1).astype(np.int64),
+        area=np.full(m, cross_section), facet_centroid=fc, normal=np.tile(eye[2], (m, 1)),
+        length=np.full(m, h), d=np.full((m, 2), 0.5 * h),
+        facet_moments=np.full((m, 2), mom), facet_axes=np.tile(eye[:2], (m, 1, 1)),
+        facet_vertex_offsets=np.arange(m + 1, dtype=np.int64) * 4,
+        facet_vertices=(fc[:, None, :] + half[None]).reshape(-1, 3),
+        boundary_node=np.concatenate(bnode).astype(np.int64),
+        boundary_area=np.concatenate(barea), boundary_normal=np.concatenate(bnormal),
+        boundary_centroid=np.concatenate(bcent),
+        boundary_surface=np.concatenate(bsurf).astype(np.int64),
+        surface_names=names,
+        description=f"column grid, {n} nodes on the ends and between, length {length:g} m",
+    )

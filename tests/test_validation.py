@@ -24,7 +24,7 @@ OVERRIDE_CASES = [
                  "cannot parse", id="expression-syntax"),
     pytest.param(["flow.model=prescribd"], "flow.model", "did you mean 'prescribed'",
                  id="unknown-model"),
-    pytest.param(["mechanics.model=continuum"], "mechanics.model", "available: none, rbsn",
+    pytest.param(["mechanics.model=flac"], "mechanics.model", "available: none, rbsn, continuum",
                  id="model-not-available"),
     pytest.param(["grid.cells=2.5"], "grid.cells", "expected an integer", id="not-integer"),
     pytest.param(["grid.cells=1"], "grid.cells", "outside ≥ 2", id="too-few-cells"),

@@ -1,0 +1,195 @@
+"""Two-way coupling: staggered schemes, component swaps, the swelling case.
+
+References: Terzaghi's consolidation series (with Biot's undrained pressure and
+consolidation coefficient); the confined-column stress ``E α_s ⟨ΔS⟩ + σ₀ + α_p ⟨ΔP⟩``;
+linear elasticity for a confined isotropic eigenstrain, ``σ = −E ε_s / (1 − 2ν)``.
+"""
+import numpy as np
+import pytest
+
+from coupler import load_case, prepare, registry, run
+from coupler.interface import Component, StepReport
+from coupler.post import probe_series
+from coupler.results import open_results
+from coupler.runner import coupled_step
+from flow import properties as pr
+from flow.variables import CONTRACT
+from tests.conftest import CASES
+
+# ------------------------------------------------------------- consolidation
+PHI, CW, E, K, H, SIGMA = 0.3, 4.5e-10, 1.5e9, 1e-14, 1.0, 1e5
+
+
+def terzaghi(depth, t):
+    """Pore-pressure rise [Pa] at ``depth`` below the drained top, Biot's parameters."""
+    M = 1 / (PHI * CW)
+    p0 = M * SIGMA / (E + M)
+    cv = K / float(pr.liquid_viscosity(298.15)) * E * M / (E + M)
+    m = np.arange(400)[:, None]
+    a = (2 * m + 1) * np.pi / 2
+    return (4 * p0 / ((2 * m + 1) * np.pi) * np.sin(a * depth / H)
+            * np.exp(-a * a * cv * t / H**2)).sum(0), p0
+
+
+def _consolidate(scheme, steps=40):
+    setup = prepare(load_case(CASES / "consolidation.yaml", [f"coupling.scheme={scheme}"]))
+    z = setup.grid.x[:, 2]
+    errs, passes = [], []
+    for n in range(1, steps + 1):
+        try:
+            _, _, it = coupled_step(setup, 0.5)
+        except RuntimeError:
+            return errs, passes, False
+        p = setup.flow.get_value("liquid_pressure") - 101325.0
+        exact, p0 = terzaghi(H - z, 0.5 * n)
+        errs.append(np.max(np.abs(p - exact)) / p0)
+        passes.append(it)
+    return np.array(errs), passes, True
+
+
+def test_iterated_coupling_reproduces_terzaghi():
+    """Coupling strength τ = α²M/E = 4.9: the iterated scheme converges every step and
+    follows Terzaghi within 2 % of p0 once the drained boundary layer is resolved
+    (t ≥ 4 s, √(c_v t) ≥ 4 cells)."""
+    errs, passes, ok = _consolidate("iterated")
+    assert ok
+    assert np.all(errs[7:] < 0.02), errs
+    assert max(passes) <= 12 and passes[-1] <= 4
+
+
+def test_explicit_coupling_diverges_where_iterated_converges():
+    """The explicit (drained) split is unstable for τ > 1: the pressure overshoots
+    (p ≈ (1 + τ) p0 at the second step) and the run fails within a few steps."""
+    errs, _, ok = _consolidate("explicit", steps=6)
+    assert not ok or errs[-1] > 1.0
+    assert errs[0] == pytest.approx(1.0, abs=0.02)      # first step: pressure lags, p = 0
+    assert errs[1] > 3.0                                 # then overshoots
+
+
+# ------------------------------------------------------------------- swelling
+def _p1(path, name):
+    ds = open_results(path)
+    if name == "stress_zz":
+        node = int(ds["probe_node"].values[list(ds["probe"].values).index("P1")])
+        return ds["time"].values, ds["stress"].values[:, node, 2, 2], ds
+    return ds["time"].values, probe_series(ds, "P1", name), ds
+
+
+def test_swelling_case_reproduces_the_seed(tmp_path):
+    """cases/swelling.yaml: P1 saturates (above 0.99) before 10 days, the trapped air
+    over-pressure rises and falls, and the final stress is 5.12 MPa within 0.5 %."""
+    assert run(load_case(CASES / "swelling.yaml"), tmp_path / "s.nc").status == "completed"
+    t, S, ds = _p1(tmp_path / "s.nc", "saturation")
+    _, pg, _ = _p1(tmp_path / "s.nc", "gas_pressure")
+    _, szz, _ = _p1(tmp_path / "s.nc", "stress_zz")
+    assert S[0] == pytest.approx(0.65) and S[-1] > 0.99
+    t99 = t[np.argmax(S > 0.99)] / 86400
+    assert 8.0 <= t99 <= 10.0
+    k = int(np.argmax(pg))
+    assert pg[k] > 3 * pg[0] and 0 < k < len(pg) - 1 and pg[-1] < 0.6 * pg[k]
+    assert -szz[-1] == pytest.approx(5.12e6, rel=0.005)
+    # a confined column carries one force: E α_s <ΔS> + σ0 over its elements
+    Sn = ds["saturation"].values[-1]
+    mean = (0.5 * (Sn[1:] + Sn[:-1])).mean()
+    assert -szz[-1] == pytest.approx(18e6 * 0.794 * (mean - 0.65) + 0.12e6, rel=1e-9)
+
+
+def test_biot_coefficient_adds_the_pore_pressure_history(tmp_path):
+    """α_p = 0.5 and 1 shift the stress by α_p × the element mean of Δmax(P_g, P_l)."""
+    base = None
+    for a in (0.0, 0.5, 1.0):
+        case = load_case(CASES / "swelling.yaml",
+                         [f"mechanics.coupling.biot_coefficient={a}", "time.end=432000"])
+        assert run(case, tmp_path / f"a{a}.nc").status == "completed"
+        t, szz, ds = _p1(tmp_path / f"a{a}.nc", "stress_zz")
+        P = np.maximum(ds["gas_pressure"].values, ds["liquid_pressure"].values)
+        dP = (0.5 * (P[:, 1:] + P[:, :-1])).mean(axis=1)
+        dP -= dP[0]
+        if base is None:
+            base = szz
+        np.testing.assert_allclose(szz, base - a * dP, rtol=1e-9, atol=1e-3)
+    assert np.max(np.abs(szz - base)) > 0.1e6        # the gas over-pressure shows
+
+
+class _Replay(Component):
+    """A flow component that replays the fields of a results file (a component swap)."""
+
+    kind, model = "flow", "replay"
+    variables = CONTRACT[:3]
+    output_var_names = ("saturation", "gas_pressure", "liquid_pressure")
+    path = None
+
+    def initialize(self, config, grid):
+        ds = open_results(self.path)
+        self.grid, self.time, self.k = grid, 0.0, 0
+        self.t = ds["time"].values
+        self.fields = {n: ds[n].values for n in self.output_var_names}
+
+    def update(self, dt):
+        self.time += dt
+        self.k = int(np.argmin(np.abs(self.t - self.time)))
+        return StepReport(substeps=1, last_dt=dt)
+
+    def get_value(self, name):
+        return self.fields[name][self.k].copy()
+
+    def set_value(self, name, value):
+        raise KeyError(name)
+
+    def checkpoint(self):
+        return {"time": self.time, "k": self.k}
+
+    def restore(self, state):
+        self.time, self.k = state["time"], state["k"]
+
+
+def test_lattice_driven_by_replayed_flow_gives_the_coupled_stress(tmp_path):
+    """Swap the two-phase flow for a component that replays its fields: the lattice
+    gives the coupled run's stresses (one-way coupling: flow does not see mechanics)."""
+    case = load_case(CASES / "swelling.yaml", ["time.end=259200"])
+    assert run(case, tmp_path / "c.nc").status == "completed"
+    _Replay.path = tmp_path / "c.nc"
+    with registry.registered("flow", "replay", _Replay):
+        replay = load_case(CASES / "swelling.yaml", ["time.end=259200", "flow={model: replay}"])
+        assert run(replay, tmp_path / "r.nc").status == "completed"
+    a, b = open_results(tmp_path / "c.nc"), open_results(tmp_path / "r.nc")
+    np.testing.assert_allclose(b["stress"].values, a["stress"].values, rtol=1e-12,
+                               atol=1e-6)
+
+
+def test_iterated_equals_explicit_without_feedback(tmp_path):
+    """With nothing fed back from mechanics, the iterated scheme is the explicit one."""
+    over = ["time.end=172800"]
+    run(load_case(CASES / "swelling.yaml", over), tmp_path / "e.nc")
+    run(load_case(CASES / "swelling.yaml", over + ["coupling.scheme=iterated"]),
+        tmp_path / "i.nc")
+    np.testing.assert_array_equal(open_results(tmp_path / "e.nc")["stress"].values,
+                                  open_results(tmp_path / "i.nc")["stress"].values)
+
+
+# ----------------------------------------------------------------- continuum
+def test_continuum_and_lattice_are_interchangeable(tmp_path):
+    """The same case with mechanics.model: continuum (ν = 0): stress at P1 within 2 %
+    of the lattice's at every output time."""
+    assert run(load_case(CASES / "swelling.yaml"), tmp_path / "l.nc").status == "completed"
+    out = run(load_case(CASES / "swelling_continuum.yaml"), tmp_path / "c.nc")
+    assert out.status == "completed", out.message
+    _, sl, _ = _p1(tmp_path / "l.nc", "stress_zz")
+    _, sc, _ = _p1(tmp_path / "c.nc", "stress_zz")
+    assert np.all(np.abs(sc - sl) <= 0.02 * np.abs(sl)), np.abs(sc - sl) / np.abs(sl)
+
+
+def test_continuum_poisson_effect_under_confinement(tmp_path):
+    """Lateral rollers, ends held: σ_zz is uniform and equals −(3λ + 2μ)⟨ε_s⟩ =
+    −E⟨ε_s⟩/(1 − 2ν). So ν = 0.3 gives 2.5 times the ν = 0 stress, which is the
+    lattice's (β1 = β2 = 1 has no Poisson effect)."""
+    szz = {}
+    for nu in (0.0, 0.3):
+        case = load_case(CASES / "swelling_continuum.yaml",
+                         [f"mechanics.material.poissons_ratio={nu}",
+                          "mechanics.initial_stress=0", "time.end=86400"])
+        assert run(case, tmp_path / f"p{nu}.nc").status == "completed"
+        szz[nu] = _p1(tmp_path / f"p{nu}.nc", "stress_zz")[1][1:]
+    # to 0.5 %: each tetrahedron samples ε_s at its own midpoint, so within one box the
+    # field is not exactly one-dimensional
+    np.testing.assert_allclose(szz[0.3], szz[0.0] / (1 - 2 * 0.3), rtol=5e-3)

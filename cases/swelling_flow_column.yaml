@@ -5,7 +5,8 @@
 # saturated at 0.5 MPa, 25 °C, 10 days; closed elsewhere, so the air is trapped: it is
 # compressed, dissolves (Henry) and diffuses out dissolved. The retention and relative
 # permeability are placeholders of the order used for compacted bentonite (van
-# Genuchten P0 = 10 MPa, λ = 0.3; k_r = S^3) until the swelling case cites its own.
+# Genuchten P0 = 10 MPa, λ = 0.3; k_r = S^3): this case checks that the flow model
+# converges at one-day steps; cases/swelling.yaml carries the calibrated data.
 case:
   name: swelling_flow_column
   description: two-phase wetting of a bentonite column, one-day coupling steps

@@ -32,7 +32,7 @@ flow:
   gravity: 0
   boundaries:
     drained: {surface: top, type: fixed, liquid_pressure: 101325.0}
-  time_stepping: {initial: 0.5}
+  time_stepping: {initial: 0.5, tolerance: 1.0e-12}   # the drained water is a small part of the mass
 
 mechanics:
   model: rbsn

@@ -53,6 +53,10 @@ class PrescribedFlow(Component):
             "liquid_pressure": Key("expression", "liquid pressure P_l", default=101325.0,
                                    unit="Pa"),
         }),
+        "from_file": Key("file", "take the fields from a results file instead (linear in "
+                                 "time between its output times; the grids must match): "
+                                 "drives mechanics with a recorded flow history",
+                         default=None),
         "material": Section("Properties reported to mechanics; mechanics may update them.", {
             "porosity": Key("number", "porosity φ", default=0.3, unit="1",
                             exclusive_minimum=0.0, exclusive_maximum=1.0),
@@ -69,6 +73,8 @@ class PrescribedFlow(Component):
         self.grid = grid
         self.time = 0.0
         self._expr = {name: Expression(config["fields"][name]) for name in _FIELDS}
+        source = config.get("from_file")
+        self._table = self._read(source, grid) if source else None
         self._porosity = np.full(grid.n_nodes, float(config["material"]["porosity"]))
         self._permeability = np.full(grid.n_elements,
                                      float(config["material"]["permeability"]))
@@ -77,7 +83,29 @@ class PrescribedFlow(Component):
         except _FieldError as exc:
             raise CaseError(f"flow.fields.{exc.name}", exc.message) from None
 
+    @staticmethod
+    def _read(path, grid):
+        from coupler.results import open_results
+
+        ds = open_results(path)
+        missing = [n for n in _FIELDS if n not in ds]
+        if missing:
+            raise CaseError("flow.from_file", f"{path} has no {', '.join(missing)}")
+        if ds.sizes.get("node") != grid.n_nodes or not np.allclose(ds["x"].values, grid.x):
+            raise CaseError("flow.from_file", f"{path} was written on another grid")
+        return ds["time"].values.astype(float), {n: ds[n].values.astype(float)
+                                                 for n in _FIELDS}
+
     def _evaluate(self) -> None:
+        if self._table is not None:
+            t, fields = self._table
+            if self.time > t[-1] * (1 + 1e-12):
+                raise _FieldError("from_file", f"t = {self.time:g} s is after the file's "
+                                               f"last time {t[-1]:g} s")
+            k = int(np.clip(np.searchsorted(t, self.time) - 1, 0, len(t) - 2))
+            w = (self.time - t[k]) / (t[k + 1] - t[k]) if len(t) > 1 else 0.0
+            self._values = {n: (1 - w) * v[k] + w * v[k + 1] for n, v in fields.items()}
+            return
         values = {name: e.on_points(self.grid.x, self.time) for name, e in self._expr.items()}
         for name, v in values.items():
             if not np.all(np.isfinite(v)):

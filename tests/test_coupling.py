@@ -7,13 +7,11 @@ linear elasticity for a confined isotropic eigenstrain, ``σ = −E ε_s / (1 �
 import numpy as np
 import pytest
 
-from coupler import load_case, prepare, registry, run
-from coupler.interface import Component, StepReport
+from coupler import load_case, prepare, run
 from coupler.post import probe_series
 from coupler.results import open_results
 from coupler.runner import coupled_step
 from flow import properties as pr
-from flow.variables import CONTRACT
 from tests.conftest import CASES
 
 # ------------------------------------------------------------- consolidation
@@ -39,20 +37,21 @@ def _consolidate(scheme, steps=40):
         try:
             _, _, it = coupled_step(setup, 0.5)
         except RuntimeError:
-            return errs, passes, False
+            return errs, passes, False, None
         p = setup.flow.get_value("liquid_pressure") - 101325.0
         exact, p0 = terzaghi(H - z, 0.5 * n)
         errs.append(np.max(np.abs(p - exact)) / p0)
         passes.append(it)
-    return np.array(errs), passes, True
+    return np.array(errs), passes, True, setup.flow.mass_balance_error()
 
 
 def test_iterated_coupling_reproduces_terzaghi():
     """Coupling strength τ = α²M/E = 4.9: the iterated scheme converges every step and
     follows Terzaghi within 2 % of p0 once the drained boundary layer is resolved
     (t ≥ 4 s, √(c_v t) ≥ 4 cells)."""
-    errs, passes, ok = _consolidate("iterated")
+    errs, passes, ok, balance = _consolidate("iterated")
     assert ok
+    assert np.all(np.abs(balance) < 1e-8)   # porosity changes keep the water
     assert np.all(errs[7:] < 0.02), errs
     assert max(passes) <= 12 and passes[-1] <= 4
 
@@ -60,7 +59,7 @@ def test_iterated_coupling_reproduces_terzaghi():
 def test_explicit_coupling_diverges_where_iterated_converges():
     """The explicit (drained) split is unstable for τ > 1: the pressure overshoots
     (p ≈ (1 + τ) p0 at the second step) and the run fails within a few steps."""
-    errs, _, ok = _consolidate("explicit", steps=6)
+    errs, _, ok, _ = _consolidate("explicit", steps=6)
     assert not ok or errs[-1] > 1.0
     assert errs[0] == pytest.approx(1.0, abs=0.02)      # first step: pressure lags, p = 0
     assert errs[1] > 3.0                                 # then overshoots
@@ -111,50 +110,18 @@ def test_biot_coefficient_adds_the_pore_pressure_history(tmp_path):
     assert np.max(np.abs(szz - base)) > 0.1e6        # the gas over-pressure shows
 
 
-class _Replay(Component):
-    """A flow component that replays the fields of a results file (a component swap)."""
-
-    kind, model = "flow", "replay"
-    variables = CONTRACT[:3]
-    output_var_names = ("saturation", "gas_pressure", "liquid_pressure")
-    path = None
-
-    def initialize(self, config, grid):
-        ds = open_results(self.path)
-        self.grid, self.time, self.k = grid, 0.0, 0
-        self.t = ds["time"].values
-        self.fields = {n: ds[n].values for n in self.output_var_names}
-
-    def update(self, dt):
-        self.time += dt
-        self.k = int(np.argmin(np.abs(self.t - self.time)))
-        return StepReport(substeps=1, last_dt=dt)
-
-    def get_value(self, name):
-        return self.fields[name][self.k].copy()
-
-    def set_value(self, name, value):
-        raise KeyError(name)
-
-    def checkpoint(self):
-        return {"time": self.time, "k": self.k}
-
-    def restore(self, state):
-        self.time, self.k = state["time"], state["k"]
-
-
-def test_lattice_driven_by_replayed_flow_gives_the_coupled_stress(tmp_path):
-    """Swap the two-phase flow for a component that replays its fields: the lattice
-    gives the coupled run's stresses (one-way coupling: flow does not see mechanics)."""
+def test_lattice_driven_by_prescribed_flow_gives_the_coupled_stress(tmp_path):
+    """Swap the two-phase flow for the prescribed component reading the coupled run's
+    fields (one-way coupling: flow does not see mechanics): the same stresses."""
     case = load_case(CASES / "swelling.yaml", ["time.end=259200"])
     assert run(case, tmp_path / "c.nc").status == "completed"
-    _Replay.path = tmp_path / "c.nc"
-    with registry.registered("flow", "replay", _Replay):
-        replay = load_case(CASES / "swelling.yaml", ["time.end=259200", "flow={model: replay}"])
-        assert run(replay, tmp_path / "r.nc").status == "completed"
+    replay = load_case(CASES / "swelling.yaml",
+                       ["time.end=259200", f"flow={{model: prescribed, from_file: {tmp_path / 'c.nc'}}}"])
+    assert run(replay, tmp_path / "r.nc").status == "completed"
     a, b = open_results(tmp_path / "c.nc"), open_results(tmp_path / "r.nc")
     np.testing.assert_allclose(b["stress"].values, a["stress"].values, rtol=1e-12,
                                atol=1e-6)
+    assert np.all(np.abs(a["mass_balance_error_water"].values) < 1e-8)
 
 
 def test_iterated_equals_explicit_without_feedback(tmp_path):

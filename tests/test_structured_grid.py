@@ -97,3 +97,19 @@ def test_grid_cli(write_case, cli, tmp_path):
     assert cli("grid", case, "-o", tmp_path / "g.xdmf")[0] == 0
     assert (tmp_path / "g.h5").exists()
     assert cli("plot", tmp_path / "g.nc", "-o", tmp_path / "g.png")[0] == 0
+
+
+def test_column_with_nodes_on_its_ends():
+    """End nodes on the end faces, half end cells, closed cells, exact volume."""
+    from geometry import column
+
+    g = column(0.02, 20, 4e-4, nodes="ends")
+    acc, _ = g.closure()
+    assert np.abs(acc).max() < 1e-18
+    assert g.volume.sum() == pytest.approx(0.02 * 4e-4, rel=1e-14)
+    assert g.x[0, 2] == 0.0 and g.x[-1, 2] == pytest.approx(0.02)
+    assert g.volume[0] == pytest.approx(0.5 * g.volume[1])
+    np.testing.assert_allclose(g.length, 0.02 / 19)
+    b = g.boundary_facets("bottom")
+    assert g.boundary_node[b].tolist() == [0]
+    assert g.boundary_centroid[b, 2] == [0.0]

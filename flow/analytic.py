@@ -9,6 +9,9 @@ volume code (they share only the constitutive laws of :mod:`flow.constitutive`).
   uniform ``S*_i`` its solution is Ogata and Banks' (1961).
 - :func:`mcwhorter_sunada`: counter-current imbibition with zero total flux
   (McWhorter and Sunada 1990), by the fixed-point iteration of Fučík et al. (2007).
+- :func:`terzaghi`: one-dimensional consolidation under a sudden load, with Biot's
+  undrained pressure ``p₀ = α M σ/(E + α² M)`` and ``c_v = (k/μ) E M/(E + α² M)``
+  (E the constrained modulus, M the Biot modulus).
 
 >>> round(float(gardner_infiltration(0.0, 60.0)), 12)      # the surface value
 0.91
@@ -20,7 +23,7 @@ from scipy.special import erfc, erfcx
 
 from . import properties as pr
 
-__all__ = ["gardner_infiltration", "mcwhorter_sunada"]
+__all__ = ["gardner_infiltration", "mcwhorter_sunada", "terzaghi"]
 
 
 def gardner_infiltration(depth, t, k=1e-12, porosity=0.4, S_lr=0.1, alpha=2.0447785e-4,
@@ -66,3 +69,17 @@ def mcwhorter_sunada(t, retention, relperm, S_initial, S_inlet, porosity, k,
         F = F_new
     A = np.sqrt(porosity / 2 * I[0])
     return s, 2 * A / porosity * np.append(cw, 0.0) / I[0] * np.sqrt(t)
+
+
+def terzaghi(depth, t, load, E, M, k, mu, height, alpha=1.0, terms=400):
+    """Pore-pressure rise [Pa] at ``depth`` [m] below the drained top of a layer of
+    ``height`` [m] sealed at its base, ``t`` [s] after a load ``load`` [Pa]; returns
+    the rise and ``p₀``. ``E`` constrained modulus, ``M`` Biot modulus [Pa]; ``k`` [m²],
+    ``mu`` [Pa s]."""
+    p0 = alpha * M * load / (E + alpha ** 2 * M)
+    cv = k / mu * E * M / (E + alpha ** 2 * M)
+    m = np.arange(terms)[:, None]
+    a = (2 * m + 1) * np.pi / 2
+    depth = np.atleast_1d(np.asarray(depth, dtype=float))
+    return (4 * p0 / ((2 * m + 1) * np.pi) * np.sin(a * depth / height)
+            * np.exp(-a * a * cv * t / height ** 2)).sum(0), p0

@@ -27,7 +27,7 @@ from coupler.expressions import Expression
 from coupler.interface import Component, StepReport, Variable
 from coupler.schema import CaseError, Key, Section
 
-from .rbsn import RBSN
+from .rbsn import FLOW_INPUTS, RBSN, pore_pressure
 
 __all__ = ["Continuum"]
 
@@ -76,10 +76,7 @@ class Continuum(Component):
                          length=(3,), minimum=1),
         }),
     }
-    variables = (
-        Variable("saturation", "1", "liquid saturation"),
-        Variable("gas_pressure", "Pa", "gas pressure"),
-        Variable("liquid_pressure", "Pa", "liquid pressure"),
+    variables = FLOW_INPUTS + (
         Variable("displacement", "m", "displacement at the node", components=("dim",)),
         Variable("stress", "Pa", "stress at the node, tension positive",
                  components=("dim", "dim2")),
@@ -264,13 +261,7 @@ class Continuum(Component):
 
     # ---------------------------------------------------------- physics
     def _pore_pressure(self, inp):
-        S, pg, pl = inp["saturation"], inp["gas_pressure"], inp["liquid_pressure"]
-        if self.pp_choice == "max":                              # Eq. 6
-            return np.maximum(pg, pl)
-        if self.pp_choice == "average":                          # Eq. 7
-            return S * pl + (1.0 - S) * pg
-        chi = self.chi.on_points(self.grid.x, self.time, S=S)    # Eq. 8
-        return chi * pl + (1.0 - chi) * pg
+        return pore_pressure(self.pp_choice, inp, self.chi, self.grid.x, self.time)
 
     def _load_fields(self, t):
         ip = self._interp

@@ -27,9 +27,13 @@ from coupler.interface import Component, StepReport, Variable
 from coupler.schema import CaseError, Key, Section
 
 from . import elements as el
+from flow.variables import CONTRACT
+
 from .softening import SawTooth
 
-__all__ = ["RBSN"]
+FLOW_INPUTS = CONTRACT[:3]   # saturation, gas and liquid pressure
+
+__all__ = ["RBSN", "pore_pressure"]
 
 _DOFS = {3: ("ux", "uy", "uz", "rx", "ry", "rz"), 2: ("ux", "uy", "rz")}
 _TOL = 1e-9
@@ -48,6 +52,18 @@ def _support_item():
                                        "fixed DOFs stay 0", default={},
                             item=Key("expression", "prescribed value", unit="m")),
     })
+
+
+def pore_pressure(choice: str, inp, chi=None, x=None, t: float = 0.0) -> np.ndarray:
+    """Pore pressure for Biot's term: max of the phases (Eq. 6), the saturation average
+    (Eq. 7) or Bishop's ``χ(S) P_l + (1 − χ) P_g`` (Eq. 8, ``chi`` an expression of S)."""
+    S, pg, pl = inp["saturation"], inp["gas_pressure"], inp["liquid_pressure"]
+    if choice == "max":
+        return np.maximum(pg, pl)
+    if choice == "average":
+        return S * pl + (1.0 - S) * pg
+    w = chi.on_points(x, t, S=S)
+    return w * pl + (1.0 - w) * pg
 
 
 class RBSN(Component):
@@ -117,10 +133,7 @@ class RBSN(Component):
         "max_events": Key("integer", "most fracture events in one coupling step",
                           default=100000, minimum=1),
     }
-    variables = (
-        Variable("saturation", "1", "liquid saturation"),
-        Variable("gas_pressure", "Pa", "gas pressure"),
-        Variable("liquid_pressure", "Pa", "liquid pressure"),
+    variables = FLOW_INPUTS + (
         Variable("displacement", "m", "node displacement", components=("dim",)),
         Variable("stress", "Pa", "Voronoi-cell average stress, tension positive",
                  components=("dim", "dim2")),
@@ -358,13 +371,7 @@ class RBSN(Component):
         return 0.5 * (nodal[i] + nodal[j])
 
     def _pore_pressure(self, inp) -> np.ndarray:
-        S, pg, pl = inp["saturation"], inp["gas_pressure"], inp["liquid_pressure"]
-        if self.pp_choice == "max":                          # Eq. 6
-            return np.maximum(pg, pl)
-        if self.pp_choice == "average":                      # Eq. 7
-            return S * pl + (1.0 - S) * pg
-        chi = self.chi.on_points(self.grid.x, self.time, S=S)  # Eq. 8
-        return chi * pl + (1.0 - chi) * pg
+        return pore_pressure(self.pp_choice, inp, self.chi, self.grid.x, self.time)
 
     def _field(self, expr, S_elem) -> np.ndarray:
         return expr.on_points(self.centre, self.time, S=S_elem)

@@ -20,19 +20,17 @@ import numpy as np  # noqa: E402
 from coupler import load_case, prepare  # noqa: E402
 from coupler.runner import coupled_step  # noqa: E402
 from flow import properties as pr  # noqa: E402
+from flow.analytic import terzaghi as analytic_terzaghi  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PHI, CW, E, K, H, SIGMA = 0.3, 4.5e-10, 1.5e9, 1e-14, 1.0, 1e5
 
 
 def terzaghi(depth, t):
-    M = 1 / (PHI * CW)
-    p0 = M * SIGMA / (E + M)
-    cv = K / float(pr.liquid_viscosity(298.15)) * E * M / (E + M)
-    m = np.arange(400)[:, None]
-    a = (2 * m + 1) * np.pi / 2
-    return (4 * p0 / ((2 * m + 1) * np.pi) * np.sin(a * depth / H)
-            * np.exp(-a * a * cv * t / H ** 2)).sum(0)
+    """Pore-pressure rise [Pa] below the drained top (flow.analytic.terzaghi)."""
+    out = analytic_terzaghi(depth, t, SIGMA, E, 1 / (PHI * CW), K,
+                            float(pr.liquid_viscosity(298.15)), H)
+    return out[0]
 
 
 def series(scheme, steps=40, dt=0.5):

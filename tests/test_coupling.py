@@ -12,6 +12,7 @@ from coupler.post import probe_series
 from coupler.results import open_results
 from coupler.runner import coupled_step
 from flow import properties as pr
+from flow.analytic import terzaghi as analytic_terzaghi
 from tests.conftest import CASES
 
 # ------------------------------------------------------------- consolidation
@@ -19,14 +20,10 @@ PHI, CW, E, K, H, SIGMA = 0.3, 4.5e-10, 1.5e9, 1e-14, 1.0, 1e5
 
 
 def terzaghi(depth, t):
-    """Pore-pressure rise [Pa] at ``depth`` below the drained top, Biot's parameters."""
-    M = 1 / (PHI * CW)
-    p0 = M * SIGMA / (E + M)
-    cv = K / float(pr.liquid_viscosity(298.15)) * E * M / (E + M)
-    m = np.arange(400)[:, None]
-    a = (2 * m + 1) * np.pi / 2
-    return (4 * p0 / ((2 * m + 1) * np.pi) * np.sin(a * depth / H)
-            * np.exp(-a * a * cv * t / H**2)).sum(0), p0
+    """Pore-pressure rise [Pa] below the drained top (flow.analytic.terzaghi)."""
+    out = analytic_terzaghi(depth, t, SIGMA, E, 1 / (PHI * CW), K,
+                            float(pr.liquid_viscosity(298.15)), H)
+    return out
 
 
 def _consolidate(scheme, steps=40):

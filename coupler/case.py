@@ -164,6 +164,13 @@ def case_schema() -> dict:
                                         "Aitken's rule", default=0.5, exclusive_minimum=0.0,
                               maximum=1.0),
             **feedback_schema(),
+            "flow_column": Section("Run flow on a column under the mechanics grid (a "
+                                   "laterally uniform scene); fields pass by depth", {
+                "cells": Key("integer", "cells of the flow column (absent: flow uses the "
+                                        "mechanics grid)", default=None, minimum=2),
+                "nodes": Key("string", "node placement of the column (grid.nodes)",
+                             default="centres", choices=("centres", "ends")),
+            }),
         }),
         "probes": Key("mapping", "named observation points (like TOUGH's FOFT); each "
                                  "records the fields at its nearest node",

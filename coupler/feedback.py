@@ -39,9 +39,12 @@ def feedback_schema() -> dict:
 class Feedback:
     """The mechanics → flow laws of one run; :meth:`fields` gives what flow receives."""
 
-    def __init__(self, cfg, flow, mech):
+    def __init__(self, cfg, flow, mech, mapping=None):
+        from .mapping import Identity
+
         self.cfg = cfg
         self.flow, self.mech = flow, mech
+        self.mapping = mapping or Identity()
         self.active = mech is not None and (cfg["porosity"]["model"] != "none"
                                             or cfg["permeability"]["model"] != "none"
                                             or cfg["crack_permeability"])
@@ -59,10 +62,15 @@ class Feedback:
                                                    f"{inp!r}")
         if cfg["permeability"]["model"] != "none" and cfg["porosity"]["model"] == "none":
             raise CaseError("coupling.permeability", "needs coupling.porosity (the law uses φ)")
+        if cfg["crack_permeability"] and self.mapping.reduced:
+            raise CaseError("coupling.crack_permeability", "cracks cannot conduct on a flow "
+                                                           "column: use the full grid")
         self.phi0 = flow.get_value("porosity")
         self.k0 = flow.get_value("permeability")
-        self.eps0 = (mech.get_value("volumetric_strain")
-                     if cfg["porosity"]["model"] != "none" else None)
+        self.eps0 = (self._strain() if cfg["porosity"]["model"] != "none" else None)
+
+    def _strain(self):
+        return self.mapping.to_flow(self.mech.get_value("volumetric_strain"))
 
     def fields(self) -> dict[str, np.ndarray]:
         """The flow inputs implied by the current mechanical state."""
@@ -71,7 +79,7 @@ class Feedback:
         cfg, out = self.cfg, {}
         phi = self.phi0
         if cfg["porosity"]["model"] == "biot":
-            eps = self.mech.get_value("volumetric_strain") - self.eps0
+            eps = self._strain() - self.eps0
             phi = np.clip(self.phi0 + cfg["porosity"]["biot_coefficient"] * eps, 1e-6,
                           1 - 1e-6)
             out["porosity"] = phi

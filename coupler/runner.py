@@ -16,6 +16,8 @@ import numpy as np
 from . import registry
 from .case import Case
 from .feedback import Feedback
+from .mapping import Identity, flow_grid_for
+from .schema import CaseError
 from .grids import build_grid, probe_nodes
 from .interface import Component, StepReport
 from .results import ResultsWriter, variables_for
@@ -34,6 +36,8 @@ class Setup:
     mechanics: Component | None
     probes: tuple = field(default_factory=lambda: ((), None, None))
     feedback: Feedback | None = None
+    #: flow grid ↔ mechanics grid (identity unless coupling.flow_column is set)
+    mapping: object = field(default_factory=Identity)
 
     @property
     def components(self) -> list[Component]:
@@ -80,14 +84,18 @@ def prepare(case: Case) -> Setup:
     cfg = case.config
     grid = build_grid(cfg["grid"])
     probes = probe_nodes(cfg["probes"], grid)
+    flow_grid, mapping = flow_grid_for(cfg, grid)
     flow = registry.create("flow", cfg["flow"]["model"])
-    flow.initialize(cfg["flow"], grid)
+    flow.initialize(cfg["flow"], flow_grid)
     mech = registry.create("mechanics", cfg["mechanics"]["model"])
+    if mapping.reduced and mech is None:
+        raise CaseError("coupling.flow_column", "a flow column needs a mechanics model")
     if mech is not None:
         mech.initialize(cfg["mechanics"], grid)
-        exchange(flow, mech)  # the initial state (t = 0) of mechanics' inputs
-    fb = Feedback(cfg["coupling"], flow, mech)
-    return Setup(case=case, grid=grid, flow=flow, mechanics=mech, probes=probes, feedback=fb)
+        exchange(flow, mech, mapping)  # the initial state (t = 0) of mechanics' inputs
+    fb = Feedback(cfg["coupling"], flow, mech, mapping)
+    return Setup(case=case, grid=grid, flow=flow, mechanics=mech, probes=probes, feedback=fb,
+                 mapping=mapping)
 
 
 def coupled_step(setup: Setup, dt: float) -> tuple[StepReport, StepReport, int]:
@@ -99,9 +107,9 @@ def coupled_step(setup: Setup, dt: float) -> tuple[StepReport, StepReport, int]:
     rf = flow.update(dt)
     if mech is None:
         return rf, StepReport(), 1
-    exchange(flow, mech)
+    exchange(flow, mech, setup.mapping)
     rm = mech.update(dt)
-    exchange(mech, flow)
+    exchange(mech, flow, setup.mapping)
     fb.apply()
     return rf, rm, 1
 
@@ -134,9 +142,9 @@ def _iterated(setup, dt, cfg):
             mech.restore(cm)
             fb.apply(unpack(xv))
         rf = flow.update(dt)
-        exchange(flow, mech)
+        exchange(flow, mech, setup.mapping)
         rm = mech.update(dt)
-        exchange(mech, flow)
+        exchange(mech, flow, setup.mapping)
         new = pack(fb.fields())
         r = new - xv
         if np.max(np.abs(r)) <= cfg["tolerance"] * max(np.max(np.abs(new)), 1e-300):
@@ -152,11 +160,20 @@ def _iterated(setup, dt, cfg):
                        f"coupling.max_iterations")
 
 
-def exchange(source: Component, target: Component) -> list[str]:
-    """Copy every field ``source`` outputs and ``target`` accepts; return their names."""
+def exchange(source: Component, target: Component, mapping=None) -> list[str]:
+    """Copy every field ``source`` outputs and ``target`` accepts; return their names.
+
+    Flow → mechanics fields pass through ``mapping`` when flow runs on a reduced grid
+    (mechanics → flow fields go through the feedback laws, which map them).
+    """
     names = [n for n in target.input_var_names if n in source.output_var_names]
     for name in names:
-        target.set_value(name, source.get_value(name))
+        value = source.get_value(name)
+        if mapping is not None and source.kind == "flow":
+            value = mapping.to_mechanics(value)
+        elif mapping is not None and mapping.reduced:
+            continue          # only the feedback laws carry mechanics fields to a column
+        target.set_value(name, value)
     return names
 
 
@@ -165,9 +182,22 @@ def _values(setup: Setup, variables) -> dict[str, np.ndarray]:
     for v in variables:
         for comp in setup.components:
             if v.name in comp.output_var_names:
-                out[v.name] = comp.get_value(v.name)
+                value = comp.get_value(v.name)
+                if comp is setup.flow and v.location == "node":
+                    value = setup.mapping.to_mechanics(value)
+                out[v.name] = value
                 break
     return out
+
+
+def _output_variables(setup: Setup, selected) -> list:
+    """What the results file holds; on a flow column, flow's per-connection fields
+    have no place on the mechanics grid and are left out."""
+    variables = variables_for(setup.components, selected)
+    if setup.mapping.reduced:
+        flow_elem = {v.name for v in setup.flow.variables if v.location == "element"}
+        variables = [v for v in variables if v.name not in flow_elem]
+    return variables
 
 
 def run(case: Case, output: Path | str, progress: Progress | None = None,
@@ -180,7 +210,7 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
     progress = progress or SilentProgress()
     setup = setup or prepare(case)
     cfg = case.config
-    variables = variables_for(setup.components, cfg["output"]["variables"])
+    variables = _output_variables(setup, cfg["output"]["variables"])
     writer = ResultsWriter(output, setup.grid, variables, setup.probes,
                            attrs={"case_name": case.name, "case": case.resolved_text,
                                   "case_source": case.source_text,

@@ -157,3 +157,40 @@ def test_continuum_poisson_effect_under_confinement(tmp_path):
     # to 0.5 %: each tetrahedron samples ε_s at its own midpoint, so within one box the
     # field is not exactly one-dimensional
     np.testing.assert_allclose(szz[0.3], szz[0.0] / (1 - 2 * 0.3), rtol=5e-3)
+
+
+# ---------------------------------------------------------------- flow column
+_BOX = "grid={type: regular, size: [0.02, 0.02, 0.02], cells: [2, 2, 20]}"
+_BOX_SUPPORTS = ("mechanics.supports={column: {nodes: '1', fix: [ux, uy, rx, ry, rz]}, "
+                 "ends: {nodes: '(z < 0.001) + (z > 0.019)', fix: [uz]}}")
+
+
+def test_flow_column_under_a_3d_lattice_equals_3d_flow(tmp_path):
+    """A laterally uniform scene: flow on a 20-cell column mapped by depth onto an
+    80-node lattice gives the fields and stresses of flow on the 80 cells."""
+    common = ["time.end=172800", _BOX, _BOX_SUPPORTS, "probes.P1=[0.005, 0.005, 0.0175]"]
+    run(load_case(CASES / "swelling.yaml", common), tmp_path / "full.nc")
+    run(load_case(CASES / "swelling.yaml", common + ["coupling.flow_column.cells=20"]),
+        tmp_path / "col.nc")
+    a, b = open_results(tmp_path / "full.nc"), open_results(tmp_path / "col.nc")
+    assert b.sizes["node"] == 80 and "permeability" not in b
+    np.testing.assert_allclose(b["saturation"].values, a["saturation"].values, atol=1e-12)
+    np.testing.assert_allclose(b["stress"].values, a["stress"].values, rtol=1e-9, atol=1e-3)
+
+
+def test_flow_column_carries_the_porosity_feedback():
+    """Two-way coupling through the column: consolidation on a 2 × 2 × 20 lattice with
+    the 20-cell flow column gives the pressures of the full-grid flow (1e-5 of the rise)."""
+    box = ["grid={type: regular, size: [0.2, 0.2, 1.0], cells: [2, 2, 20]}", "probes={}",
+           "mechanics.supports={column: {nodes: '1', fix: [ux, uy, rx, ry, rz]}, "
+           "base: {surface: bottom, fix: [uz]}}"]
+    p = {}
+    for name, extra in (("full", []), ("column", ["coupling.flow_column.cells=20"])):
+        setup = prepare(load_case(CASES / "consolidation.yaml", box + extra))
+        for _ in range(10):
+            coupled_step(setup, 0.5)
+        p[name] = setup.mapping.to_mechanics(setup.flow.get_value("liquid_pressure"))
+        assert np.all(np.abs(setup.flow.mass_balance_error()) < 1e-8)
+    rise = p["full"].max() - 101325.0
+    assert rise > 5e4
+    np.testing.assert_allclose(p["column"], p["full"], atol=1e-5 * rise)

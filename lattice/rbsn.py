@@ -129,6 +129,13 @@ class RBSN(Component):
                         choices=("direct", "cg")),
             "rtol": Key("number", "relative tolerance of CG", default=1e-10,
                         exclusive_minimum=0.0),
+            "fracture_updates": Key("string", "after each fracture event: woodbury keeps the "
+                                              "factorisation and applies the rank-6 (2-D: "
+                                              "3) change by Sherman–Morrison–Woodbury "
+                                              "(direct only); refactor factorises again",
+                                    default="woodbury", choices=("woodbury", "refactor")),
+            "max_rank": Key("integer", "woodbury: refactorise when the correction has this "
+                                       "many columns", default=600, minimum=1),
         }),
         "max_events": Key("integer", "most fracture events in one coupling step",
                           default=100000, minimum=1),
@@ -199,7 +206,10 @@ class RBSN(Component):
         self.ref = None                      # inputs at t = 0 (set before the first update)
         self.prev = None                     # inputs at the start of the step
         self.assembler = LatticeAssembler(g)
-        self.solver = LinearSolver(config["solver"]["type"], config["solver"]["rtol"])
+        self.solver = LinearSolver(config["solver"]["type"], config["solver"]["rtol"],
+                                   config["solver"]["max_rank"])
+        self.woodbury = (config["solver"]["fracture_updates"] == "woodbury"
+                         and config["solver"]["type"] == "direct")
         self._s = np.zeros((m, self.nd))
         self._load = (0.0, 0.0)
 
@@ -432,9 +442,10 @@ class RBSN(Component):
         self.assembler.set_element_data(k, self.R, q)
         return self.assembler.vector().array.copy()
 
-    def _solve(self, K, qa, qb, bca, bcb, fa=0.0, fb=0.0):
+    def _solve(self, K, qa, qb, bca, bcb, fa=0.0, fb=0.0, factorise=True):
         P = self.assembler.perm
-        self.solver.set_operator(K, P[self.bc_rows])
+        if factorise:
+            self.solver.set_operator(K, P[self.bc_rows])
         ua = self.solver.solve(self._load_vector(qa) + fa, bca)
         ub = self.solver.solve(self._load_vector(qb) + fb, bcb)
         return (self.assembler.to_grid(ua).ravel(), self.assembler.to_grid(ub).ravel())
@@ -473,7 +484,9 @@ class RBSN(Component):
         while True:
             k = k0 * self._factor()[:, None]
             qa, qb = self._prestress(inp_a, k0), self._prestress(inp_b, k0)
-            ua, ub = self._solve(K, qa, qb, bca, bcb, fa, fb)
+            # woodbury: factorise once per step, fracture events update the factors
+            ua, ub = self._solve(K, qa, qb, bca, bcb, fa, fb,
+                                 factorise=broken == 0 or not self.woodbury)
             sa, sb = self._forces(ua, qa, k), self._forces(ub, qb, k)
             strength = np.where(self.tooth == 0, ft,
                                 self.table_f[np.arange(g.n_elements), self.tooth])
@@ -580,6 +593,8 @@ class RBSN(Component):
         rows = self.assembler.perm[self.edofs[e]].astype(PETSc.IntType)
         K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
         K.assemble()
+        if self.woodbury:
+            self.solver.add_update(rows, self.B[e].T, (new - old) * k0[e])
         return K
 
     # ------------------------------------------------------------ state

@@ -52,14 +52,83 @@ class LinearSolver:
         Relative tolerance of CG.
     """
 
-    def __init__(self, kind: str = "direct", rtol: float = 1e-10):
+    def __init__(self, kind: str = "direct", rtol: float = 1e-10, max_rank: int = 600):
         if kind not in ("direct", "cg"):
             raise ValueError(f"unknown solver {kind!r}; use direct or cg")
         self.kind = kind
         self.rtol = rtol
+        self.max_rank = max_rank
         self.ksp = None
         self.factorisations = 0
         self.solves = 0
+        self._reset_updates()
+
+    # ----------------------------------------------------- low-rank updates
+    def _reset_updates(self):
+        self._dofs, self._Bt, self._W = [], [], []
+        self._S = np.zeros((0, 0))
+
+    @property
+    def rank(self) -> int:
+        """Columns of the low-rank correction held since the last factorisation."""
+        return int(self._S.shape[0])
+
+    def add_update(self, dofs: np.ndarray, Bt: np.ndarray, dD: np.ndarray) -> None:
+        """Record ``K ← K + P Bt diag(dD) Btᵀ Pᵀ`` (one element, ``dofs`` in PETSc order).
+
+        The factorisation is kept; solves apply the Sherman–Morrison–Woodbury formula
+        ``A⁻¹ = A₀⁻¹ − W S⁻¹ Ûᵀ A₀⁻¹`` with ``Û`` the update's columns (zero on
+        constrained rows), ``W = A₀⁻¹ Û`` and ``S = diag(dD)⁻¹ + Ûᵀ W``. ``K`` itself must
+        be changed by the caller as well (it lifts prescribed displacements). When the
+        rank passes ``max_rank``, or ``S`` becomes singular (the change frees part of the
+        lattice), the matrix is factorised again.
+        """
+        dofs = np.asarray(dofs)
+        keep = ~np.isin(dofs, self.rows)
+        Bt = np.where(keep[:, None], np.asarray(Bt, dtype=float), 0.0)
+        nz = np.abs(dD) > 0
+        Bt, dD = Bt[:, nz], np.asarray(dD, dtype=float)[nz]
+        if dD.size == 0:
+            return
+        if self.kind != "direct" or self.rank + dD.size > self.max_rank:
+            self.set_operator(self.K, self.rows)
+            return
+        n = self.K.getSize()[0]
+        W = np.empty((n, dD.size))
+        for c in range(dD.size):
+            col = np.zeros(n)
+            col[dofs] = Bt[:, c]
+            W[:, c] = self._solve0(col)
+        # new blocks of S: Ûᵀ W for the old and new columns
+        UtW_new = self._apply_Ut(W)                  # (r_old + k, k) once appended
+        self._dofs.append(dofs)
+        self._Bt.append(Bt)
+        self._W.append(W)
+        Wcat = np.hstack(self._W)
+        top = Bt.T @ Wcat[dofs]                      # (k, r_old + k)
+        r0 = self.rank
+        S = np.zeros((r0 + dD.size, r0 + dD.size))
+        S[:r0, :r0] = self._S
+        S[r0:, :] = top
+        S[:r0, r0:] = UtW_new[:r0]
+        S[r0:, r0:] += np.diag(1.0 / dD)
+        self._S = S
+        d = np.sqrt(np.abs(np.diag(S)))
+        if np.linalg.cond(S / np.outer(d, d)) > 1e12:  # a mechanism: let MUMPS judge
+            self.set_operator(self.K, self.rows)
+
+    def _apply_Ut(self, X):
+        """``Ûᵀ X`` for the updates recorded so far plus the last one (added by caller)."""
+        blocks = [Bt.T @ X[d] for d, Bt in zip(self._dofs, self._Bt)]
+        return np.vstack(blocks) if blocks else np.zeros((0, X.shape[1]))
+
+    def _solve0(self, b: np.ndarray) -> np.ndarray:
+        rhs = self.A.createVecLeft()
+        rhs.array[:] = b
+        u = self.A.createVecRight()
+        self.ksp.solve(rhs, u)
+        self.solves += 1
+        return u.array.copy()
 
     def set_operator(self, K, rows: np.ndarray, nullspace_vectors=None) -> None:
         """Constrain a copy of ``K`` (PETSc Mat, unconstrained) at ``rows`` and set it up."""
@@ -108,6 +177,7 @@ class LinearSolver:
                                    f"check for elements that fracture has isolated")
         self.A = A
         self.factorisations += 1
+        self._reset_updates()
 
     def solve(self, f: np.ndarray, bc_values: np.ndarray) -> np.ndarray:
         """Solve ``K u = f`` with ``u[rows] = bc_values``; arrays in PETSc order."""
@@ -126,7 +196,12 @@ class LinearSolver:
             raise RuntimeError(f"lattice solve failed (PETSc KSP reason {reason}); "
                                f"is the lattice free to move as a rigid body?")
         self.solves += 1
-        return u.array.copy()
+        y = u.array.copy()
+        if self.rank:                                # Sherman–Morrison–Woodbury
+            Wcat = np.hstack(self._W)
+            y -= Wcat @ np.linalg.solve(self._S, self._apply_Ut(y[:, None])[:, 0])
+            y[self.rows] = bc_values
+        return y
 
 
 def _vec(K, values: np.ndarray):

@@ -292,3 +292,59 @@ def test_mechanics_validation(write_case, cli, override, path, words):
     code, _, err = cli("validate", case, "--set", override)
     assert code == 2, err
     assert f"{path}:" in err and words in err, err
+
+
+def test_woodbury_updates_equal_refactorisation(lattice):
+    """Softening 40 random elements one by one and solving after each: the kept
+    factorisation with Sherman–Morrison–Woodbury corrections gives the solution of a
+    fresh factorisation of the changed matrix (to 1e-9), until max_rank forces one."""
+    from petsc4py import PETSc
+
+    from lattice.solver import LinearSolver
+
+    g, R, B, asm = lattice
+    nd = el.ndof_per_node(g.dim)
+    k = el.spring_stiffness(g, 1e9)
+    asm.set_element_data(k, R, np.zeros_like(k))
+    K = asm.matrix()
+    rows = asm.perm[(g.boundary_nodes("bottom")[:, None] * nd + np.arange(nd)).ravel()]
+    f = np.random.default_rng(1).standard_normal(g.n_nodes * nd)
+    bc = np.zeros(rows.size)
+    wood, fresh = LinearSolver("direct", max_rank=60), LinearSolver("direct")
+    wood.set_operator(K, rows)
+    edofs = (g.element_nodes[:, :, None] * nd + np.arange(nd)).reshape(-1, 2 * nd)
+    rng = np.random.default_rng(2)
+    for e in rng.choice(g.n_elements, 40, replace=False):
+        dD = -0.7 * k[e]                                   # keep 30 % of the springs
+        dK = el.element_stiffness(B[[e]], dD[None])[0]
+        dofs = asm.perm[edofs[e]].astype(PETSc.IntType)
+        K.setValues(dofs, dofs, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
+        K.assemble()
+        wood.add_update(dofs, B[e].T, dD)
+        fresh.set_operator(K, rows)
+        u_w, u_f = wood.solve(f, bc), fresh.solve(f, bc)
+        assert np.linalg.norm(u_w - u_f) <= 1e-9 * np.linalg.norm(u_f)
+    assert wood.factorisations < 40 // 2                # refactorised only at max_rank
+
+
+def test_woodbury_fracture_matches_refactorising_run():
+    """2-D tension through complete fracture: the same events in the same order until
+    the crack has crossed the prism, and the same work to 1e-9, with one factorisation
+    per coupling step instead of one per event. (After separation the forces left are
+    rounding noise and the order of the last, harmless events may differ.)"""
+    out = {}
+    for mode in ("refactor", "woodbury"):
+        case = load_case(CASES / "uniaxial_tension_2d.yaml",
+                         [f"mechanics.solver.fracture_updates={mode}"])
+        setup = prepare(case)
+        assert run(case, _tmp(f"wb_{mode}.nc"), setup=setup).status == "completed"
+        m = setup.mechanics
+        p = np.array([q[1:] for q in m.path])
+        work = np.sum(0.5 * (p[1:, 1] + p[:-1, 1]) * np.diff(p[:, 0]))
+        out[mode] = ([(e[1], e[2]) for e in m.events], work, m.solver.factorisations)
+    (ea, wa, fa), (eb, wb, fb) = out["refactor"], out["woodbury"]
+    # up to the last element to lose its last tooth, when the crack is complete
+    last = max(k for k, e in enumerate(ea) if e[1] == 10)
+    assert last > 150 and ea[:last + 1] == eb[:last + 1]
+    assert wb == pytest.approx(wa, rel=1e-9)
+    assert fb < fa / 2

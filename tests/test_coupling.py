@@ -194,3 +194,36 @@ def test_flow_column_carries_the_porosity_feedback():
     rise = p["full"].max() - 101325.0
     assert rise > 5e4
     np.testing.assert_allclose(p["column"], p["full"], atol=1e-5 * rise)
+
+
+def _explicit_error(E_modulus, dt, t_end):
+    """Explicit consolidation at another stiffness: (completed?, error/p0 at t_end)."""
+    setup = prepare(load_case(CASES / "consolidation.yaml",
+                              ["coupling.scheme=explicit",
+                               f"mechanics.material.youngs_modulus={E_modulus}"]))
+    z = setup.grid.x[:, 2]
+    M = 1 / (PHI * CW)
+    for k in range(1, int(round(t_end / dt)) + 1):
+        try:
+            coupled_step(setup, dt)
+        except RuntimeError:
+            return False, np.inf
+    p = setup.flow.get_value("liquid_pressure") - 101325.0
+    exact, p0 = analytic_terzaghi(H - z, t_end, SIGMA, E_modulus, M, K,
+                                  float(pr.liquid_viscosity(298.15)), H)
+    err = np.max(np.abs(p - exact)) / p0
+    return bool(np.isfinite(err) and err < 1.0), err
+
+
+@pytest.mark.parametrize("tau, stable", [(0.82, True), (1.23, False)])
+def test_explicit_scheme_is_stable_only_below_unit_coupling_strength(tau, stable):
+    """The drained split is stable for τ = α²M/E < 1 at any step, unstable above
+    (Kim, Tchelepi and Juanes 2011): at τ = 0.82 the explicit scheme converges to
+    Terzaghi with the step (first order: ten times smaller step, error at least five
+    times smaller), at τ = 1.23 it diverges at both steps."""
+    E_modulus = 1 / (PHI * CW * tau)
+    ok1, e1 = _explicit_error(E_modulus, 0.5, 2.0)
+    ok2, e2 = _explicit_error(E_modulus, 0.05, 2.0)
+    assert ok1 == ok2 == stable
+    if stable:
+        assert e2 < e1 / 5 and e2 < 0.02

@@ -15,11 +15,10 @@ Usage: ``.venv/bin/python benchmarks/bench_flow.py [--sizes 10000 50000]``; writ
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import time
 from pathlib import Path
+
+from _common import write_result
 
 from coupler.case import load_text
 from coupler.runner import prepare
@@ -86,12 +85,7 @@ def main(argv=None) -> int:
                   f"per iteration properties {p['properties']:.3f} s, assembly "
                   f"{p['assembly']:.3f} s, solve {p['solve']:.3f} s; solve share "
                   f"{row['fraction_solve']:.2f}", flush=True)
-    result = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
-                          "python": platform.python_version()},
-              "runs": rows}
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
-    print(f"wrote {args.out}")
+    write_result(args.out, {"runs": rows})
     return 0
 
 

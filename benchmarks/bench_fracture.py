@@ -15,11 +15,10 @@ writes ``benchmarks/results/fracture.json``.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import time
 from pathlib import Path
+
+from _common import write_result
 
 from coupler import load_case, prepare
 from coupler.runner import coupled_step
@@ -64,13 +63,10 @@ def main(argv=None) -> int:
         print(f"{r['mode']:>9}: {r['nodes']} nodes, {r['events']} events, "
               f"{r['events_per_s']:.3f} events/s, {r['factorisations']} factorisations")
     print(f"speed-up {ratio:.1f}x; identical sequence of the first {n} events: {same}")
-    result = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
-              "l_m": args.l_m, "ratio_events_per_s": ratio, "identical_sequence": same,
-              "compared_events": n,
-              "runs": [{k: v for k, v in r.items() if k != "sequence"} for r in rows]}
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(result, indent=2) + "\n")
-    print(f"wrote {args.out}")
+    write_result(args.out, {"l_m": args.l_m, "ratio_events_per_s": ratio,
+                            "identical_sequence": same, "compared_events": n,
+                            "runs": [{k: v for k, v in r.items() if k != "sequence"}
+                                     for r in rows]})
     return 0
 
 

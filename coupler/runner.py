@@ -104,14 +104,20 @@ def coupled_step(setup: Setup, dt: float) -> tuple[StepReport, StepReport, int]:
     cfg = setup.case.config["coupling"]
     if mech is not None and cfg["scheme"] == "iterated" and fb.active:
         return _iterated(setup, dt, cfg)
-    rf = flow.update(dt)
     if mech is None:
-        return rf, StepReport(), 1
-    exchange(flow, mech, setup.mapping)
-    rm = mech.update(dt)
-    exchange(mech, flow, setup.mapping)
+        return flow.update(dt), StepReport(), 1
+    rf, rm = _pass(setup, dt)
     fb.apply()
     return rf, rm, 1
+
+
+def _pass(setup, dt):
+    """Flow, then mechanics, over one coupling step (fields exchanged between)."""
+    rf = setup.flow.update(dt)
+    exchange(setup.flow, setup.mechanics, setup.mapping)
+    rm = setup.mechanics.update(dt)
+    exchange(setup.mechanics, setup.flow, setup.mapping)
+    return rf, rm
 
 
 def _iterated(setup, dt, cfg):
@@ -141,10 +147,7 @@ def _iterated(setup, dt, cfg):
             flow.restore(cf)
             mech.restore(cm)
             fb.apply(unpack(xv))
-        rf = flow.update(dt)
-        exchange(flow, mech, setup.mapping)
-        rm = mech.update(dt)
-        exchange(mech, flow, setup.mapping)
+        rf, rm = _pass(setup, dt)
         new = pack(fb.fields())
         r = new - xv
         if np.max(np.abs(r)) <= cfg["tolerance"] * max(np.max(np.abs(new)), 1e-300):

@@ -14,6 +14,7 @@ without a boundary condition are closed.
 """
 from __future__ import annotations
 
+import abc
 from typing import Any, Mapping
 
 import numpy as np
@@ -289,8 +290,9 @@ class FiniteVolumeFlow(Component):
                                     f"{c} mass rate into the domain through {b}", "global"))
         return tuple(out)
 
-    def _initial_state(self, cfg, path):
-        raise NotImplementedError
+    @abc.abstractmethod
+    def _initial_state(self, cfg, path) -> tuple[np.ndarray, np.ndarray]:
+        """Primary variables (n, nvar) and phase states (n,) from ``flow.initial``."""
 
     # ---------------------------------------------------------- ledger
     def mass(self) -> np.ndarray:

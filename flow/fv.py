@@ -103,12 +103,6 @@ class StepStats:
     solve: float = 0.0
     iterations: int = 0
 
-    def add(self, other: "StepStats") -> None:
-        self.properties += other.properties
-        self.assembly += other.assembly
-        self.solve += other.solve
-        self.iterations += other.iterations
-
 
 class LinearSolver:
     """Solves the Newton systems ``J dx = −R``.

@@ -227,11 +227,11 @@ class TwoPhaseEquations(Equations):
     def perturbation(self, x, state):
         eps = np.empty_like(x)
         eps[:, 0] = 1.5e-8 * np.maximum(np.abs(x[:, 0]), 1e4)
-        two = state == TWO_PHASE
-        eps[:, 1] = np.where(state == LIQUID, 1e-8 * np.maximum(np.abs(x[:, 1]), 1e-4),
-                             np.where(x[:, 1] > 0.5, -1e-8, 1e-8))
-        eps[:, 1] = np.where(two, eps[:, 1], np.where(state == GAS, -1e-8 * max(
-            self.rh_max, 1e-6), eps[:, 1]))
+        # X_air: relative; S_g: towards the inside of [0, 1]; RH: downwards
+        eps[:, 1] = np.select(
+            [state == LIQUID, state == GAS],
+            [1e-8 * np.maximum(np.abs(x[:, 1]), 1e-4), -1e-8 * max(self.rh_max, 1e-6)],
+            default=np.where(x[:, 1] > 0.5, -1e-8, 1e-8))
         return eps
 
     def update(self, x, state, dx):

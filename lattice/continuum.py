@@ -44,6 +44,11 @@ def _support() -> Section:
     })
 
 
+def _is_column(grid) -> bool:
+    """All nodes on one vertical line (a ``column`` grid)."""
+    return bool(np.ptp(grid.x[:, 0]) < 1e-12 and np.ptp(grid.x[:, 1]) < 1e-12)
+
+
 class Continuum(Component):
     """Linear elasticity on tetrahedra (dolfinx), loaded like the lattice."""
 
@@ -124,7 +129,7 @@ class Continuum(Component):
         """One box per cell for a column (its cells are boxes), else boxes of the mean
         cell size."""
         g = self.grid
-        if np.ptp(g.x[:, 0]) < 1e-12 and np.ptp(g.x[:, 1]) < 1e-12:
+        if _is_column(g):
             on_ends = np.isclose(g.x[:, 2].min(), lo[2]) and np.isclose(g.x[:, 2].max(), hi[2])
             return [1, 1, g.n_nodes - 1 if on_ends else g.n_nodes]
         h = np.cbrt(g.volume.mean())
@@ -169,13 +174,12 @@ class Continuum(Component):
             raise CaseError("mechanics.mesh", "some grid nodes lie outside the mesh")
         self._out_cells = cells
         # cell midpoints, where the flow fields are sampled
-        self.Q.tabulate_dof_coordinates()
         self._mid = self.Q.tabulate_dof_coordinates()
 
     def _interpolator(self):
         """Maps nodal values of the flow grid to the mesh's cell midpoints."""
         x = self.grid.x
-        if np.ptp(x[:, 0]) < 1e-12 and np.ptp(x[:, 1]) < 1e-12:   # a column
+        if _is_column(self.grid):
             order = np.argsort(x[:, 2])
             z = x[order, 2]
             return lambda v: np.interp(self._mid[:, 2], z, v[order])

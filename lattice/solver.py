@@ -65,7 +65,8 @@ class LinearSolver:
 
     # ----------------------------------------------------- low-rank updates
     def _reset_updates(self):
-        self._dofs, self._Bt, self._W = [], [], []
+        self._dofs, self._Bt = [], []
+        self._W = None                               # (n, rank): A₀⁻¹ Û, grown per event
         self._S = np.zeros((0, 0))
 
     @property
@@ -99,18 +100,16 @@ class LinearSolver:
             col = np.zeros(n)
             col[dofs] = Bt[:, c]
             W[:, c] = self._solve0(col)
-        # new blocks of S: Ûᵀ W for the old and new columns
-        UtW_new = self._apply_Ut(W)                  # (r_old + k, k) once appended
+        # new blocks of S = C⁻¹ + Ûᵀ W: old rows × new columns, and the new rows
+        old_new = self._apply_Ut(W)                  # (r_old, k)
         self._dofs.append(dofs)
         self._Bt.append(Bt)
-        self._W.append(W)
-        Wcat = np.hstack(self._W)
-        top = Bt.T @ Wcat[dofs]                      # (k, r_old + k)
+        self._W = W if self._W is None else np.hstack([self._W, W])
         r0 = self.rank
         S = np.zeros((r0 + dD.size, r0 + dD.size))
         S[:r0, :r0] = self._S
-        S[r0:, :] = top
-        S[:r0, r0:] = UtW_new[:r0]
+        S[r0:, :] = Bt.T @ self._W[dofs]             # (k, r_old + k)
+        S[:r0, r0:] = old_new
         S[r0:, r0:] += np.diag(1.0 / dD)
         self._S = S
         d = np.sqrt(np.abs(np.diag(S)))
@@ -118,7 +117,7 @@ class LinearSolver:
             self.set_operator(self.K, self.rows)
 
     def _apply_Ut(self, X):
-        """``Ûᵀ X`` for the updates recorded so far plus the last one (added by caller)."""
+        """``Ûᵀ X`` (rank, columns of X) for the updates recorded so far."""
         blocks = [Bt.T @ X[d] for d, Bt in zip(self._dofs, self._Bt)]
         return np.vstack(blocks) if blocks else np.zeros((0, X.shape[1]))
 
@@ -198,8 +197,7 @@ class LinearSolver:
         self.solves += 1
         y = u.array.copy()
         if self.rank:                                # Sherman–Morrison–Woodbury
-            Wcat = np.hstack(self._W)
-            y -= Wcat @ np.linalg.solve(self._S, self._apply_Ut(y[:, None])[:, 0])
+            y -= self._W @ np.linalg.solve(self._S, self._apply_Ut(y[:, None])[:, 0])
             y[self.rows] = bc_values
         return y
 

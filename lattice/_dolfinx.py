@@ -23,6 +23,9 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+from numba.core import cgutils
+from numba.core import types as _nt
+from numba.extending import intrinsic
 
 __all__ = ["LatticeAssembler"]
 
@@ -42,6 +45,20 @@ def _layout(dim: int):
     """Sizes of the per-element coefficient: springs, frame, centroid, prestress."""
     nd = 6 if dim == 3 else 3
     return nd, nd + dim * dim + dim + nd
+
+
+@intrinsic
+def _stack_buffer(typingctx, size, dtype):
+    """A scratch buffer of ``size`` values on the kernel's stack (no heap allocation per
+    element, which cost 10 % of the assembly)."""
+    if not isinstance(size, _nt.IntegerLiteral):
+        raise numba.core.errors.TypingError("the buffer size must be a compile-time constant")
+    n = size.literal_value
+
+    def codegen(context, builder, signature, args):
+        return cgutils.alloca_once(builder, context.get_value_type(dtype.dtype),
+                                   size=context.get_constant(_nt.intp, n))
+    return _nt.CPointer(dtype.dtype)(size, dtype), codegen
 
 
 @numba.njit(cache=True)
@@ -105,26 +122,41 @@ def _make_kernels(dim: int):
     bfun = _b3 if dim == 3 else _b2
     qoff = nd + dim * dim + dim
 
-    @numba.cfunc(_SIG, nopython=True)
+    nb = nd * ne
+    ntr = dim   # translational springs and dofs per node; the rotational springs act on
+    #             rotations only
+
+    @numba.cfunc(_SIG, nopython=True, fastmath=True)
     def stiffness(A_, w_, c_, coords_, idx_, perm_):
         A = numba.carray(A_, (ne, ne))
         w = numba.carray(w_, (ncoef,))
         X = numba.carray(coords_, (2, 3))
-        B = np.empty((nd, ne))
+        B = numba.carray(_stack_buffer(nb, numba.float64), (nd, ne))
+        DB = numba.carray(_stack_buffer(nd, numba.float64), (nd,))
         bfun(w, X, B)
+        # Bᵀ D B, upper triangle mirrored; the rows of the rotational springs (3–5 in 3-D,
+        # 2 in 2-D) vanish on the translational dofs
         for p in range(ne):
-            for q in range(ne):
+            rot_p = (p % nd) >= ntr
+            for a in range(nd):
+                DB[a] = w[a] * B[a, p]
+            for q in range(p, ne):
                 acc = 0.0
-                for a in range(nd):
-                    acc += B[a, p] * w[a] * B[a, q]
+                for a in range(ntr):
+                    acc += DB[a] * B[a, q]
+                if rot_p and (q % nd) >= ntr:
+                    for a in range(ntr, nd):
+                        acc += DB[a] * B[a, q]
                 A[p, q] += acc
+                if q != p:
+                    A[q, p] += acc
 
     @numba.cfunc(_SIG, nopython=True)
     def load(b_, w_, c_, coords_, idx_, perm_):
         b = numba.carray(b_, (ne,))
         w = numba.carray(w_, (ncoef,))
         X = numba.carray(coords_, (2, 3))
-        B = np.empty((nd, ne))
+        B = numba.carray(_stack_buffer(nb, numba.float64), (nd, ne))
         bfun(w, X, B)
         sgn = _orientation_jit(w, X, dim)
         # prestress forces q0 act as −Bᵀ q0 on the right-hand side
@@ -224,13 +256,15 @@ class LatticeAssembler:
         self.coef.x.scatter_forward()
 
     # ------------------------------------------------------------ assembly
-    def matrix(self, mat_type: str = "aij"):
+    def matrix(self, mat_type: str = "aij", out=None):
         """The stiffness matrix (PETSc Mat, dolfinx's dof order).
 
         ``aij`` suits the MUMPS factorisation; ``baij`` (blocks of ndof) assembles about three
-        times faster, PETSc's insertion being the cost, and suits CG/GAMG."""
+        times faster, PETSc's insertion being the cost, and suits CG/GAMG. ``out``, a
+        matrix from an earlier call, is overwritten instead of creating a new one (its
+        sparsity pattern is reused)."""
         cpp = self._cpp
-        A = cpp.fem.petsc.create_matrix(self.a, mat_type)
+        A = cpp.fem.petsc.create_matrix(self.a, mat_type) if out is None else out
         A.zeroEntries()
         cpp.fem.petsc.assemble_matrix(A, self.a, cpp.fem.pack_constants(self.a),
                                       cpp.fem.pack_coefficients(self.a), [])

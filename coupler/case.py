@@ -176,6 +176,22 @@ def case_schema() -> dict:
                                  "records the fields at its nearest node",
                       default={}, item=Key("numbers", "probe position", unit="m",
                                            length=(2, 3))),
+        "post": Section("Measures computed during and after the run, written to the "
+                        "results file as scalars and printed by `coupler info`.", {
+            "cracks": Key("bool", "crack measures (a mechanics model with fracture): "
+                                  "initiation time, mean saturation and vertical strain at "
+                                  "initiation, mean crack spacing (Colina and Roux 2000) "
+                                  "and connectivity of the final pattern, its plan view",
+                          default=False),
+            "crack_damage": Key("number", "damage at or above which an element is part of "
+                                          "the crack pattern", default=0.99,
+                                exclusive_minimum=0.0, maximum=1.0),
+            "pixels": Key("integer", "plan-view image size (pixels per side)", default=800,
+                          minimum=50),
+            "line_spacing": Key("integer", "pixels between the lines of the "
+                                           "line-intersection method (lines at 0°, 45°, "
+                                           "90°, 135°)", default=8, minimum=1),
+        }),
         "output": Section("The results file.", {
             "file": Key("string", "results file (default: <case name>.nc beside the case "
                                   "file; `-o` overrides)", default=None),

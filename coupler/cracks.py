@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.path import Path as _Path
 
-__all__ = ["plan_view", "mean_crack_spacing"]
+__all__ = ["plan_view", "mean_crack_spacing", "crack_network", "crack_summary", "CrackMonitor",
+           "CRACK_SCALARS"]
 
 
 def plan_view(grid, broken: np.ndarray, pixels: int = 800):
@@ -109,3 +110,128 @@ def mean_crack_spacing(crack: np.ndarray, inside: np.ndarray, pixel: float,
         out["crossings"] += crossings
     out["spacing"] = out["length"] / out["crossings"] if out["crossings"] else np.inf
     return out
+
+
+def crack_network(grid, broken: np.ndarray) -> dict:
+    """Connectivity of the broken facets.
+
+    Two broken facets are joined when they share a Voronoi edge
+    (:func:`geometry.dfn.facet_adjacency`). Returns the number of broken facets, the
+    fraction of them in the largest connected network, and the number of triple
+    junctions: Voronoi edges around which three broken facets meet (in 3-D a generic
+    Voronoi edge bounds three facets, so a junction there is where three crack faces
+    meet, seen in plan view as a Y).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from geometry.dfn import facet_adjacency
+
+    ids = np.flatnonzero(broken)
+    out = {"segments": int(ids.size), "largest_fraction": 0.0, "triple_junctions": 0}
+    if ids.size == 0:
+        return out
+    pairs, _, edges = facet_adjacency(grid, ids, return_edges=True)
+    _, per_edge = np.unique(edges, return_counts=True)
+    out["triple_junctions"] = int(np.count_nonzero(per_edge >= 2))   # two pairs: 3 facets
+    index = np.full(grid.n_elements, -1)
+    index[ids] = np.arange(ids.size)
+    G = coo_matrix((np.ones(len(pairs)), (index[pairs[:, 0]], index[pairs[:, 1]])),
+                   shape=(ids.size,) * 2)
+    _, label = connected_components(G, directed=False)
+    out["largest_fraction"] = float(np.bincount(label).max() / ids.size)
+    return out
+
+
+def crack_summary(grid, broken: np.ndarray, pixels: int = 800, line_spacing: int = 8) -> dict:
+    """Plan-view image, Colina–Roux spacing and connectivity of a crack pattern."""
+    crack, inside, extent = plan_view(grid, broken, pixels)
+    pix = (extent[1] - extent[0]) / pixels
+    cs = mean_crack_spacing(crack, inside, pix, spacing=line_spacing)
+    return {"crack": crack, "inside": inside, "extent": extent, "spacing": cs["spacing"],
+            "crossings": cs["crossings"], "line_length": cs["length"],
+            **crack_network(grid, broken)}
+
+
+class CrackMonitor:
+    """Crack initiation and the final pattern of a run (the case's ``post`` section).
+
+    Initiation is the first fracture event of the run (the first element whose stress
+    reaches its strength, Eqs. 3–4). At that moment: the volume-mean saturation of the
+    flow grid (interpolated linearly in time over the coupling step in which it falls),
+    and the mean vertical strain (:meth:`vertical_strain`, shrinkage positive). At the end: the mean crack spacing of the elements whose
+    damage reached ``crack_damage``, by :func:`mean_crack_spacing` on a plan view.
+    """
+
+    def __init__(self, cfg: dict, setup):
+        self.cfg = cfg
+        self.setup = setup
+        self.result: dict[str, float] = {}
+        self._sat_a = self._mean_saturation()
+
+    def _mean_saturation(self) -> float:
+        flow = self.setup.flow
+        S = np.asarray(flow.get_value("saturation"), dtype=float)
+        V = flow.grid.volume
+        return float(np.sum(V * S) / V.sum())
+
+    def vertical_strain(self, u: np.ndarray) -> float:
+        """Mean vertical shrinkage strain of the material (positive when shrinking).
+
+        The uniform strain tensor that best fits the elements' total normal strains
+        ``δ_n/h = n·ε·n`` (least squares weighted by the element volume ``A h``, elements
+        between held nodes left out) gives ``−ε_zz``. Unlike the top nodes' settlement
+        over their height, it does not depend on where the held bottom nodes sit.
+        """
+        mech, g = self.setup.mechanics, self.setup.grid
+        eps = mech.normal_strain(u)
+        use = ~mech.inert
+        n = g.normal[use]
+        w = np.sqrt(g.area[use] * g.length[use])
+        pairs = [(a, b) for a in range(g.dim) for b in range(a, g.dim)]
+        M = np.column_stack([n[:, a] * n[:, b] * (1.0 if a == b else 2.0) for a, b in pairs])
+        sol, *_ = np.linalg.lstsq(M * w[:, None], eps[use] * w, rcond=None)
+        return float(-sol[pairs.index((g.dim - 1, g.dim - 1))])
+
+    def after_step(self, t_a: float, dt: float) -> None:
+        """Call after each coupling step from ``t_a`` to ``t_a + dt``."""
+        sat_b = self._mean_saturation()
+        first = getattr(self.setup.mechanics, "initiation", None)
+        if first is not None and "crack_initiation_time" not in self.result:
+            t_e, u_e = first
+            lam = min(max((t_e - t_a) / dt, 0.0), 1.0) if dt > 0 else 1.0
+            self.result.update({
+                "crack_initiation_time": t_e,
+                "saturation_at_initiation": self._sat_a + lam * (sat_b - self._sat_a),
+                "vertical_strain_at_initiation": self.vertical_strain(u_e)})
+        self._sat_a = sat_b
+
+    def finish(self) -> dict:
+        """The scalars and the plan view of the final pattern."""
+        mech, g = self.setup.mechanics, self.setup.grid
+        broken = mech.get_value("damage") >= self.cfg["crack_damage"]
+        summary = crack_summary(g, broken, self.cfg["pixels"], self.cfg["line_spacing"])
+        out = dict(self.result)
+        out.update({"fracture_events": len(mech.events),
+                    "mean_crack_spacing": summary["spacing"],
+                    "crack_segments": summary["segments"],
+                    "crack_network_fraction": summary["largest_fraction"],
+                    "crack_triple_junctions": summary["triple_junctions"]})
+        return out, summary
+
+
+#: units and long names of the scalars a :class:`CrackMonitor` writes
+CRACK_SCALARS = {
+    "crack_initiation_time": ("s", "time of the first fracture event"),
+    "saturation_at_initiation": ("1", "volume-mean saturation at crack initiation"),
+    "vertical_strain_at_initiation": ("1", "mean vertical shrinkage strain at crack "
+                                           "initiation"),
+    "mean_crack_spacing": ("m", "mean crack spacing, line-intersection method (Colina "
+                                "and Roux 2000) on the plan view"),
+    "crack_segments": ("1", "broken facets in the final pattern"),
+    "crack_network_fraction": ("1", "fraction of the broken facets in the largest "
+                                    "connected crack network"),
+    "crack_triple_junctions": ("1", "Voronoi edges where three broken facets meet"),
+    "fracture_events": ("1", "fracture events (saw-teeth) of the run"),
+    "wall_time": ("s", "wall time of the run loop"),
+}

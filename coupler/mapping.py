@@ -44,9 +44,9 @@ class ColumnMap:
         self.vol = grid.volume
         self.n = column.n_nodes
         w = np.bincount(self.cell, self.vol, self.n)
-        if np.any(w <= 0):
-            raise ValueError("a column cell has no mechanics node in its depth range: use "
-                             "fewer column cells")
+        #: every column cell has mechanics nodes in its depth range (needed only to map
+        #: mechanics fields back to the column)
+        self.complete = bool(np.all(w > 0))
         self.weight = w
 
     def to_mechanics(self, values):
@@ -56,6 +56,9 @@ class ColumnMap:
         return np.interp(self.zm, self.zc, v[self.order])
 
     def to_flow(self, values):
+        if not self.complete:
+            raise ValueError("a column cell has no mechanics node in its depth range: use "
+                             "fewer column cells")
         v = np.asarray(values, dtype=float)
         return np.bincount(self.cell, self.vol * v, self.n) / self.weight
 
@@ -75,7 +78,13 @@ def flow_grid_for(cfg, grid):
     length = float(hi[2] - lo[2])
     col = column(length, fc["cells"], float(grid.volume.sum()) / length,
                  origin=[lo[0], lo[1], lo[2]], nodes=fc["nodes"])
-    try:
-        return col, ColumnMap(col, grid)
-    except ValueError as exc:
-        raise CaseError("coupling.flow_column.cells", str(exc)) from None
+    cmap = ColumnMap(col, grid)
+    c = cfg["coupling"]
+    feeds_back = (c["porosity"]["model"] != "none" or c["permeability"]["model"] != "none"
+                  or c["crack_permeability"])
+    if feeds_back and not cmap.complete:
+        raise CaseError("coupling.flow_column.cells", "a column cell has no mechanics node "
+                                                      "in its depth range, so mechanics "
+                                                      "cannot feed back to it: use fewer "
+                                                      "column cells")
+    return col, cmap

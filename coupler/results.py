@@ -127,6 +127,23 @@ class ResultsWriter:
             self._static(name, (), np.asarray(value, dtype=float), units, long_name)
         self._flush()
 
+    def write_image(self, name: str, image: np.ndarray, extent, long_name: str) -> None:
+        """A plan-view image ``[x, y]`` (``plan_x, plan_y`` pixels) over ``extent``
+        ``(x0, x1, y0, y1)`` [m], with the pixel-centre coordinates."""
+        nx, ny = image.shape
+        f = self._f
+        if name in f.variables:
+            f.variables[name][...] = image.astype(np.uint8)
+        else:
+            f.dimensions.update({"plan_x": nx, "plan_y": ny})
+            x0, x1, y0, y1 = extent
+            self._static("plan_x", ("plan_x",), x0 + (np.arange(nx) + 0.5) * (x1 - x0) / nx,
+                         "m", "plan-view pixel centre x")
+            self._static("plan_y", ("plan_y",), y0 + (np.arange(ny) + 0.5) * (y1 - y0) / ny,
+                         "m", "plan-view pixel centre y")
+            self._static(name, ("plan_x", "plan_y"), image.astype(np.uint8), "1", long_name)
+        self._flush()
+
     def close(self, status: str = "completed") -> None:
         if self._f is None:
             return

@@ -7,6 +7,7 @@ are matched by name: whatever one component outputs and the other accepts is exc
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
@@ -15,6 +16,7 @@ import numpy as np
 
 from . import registry
 from .case import Case
+from .cracks import CRACK_SCALARS, CrackMonitor
 from .feedback import Feedback
 from .mapping import Identity, flow_grid_for
 from .schema import CaseError
@@ -203,6 +205,26 @@ def _output_variables(setup: Setup, selected) -> list:
     return variables
 
 
+def _crack_monitor(cfg, setup):
+    post = cfg["post"]
+    if not post["cracks"]:
+        return None
+    if setup.mechanics is None or "damage" not in setup.mechanics.output_var_names:
+        raise CaseError("post.cracks", "needs a mechanics model with fracture (rbsn)")
+    return CrackMonitor(post, setup)
+
+
+def _write_crack_measures(writer, monitor, wall: float) -> None:
+    """Scalars and the plan view of the final crack pattern (kept for any run status)."""
+    scalars, summary = monitor.finish()
+    scalars["wall_time"] = wall
+    for name, value in scalars.items():
+        units, long_name = CRACK_SCALARS[name]
+        writer.write_scalar(name, value, units, long_name)
+    writer.write_image("crack_plan", summary["crack"] & summary["inside"],
+                       summary["extent"], "plan view of the final crack pattern (1: crack)")
+
+
 def run(case: Case, output: Path | str, progress: Progress | None = None,
         setup: Setup | None = None) -> RunOutcome:
     """Run a case to its end time, writing results as it goes.
@@ -213,6 +235,7 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
     progress = progress or SilentProgress()
     setup = setup or prepare(case)
     cfg = case.config
+    monitor = _crack_monitor(cfg, setup)       # refuses bad post input before writing
     variables = _output_variables(setup, cfg["output"]["variables"])
     writer = ResultsWriter(output, setup.grid, variables, setup.probes,
                            attrs={"case_name": case.name, "case": case.resolved_text,
@@ -224,6 +247,7 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
     t = 0.0
     writer.write(t, _values(setup, variables))
     progress.start(end)
+    wall0 = time.perf_counter()
     k_out = 0
     status, message = "completed", f"reached t = {end:g} s"
     try:
@@ -233,6 +257,8 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
             if target - (t + dt) < 1e-9 * step:  # land exactly on the output time
                 dt = target - t
             rf, rm, _ = coupled_step(setup, dt)
+            if monitor is not None:
+                monitor.after_step(t, dt)
             t = target if abs(target - (t + dt)) <= 1e-9 * step else t + dt
             wrote = t >= target
             if wrote:
@@ -250,6 +276,8 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
         message = (f"failed at t = {t:g} s: {what}; {writer.n_times} output time(s) kept in "
                    f"{writer.path}")
     finally:
+        if monitor is not None and writer.n_times:
+            _write_crack_measures(writer, monitor, time.perf_counter() - wall0)
         writer.close(status if status != "failed" else f"failed: {message}")
         for comp in setup.components:
             comp.finalize()

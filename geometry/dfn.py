@@ -227,13 +227,15 @@ def _gather(offsets: np.ndarray, items: np.ndarray):
     return idx.astype(np.int64), counts
 
 
-def facet_adjacency(grid, elements: np.ndarray | None = None):
+def facet_adjacency(grid, elements: np.ndarray | None = None, return_edges: bool = False):
     """Pairs of facets sharing a Voronoi edge (3-D) or vertex (2-D).
 
     Returns
     -------
-    pairs : (k, 2) element indices of adjacent facets
+    pairs : (k, 2) element indices of adjacent facets (an edge shared by three facets
+        gives two pairs)
     length : (k,) length of the shared edge [m] (the thickness in 2-D)
+    edges : (k,) an id of the shared edge (vertex in 2-D), with ``return_edges``
     """
     elements = np.arange(grid.n_elements) if elements is None else np.asarray(elements)
     idx, counts = _gather(grid.facet_vertex_offsets, elements)
@@ -249,7 +251,8 @@ def facet_adjacency(grid, elements: np.ndarray | None = None):
         a, o = a[order], owner[order]
         same = np.flatnonzero(a[1:] == a[:-1])
         pairs = np.stack([o[same], o[same + 1]], 1)
-        return pairs, np.full(pairs.shape[0], grid.thickness)
+        out = (pairs, np.full(pairs.shape[0], grid.thickness))
+        return (*out, a[same]) if return_edges else out
     start = np.repeat(np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
     local = np.arange(vid.size) - start
     nxt = np.where(local + 1 == np.repeat(counts, counts), start, np.arange(vid.size) + 1)
@@ -262,7 +265,7 @@ def facet_adjacency(grid, elements: np.ndarray | None = None):
     same = np.flatnonzero((ekey[1:] == ekey[:-1]) & (own[1:] != own[:-1]))
     pairs = np.stack([own[same], own[same + 1]], 1)
     length = np.linalg.norm(v[pa[same]] - v[pb[same]], axis=1)
-    return pairs, length
+    return (pairs, length, ekey[same]) if return_edges else (pairs, length)
 
 
 def fracture_surface(grid, elements: np.ndarray | None = None):

@@ -51,6 +51,10 @@ def _support_item():
                                        "expression of x, y, z, t [m or rad]; the other "
                                        "fixed DOFs stay 0", default={},
                             item=Key("expression", "prescribed value", unit="m")),
+        "bond": Key("string", "breakable: elements to these nodes fracture like any other; "
+                              "unbreakable: they never break (a bond to a rigid base or "
+                              "loading plate that does not fail)", default="breakable",
+                    choices=("breakable", "unbreakable")),
     })
 
 
@@ -107,6 +111,11 @@ class RBSN(Component):
                                  default="max", choices=("max", "average", "bishop")),
             "bishop_chi": Key("expression", "Bishop's χ(S) for pore_pressure: bishop",
                               default="S", names=("S",)),
+            "eigenstrain": Key("string", "secant: σ'_n = E(S) (ε_n − α_s ΔS) with E at the "
+                                         "current saturation; incremental: Δσ'_n = E(S) "
+                                         "(Δε_n − α_s ΔS) step by step (Eq. 11), so a "
+                                         "change of E alone leaves the stress as it is",
+                               default="secant", choices=("secant", "incremental")),
         }),
         "initial_stress": Key("number", "initial isotropic stress, tension positive",
                               default=0.0, unit="Pa"),
@@ -183,6 +192,7 @@ class RBSN(Component):
         self.alpha_p = cp["biot_coefficient"]
         self.pp_choice = cp["pore_pressure"]
         self.chi = Expression(cp["bishop_chi"], names=("S",))
+        self.incremental = cp["eigenstrain"] == "incremental"
         self.sigma0 = config["initial_stress"]
         # geometry that never changes
         self.R = el.frames(g)
@@ -199,6 +209,7 @@ class RBSN(Component):
         self.table_f = np.zeros((m, self.sawtooth.teeth + 1))
         self.table_k = np.ones((m, self.sawtooth.teeth + 1))
         self.events: list[tuple] = []        # (time, element, tooth after, load u, load F)
+        self.initiation = None               # (time, displacement) at the first event
         self.path: list[tuple] = []          # (time, load displacement, load) at every solve
         self.inputs = {"saturation": np.ones(g.n_nodes),
                        "gas_pressure": np.full(g.n_nodes, 101325.0),
@@ -212,12 +223,23 @@ class RBSN(Component):
                          and config["solver"]["type"] == "direct")
         self._s = np.zeros((m, self.nd))
         self._load = (0.0, 0.0)
+        self.eps = np.zeros(m)               # eigenstrain of the normal springs now
+        self._k_prev = None                  # undamaged springs of the last step
+        # an element between two nodes whose every DOF is held carries nothing to the
+        # rest of the lattice, and one bonded to an unbreakable support must not break:
+        # both are left out of the fracture search
+        held = np.zeros(g.n_nodes * self.nd, bool)
+        held[self.bc_rows] = True
+        node_held = held.reshape(-1, self.nd).all(axis=1)
+        self.inert = (node_held[g.element_nodes].all(axis=1)
+                      | self.bonded[g.element_nodes].any(axis=1))
 
     def _supports(self, config):
         g = self.grid
         names = _DOFS[g.dim]
         rows, exprs, owner = [], [], []
         self.support_dofs = {}
+        self.bonded = np.zeros(g.n_nodes, bool)   # nodes of unbreakable supports
         for name, sup in config["supports"].items():
             path = f"mechanics.supports.{name}"
             sel = np.ones(g.n_nodes, bool)
@@ -253,6 +275,8 @@ class RBSN(Component):
                    for d in fix]
             exprs.append((per, nodes))
             self.support_dofs[name] = (nodes, np.array(comps))
+            if sup["bond"] == "unbreakable":
+                self.bonded[nodes] = True
         if not rows:
             raise CaseError("mechanics.supports", "the lattice needs supports")
         all_rows = np.concatenate(rows)
@@ -399,12 +423,29 @@ class RBSN(Component):
         """Swelling/shrinkage strain per element since t = 0 (Eq. 10, summed over steps)."""
         return self.alpha_s * (self._elem(inp["saturation"]) - self._elem(self.ref["saturation"]))
 
-    def _prestress(self, inp, k0) -> np.ndarray:
-        """Local prestress forces q (m, nd): s = D B u + q."""
+    def _step_eigenstrains(self, inp_a, inp_b, k0) -> tuple[np.ndarray, np.ndarray]:
+        """Eigenstrains of the normal springs at the start and end of a step.
+
+        Secant: ``α_s (S − S_0)`` at both ends. Incremental (Eq. 11, ``Δσ' = E Δε_s``):
+        where E changed since the last step, the starting eigenstrain is moved so that the
+        normal force at the start is the one the last step ended with,
+        ``k_new (δ − ε h) = k_old (δ − ε_old h)``, and the step adds ``α_s ΔS``.
+        """
+        if not self.incremental:
+            return self._eigenstrain(inp_a), self._eigenstrain(inp_b)
+        g = self.grid
+        eps_a = self.eps
+        if self._k_prev is not None:
+            strain = np.einsum("mi,mi->m", self.B[:, 0, :], self.u[self.edofs]) / g.length
+            eps_a = strain - self._k_prev[:, 0] / k0[:, 0] * (strain - self.eps)
+        d = self.alpha_s * (self._elem(inp_b["saturation"]) - self._elem(inp_a["saturation"]))
+        return eps_a, eps_a + d
+
+    def _prestress(self, inp, k0, eps_s) -> np.ndarray:
+        """Local prestress forces q (m, nd): s = D B u + q, ``eps_s`` the eigenstrain."""
         g = self.grid
         q = np.zeros((g.n_elements, self.nd))
         fac = self._factor()
-        eps_s = self._eigenstrain(inp)
         dp = self._elem(self._pore_pressure(inp)) - self._elem(self._pore_pressure(self.ref))
         q[:, 0] = fac * (-k0[:, 0] * eps_s * g.length         # Eq. 11: σ'_n = E (ε_n − ε_s)
                          + g.area * (self.sigma0 - self.alpha_p * dp))   # Eqs. 5, 9
@@ -420,13 +461,18 @@ class RBSN(Component):
             vals.append(block.ravel())
         return np.concatenate(vals)[self.bc_keep]
 
+    def normal_strain(self, u: np.ndarray | None = None) -> np.ndarray:
+        """Total normal strain ``δ_n / h`` of every element (eigenstrain included) for
+        the displacements ``u`` (grid DOF order; default the current state)."""
+        u = self.u if u is None else np.asarray(u)
+        return np.einsum("mi,mi->m", self.B[:, 0, :], u[self.edofs]) / self.grid.length
+
     def _crack_opening(self) -> np.ndarray:
         g = self.grid
         fac = self._factor()
         k0n = self._k0[:, 0]
         delta = np.einsum("mai,mi->ma", self.B, self.u[self.edofs])
-        eps_s = self._eigenstrain(self.inputs)
-        w = delta[:, 0] - eps_s * g.length - self._s[:, 0] / k0n
+        w = delta[:, 0] - self.eps * g.length - self._s[:, 0] / k0n
         return np.where(fac < 1.0, np.maximum(w, 0.0), 0.0)
 
     # --------------------------------------------------------------- step
@@ -446,9 +492,28 @@ class RBSN(Component):
         P = self.assembler.perm
         if factorise:
             self.solver.set_operator(K, P[self.bc_rows])
-        ua = self.solver.solve(self._load_vector(qa) + fa, bca)
-        ub = self.solver.solve(self._load_vector(qb) + fb, bcb)
-        return (self.assembler.to_grid(ua).ravel(), self.assembler.to_grid(ub).ravel())
+        F = np.column_stack([self._load_vector(qa) + fa, self._load_vector(qb) + fb])
+        U = self.solver.solve_many(F, np.column_stack([bca, bcb]))
+        return (self.assembler.to_grid(U[:, 0]).ravel(), self.assembler.to_grid(U[:, 1]).ravel())
+
+    def _resolve(self, e, dfac, k0, qa, qb, inp_a, inp_b, eps_a, eps_b, bca, bcb):
+        """Both end states after element e's event, from the Woodbury update's own
+        columns: the right-hand sides changed by ``B_eᵀ c`` only (its prestress and its
+        share of the prescribed displacements), so no new solve is needed."""
+        ue = np.zeros((self.nd, 2))
+        c = np.zeros((self.nd, 2))
+        dq = np.stack([self._prestress(inp_a, k0, eps_a)[e] - qa[e],
+                       self._prestress(inp_b, k0, eps_b)[e] - qb[e]], axis=1)
+        for col, bc in enumerate((bca, bcb)):
+            uD = np.zeros(self.u.size)
+            uD[self.bc_rows] = bc
+            ue[:, col] = self.B[e] @ uD[self.edofs[e]]
+        c = -dq - (dfac * k0[e])[:, None] * ue
+        U = self.solver.resolve(c)
+        if U is None:
+            return None
+        to = self.assembler.to_grid
+        return to(U[:, 0]).ravel(), to(U[:, 1]).ravel()
 
     def _forces(self, u, q, k):
         return k * np.einsum("mai,mi->ma", self.B, u[self.edofs]) + q
@@ -475,18 +540,24 @@ class RBSN(Component):
         S_b = self._elem(inp_b["saturation"])
         self._k0 = k0 = self._springs(inp_b["saturation"])
         ft = self._field(self.ft_expr, S_b) if self.ft_expr else np.full(g.n_elements, np.inf)
+        ft = np.where(self.inert, np.inf, ft)
+        eps_a, eps_b = self._step_eigenstrains(inp_a, inp_b, k0)
         gf = self._field(self.gf_expr, S_b) if self.gf_expr else None
         bca, bcb = self._bc_values(t_a), self._bc_values(t_b)
         fa, fb = (self._external(t_a), self._external(t_b)) if self.loads else (0.0, 0.0)
         K = self._assemble(k0)
         broken = 0
         lam = 0.0
+        U = None                  # solutions carried through an event (Woodbury)
         while True:
             k = k0 * self._factor()[:, None]
-            qa, qb = self._prestress(inp_a, k0), self._prestress(inp_b, k0)
-            # woodbury: factorise once per step, fracture events update the factors
-            ua, ub = self._solve(K, qa, qb, bca, bcb, fa, fb,
-                                 factorise=broken == 0 or not self.woodbury)
+            qa, qb = self._prestress(inp_a, k0, eps_a), self._prestress(inp_b, k0, eps_b)
+            if U is None:
+                # woodbury: factorise once per step, fracture events update the factors
+                ua, ub = self._solve(K, qa, qb, bca, bcb, fa, fb,
+                                     factorise=broken == 0 or not self.woodbury)
+            else:
+                ua, ub = U
             sa, sb = self._forces(ua, qa, k), self._forces(ub, qb, k)
             strength = np.where(self.tooth == 0, ft,
                                 self.table_f[np.arange(g.n_elements), self.tooth])
@@ -494,6 +565,7 @@ class RBSN(Component):
             self.u = ua + lam * (ub - ua)
             s = sa + lam * (sb - sa)
             self._s = s
+            self.eps = eps_a + lam * (eps_b - eps_a)
             self.path.append((t_a + lam * dt, *self._load_state(s)))
             if not np.isfinite(ft).any():
                 break
@@ -507,15 +579,23 @@ class RBSN(Component):
                 self.u = ua + lam * (ub - ua)
                 s = sa + lam * (sb - sa)
                 self._s = s
+                self.eps = eps_a + lam * (eps_b - eps_a)
                 self.path.append((t_a + lam * dt, *self._load_state(s)))
+            if self.initiation is None:
+                self.initiation = (t_a + lam * dt, self.u.copy())
+            old = self._factor()[e]
             K = self._break(e, s, k0, ft, gf, K)
             broken += 1
+            U = self._resolve(e, self._factor()[e] - old, k0, qa, qb, inp_a, inp_b,
+                              eps_a, eps_b, bca, bcb) if self.woodbury else None
             self.events.append((t_a + lam * dt, e, int(self.tooth[e]), *self.path[-1][1:]))
             if broken > self.cfg["max_events"]:
                 raise RuntimeError(f"more than {self.cfg['max_events']} fracture events in one "
                                    f"step at t = {t_a:g} s: shorten the coupling step")
         self.u = ub
         self._s = sb
+        self.eps = eps_b
+        self._k_prev = k0
         self._load = self._load_state(sb)
         self.time = t_b
         self.prev = {k: v.copy() for k, v in self.inputs.items()}
@@ -528,7 +608,7 @@ class RBSN(Component):
         self.ref = {k: v.copy() for k, v in self.inputs.items()}
         self.prev = {k: v.copy() for k, v in self.inputs.items()}
         self._k0 = self._springs(self.ref["saturation"])
-        q = self._prestress(self.ref, self._k0)
+        q = self._prestress(self.ref, self._k0, self.eps)
         self._s = q.copy()
 
     def _next_critical(self, sa, sb, strength, lam0):
@@ -604,7 +684,8 @@ class RBSN(Component):
                 "inputs": {k: v.copy() for k, v in self.inputs.items()},
                 "ref": None if self.ref is None else {k: v.copy() for k, v in self.ref.items()},
                 "prev": None if self.prev is None else {k: v.copy() for k, v in self.prev.items()},
-                "s": self._s.copy(), "load": self._load, "n_events": len(self.events),
+                "s": self._s.copy(), "eps": self.eps.copy(), "k_prev": self._k_prev,
+                "load": self._load, "n_events": len(self.events),
                 "n_path": len(self.path)}
 
     def restore(self, state: dict) -> None:
@@ -616,6 +697,10 @@ class RBSN(Component):
         self.ref = None if state["ref"] is None else {k: v.copy() for k, v in state["ref"].items()}
         self.prev = None if state["prev"] is None else {k: v.copy() for k, v in state["prev"].items()}
         self._s = state["s"].copy()
+        self.eps = state["eps"].copy()
+        self._k_prev = state["k_prev"]
         self._load = state["load"]
         del self.events[state["n_events"]:]
+        if not self.events:
+            self.initiation = None
         del self.path[state["n_path"]:]

@@ -66,8 +66,15 @@ class LinearSolver:
     # ----------------------------------------------------- low-rank updates
     def _reset_updates(self):
         self._dofs, self._Bt = [], []
-        self._W = None                               # (n, rank): A₀⁻¹ Û, grown per event
+        self._Wbuf = None                            # (n, capacity): A₀⁻¹ Û in [:, :rank]
         self._S = np.zeros((0, 0))
+        self._S_lu = None                            # LU factors of S
+        self._Y0 = None                              # A₀⁻¹ B of the last solve_many
+        self._last = None                            # (first, end, kept springs) of the
+        #                                              last update's columns
+    @property
+    def _W(self) -> np.ndarray:
+        return self._Wbuf[:, :self.rank]
 
     @property
     def rank(self) -> int:
@@ -89,45 +96,79 @@ class LinearSolver:
         Bt = np.where(keep[:, None], np.asarray(Bt, dtype=float), 0.0)
         nz = np.abs(dD) > 0
         Bt, dD = Bt[:, nz], np.asarray(dD, dtype=float)[nz]
+        self._last = None
         if dD.size == 0:
+            self._last = (self.rank, self.rank, nz)
             return
         if self.kind != "direct" or self.rank + dD.size > self.max_rank:
             self.set_operator(self.K, self.rows)
             return
+        from scipy.linalg import lapack, lu_factor
+
         n = self.K.getSize()[0]
-        W = np.empty((n, dD.size))
-        for c in range(dD.size):
-            col = np.zeros(n)
-            col[dofs] = Bt[:, c]
-            W[:, c] = self._solve0(col)
+        cols = np.zeros((n, dD.size))
+        cols[dofs] = Bt
+        W = self._solve0_many(cols)                  # all columns in one MUMPS solve
         # new blocks of S = C⁻¹ + Ûᵀ W: old rows × new columns, and the new rows
         old_new = self._apply_Ut(W)                  # (r_old, k)
+        r0 = self.rank
+        r1 = r0 + dD.size
+        if self._Wbuf is None or self._Wbuf.shape[1] < r1:   # grow by doubling
+            cap = min(self.max_rank, max(2 * r1, 48))
+            buf = np.empty((n, cap))
+            if r0:
+                buf[:, :r0] = self._W
+            self._Wbuf = buf
+        self._Wbuf[:, r0:r1] = W
         self._dofs.append(dofs)
         self._Bt.append(Bt)
-        self._W = W if self._W is None else np.hstack([self._W, W])
-        r0 = self.rank
-        S = np.zeros((r0 + dD.size, r0 + dD.size))
+        S = np.zeros((r1, r1))
         S[:r0, :r0] = self._S
-        S[r0:, :] = Bt.T @ self._W[dofs]             # (k, r_old + k)
+        S[r0:, :] = Bt.T @ self._Wbuf[dofs, :r1]     # (k, r_old + k)
         S[:r0, r0:] = old_new
         S[r0:, r0:] += np.diag(1.0 / dD)
         self._S = S
+        # a mechanism makes S singular: estimate its condition (Jacobi-scaled, LAPACK's
+        # gecon on the LU factors that the solves reuse) and let MUMPS judge
         d = np.sqrt(np.abs(np.diag(S)))
-        if np.linalg.cond(S / np.outer(d, d)) > 1e12:  # a mechanism: let MUMPS judge
+        Ss = S / np.outer(d, d)
+        lu, piv = lu_factor(Ss, check_finite=False)
+        rcond, _ = lapack.dgecon(lu, np.abs(Ss).sum(axis=0).max(), norm="1")
+        if not rcond > 1e-12:
             self.set_operator(self.K, self.rows)
+            return
+        self._S_lu = (lu, piv, d)
+        self._last = (r0, r1, nz)
 
     def _apply_Ut(self, X):
         """``Ûᵀ X`` (rank, columns of X) for the updates recorded so far."""
         blocks = [Bt.T @ X[d] for d, Bt in zip(self._dofs, self._Bt)]
         return np.vstack(blocks) if blocks else np.zeros((0, X.shape[1]))
 
-    def _solve0(self, b: np.ndarray) -> np.ndarray:
-        rhs = self.A.createVecLeft()
-        rhs.array[:] = b
-        u = self.A.createVecRight()
-        self.ksp.solve(rhs, u)
-        self.solves += 1
-        return u.array.copy()
+    def _solve0_many(self, B: np.ndarray) -> np.ndarray:
+        """``A₀⁻¹ B`` for the columns of B (n, k): one multi-right-hand-side solve with
+        the factors (about 3× faster than k solves at 6 columns)."""
+        from petsc4py import PETSc
+
+        n, k = B.shape
+        F = self.ksp.getPC().getFactorMatrix()
+        Bm = PETSc.Mat().createDense([n, k], array=np.asfortranarray(B),
+                                     comm=self.A.getComm())
+        Xm = PETSc.Mat().createDense([n, k], comm=self.A.getComm())
+        Xm.setUp()
+        F.matSolve(Bm, Xm)
+        self.solves += k
+        X = Xm.getDenseArray().copy()
+        Bm.destroy()
+        Xm.destroy()
+        return X
+
+    def _apply_Sinv(self, Y: np.ndarray) -> np.ndarray:
+        """``S⁻¹ Y`` from the LU factors of the Jacobi-scaled S."""
+        from scipy.linalg import lu_solve
+
+        lu, piv, d = self._S_lu
+        return lu_solve((lu, piv), Y / d[:, None], check_finite=False) / d[:, None]
 
     def set_operator(self, K, rows: np.ndarray, nullspace_vectors=None) -> None:
         """Constrain a copy of ``K`` (PETSc Mat, unconstrained) at ``rows`` and set it up."""
@@ -197,9 +238,53 @@ class LinearSolver:
         self.solves += 1
         y = u.array.copy()
         if self.rank:                                # Sherman–Morrison–Woodbury
-            y -= self._W @ np.linalg.solve(self._S, self._apply_Ut(y[:, None])[:, 0])
+            y -= self._W @ self._apply_Sinv(self._apply_Ut(y[:, None]))[:, 0]
             y[self.rows] = bc_values
         return y
+
+    def solve_many(self, F: np.ndarray, bc_values: np.ndarray) -> np.ndarray:
+        """Solve for the columns of ``F`` (n, k) with ``u[rows] = bc_values[:, c]``
+        (direct solver: one multi-right-hand-side solve)."""
+        if self.kind != "direct":
+            return np.column_stack([self.solve(F[:, c], bc_values[:, c])
+                                    for c in range(F.shape[1])])
+        K = self.K
+        B = np.array(F, dtype=float)
+        xd, b = K.createVecRight(), K.createVecLeft()
+        for c in range(B.shape[1]):                  # b = f − K u_D
+            xd.set(0.0)
+            xd.array[self.rows] = bc_values[:, c]
+            K.mult(xd, b)
+            B[:, c] -= b.array
+        B[self.rows] = bc_values
+        self._Y0 = self._solve0_many(B)
+        self._bc = np.array(bc_values, dtype=float)
+        return self._corrected(self._Y0)
+
+    def _corrected(self, Y0: np.ndarray) -> np.ndarray:
+        Y = Y0.copy()
+        if self.rank:                                # Sherman–Morrison–Woodbury
+            Y -= self._W @ self._apply_Sinv(self._apply_Ut(Y0))
+            Y[self.rows] = self._bc
+        return Y
+
+    def resolve(self, c: np.ndarray) -> np.ndarray | None:
+        """The last :meth:`solve_many` again after :meth:`add_update`, without a solve.
+
+        When the right-hand sides changed by ``Û c`` with ``Û`` the update's columns
+        (``c`` (ndof, k), one row per spring of the updated element: a changed prestress
+        ``−Δq`` and the lifted prescribed displacements ``−ΔD B u_D``), then
+        ``A₀⁻¹ ΔB = W c`` with the columns ``W`` that the update computed anyway.
+        Returns None where the update refactorised (solve afresh then).
+        """
+        if self._Y0 is None or self._last is None:
+            return None
+        r0, r1, nz = self._last
+        c = np.asarray(c, dtype=float)[nz]
+        if r1 > r0:
+            self._Y0 += self._Wbuf[:, r0:r1] @ c
+        self._last = None
+        return self._corrected(self._Y0)
 
 
 def _vec(K, values: np.ndarray):

@@ -35,3 +35,44 @@ def test_square_pattern_counts_each_crack_once():
     for deg in (0.0, 90.0):
         assert r["directions"][deg]["spacing"] == pytest.approx(0.2 / 7, rel=0.03)
     assert r["directions"][45.0]["spacing"] == pytest.approx(0.025 / np.sqrt(2), rel=0.2)
+
+
+@pytest.fixture(scope="module")
+def voronoi_box():
+    from geometry import Sample, random_grid
+
+    g, _ = random_grid(Sample.box([0.1, 0.1, 0.02]), 0.008, seed=3)
+    return g
+
+
+def _side(g, f):
+    """Elements whose two nodes lie on different sides of the partition ``f``."""
+    lab = f(g.x)
+    i, j = g.element_nodes.T
+    return lab[i] != lab[j]
+
+
+def test_crack_network_two_separate_planes(voronoi_box):
+    """Two parallel through-cracks: two networks of about equal size, and no triple
+    junction (a plane cut leaves two of the three facets around any Voronoi edge)."""
+    from coupler.cracks import crack_network
+
+    g = voronoi_box
+    broken = _side(g, lambda x: np.digitize(x[:, 0], [0.03, 0.07]))
+    r = crack_network(g, broken)
+    assert r["segments"] == broken.sum()
+    assert r["triple_junctions"] == 0
+    assert 0.4 < r["largest_fraction"] < 0.6
+
+
+def test_crack_network_t_junction(voronoi_box):
+    """A T of cracks (x = 0.05, and y = 0.05 on one side): one network, and triple
+    junctions along the line where the three regions meet (every Voronoi edge there
+    has its three facets broken)."""
+    from coupler.cracks import crack_network
+
+    g = voronoi_box
+    broken = _side(g, lambda x: np.where(x[:, 0] < 0.05, 0, 1 + (x[:, 1] > 0.05)))
+    r = crack_network(g, broken)
+    assert r["largest_fraction"] == 1.0
+    assert r["triple_junctions"] >= 2

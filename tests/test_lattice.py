@@ -166,6 +166,36 @@ mechanics:
                                rtol=1e-6)
 
 
+@pytest.mark.parametrize("form", ["secant", "incremental"])
+def test_confined_swelling_with_saturation_dependent_modulus(form):
+    """E = E0 (1 + 2 (S − 0.65)), S 0.65 → 1 in n = 5 equal steps, confined.
+
+    Secant: σ = −α_s E(S_1) ΔS. Incremental (Eq. 11, Δσ = E Δε_s with E at each step's
+    end, the staggered scheme): σ = −α_s Σ_k E(S_k) ΔS/n = −α_s E0 (ΔS + ΔS² (n+1)/n),
+    the right Riemann sum of −α_s ∫E dS, exactly."""
+    case = load_text(f"""
+grid:
+  type: voronoi
+  sample: {{shape: box, size: [0.02, 0.02, 0.02]}}
+  l_m: 0.005
+time: {{end: 5, step: 1}}
+flow: {{model: prescribed, fields: {{saturation: "0.65 + 0.07 * t"}}}}
+mechanics:
+  model: rbsn
+  material: {{youngs_modulus: "18.0e6 * (1 + 2 * (S - 0.65))"}}
+  coupling: {{swelling_coefficient: 0.794, eigenstrain: {form}}}
+  supports: {{walls: {{surface: boundary}}}}
+""")
+    setup = prepare(case)
+    run(case, _tmp(f"sw_{form}.nc"), setup=setup)
+    dS, n = 0.35, 5
+    if form == "secant":
+        target = -0.794 * 18e6 * (1 + 2 * dS) * dS
+    else:
+        target = -0.794 * 18e6 * (dS + dS ** 2 * (n + 1) / n)
+    np.testing.assert_allclose(setup.mechanics.get_value("normal_stress"), target, rtol=1e-9)
+
+
 @pytest.mark.parametrize("law", ["linear", "bilinear"])
 def test_sawtooth_dissipates_fracture_energy(law):
     """The teeth dissipate G_F per unit projected area for any element length."""

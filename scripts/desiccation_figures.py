@@ -1,0 +1,119 @@
+"""The desiccation figures of the README, from results files of the desiccation cases.
+
+- ``docs/desiccation_patterns.png``: plan views of the final crack patterns side by
+  side (the seed's Fig. 11b analog), each titled with its thickness, node spacing, crack
+  initiation time and mean crack spacing;
+- ``docs/desiccation_spacing.png``: mean crack spacing against thickness (Fig. 12
+  analog), with the seed's simulated spacings (47.2 and 51.9 mm at 8 mm, 98.8 and
+  101.3 mm at 16 mm, two node densities each);
+- a Markdown table of the measures on standard output (the README's table).
+
+Usage: ``.venv/bin/python scripts/desiccation_figures.py RESULTS.nc ... [--out docs]``
+(each file written by ``coupler run cases/desiccation_*.yaml``).
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+
+from coupler.results import open_results  # noqa: E402
+
+SEED_SPACING = {0.008: (47.2e-3, 51.9e-3), 0.016: (98.8e-3, 101.3e-3)}
+MEASURES = ("crack_initiation_time", "saturation_at_initiation",
+            "vertical_strain_at_initiation", "mean_crack_spacing", "crack_network_fraction",
+            "crack_triple_junctions")
+
+
+def summary(path) -> dict:
+    ds = open_results(path)
+    case = yaml.safe_load(ds.attrs["case"])
+    grid = case["grid"]
+    out = {"file": str(path), "name": ds.attrs.get("case_name", Path(path).stem),
+           "thickness": float(grid["sample"]["height"]), "l_m": float(grid["l_m"]),
+           "nodes": int(ds.sizes["node"]), "status": ds.attrs.get("status", "?")}
+    for m in MEASURES:
+        out[m] = float(ds[m].values) if m in ds else np.nan
+    out["plan"] = ds["crack_plan"].values if "crack_plan" in ds else None
+    out["extent"] = ((float(ds.plan_x[0]), float(ds.plan_x[-1]), float(ds.plan_y[0]),
+                      float(ds.plan_y[-1])) if "crack_plan" in ds else None)
+    return out
+
+
+def patterns(rows, out: Path) -> None:
+    rows = [r for r in rows if r["plan"] is not None]
+    fig, axes = plt.subplots(1, len(rows), figsize=(4.2 * len(rows), 4.6), squeeze=False)
+    for ax, r in zip(axes[0], rows):
+        x0, x1, y0, y1 = (1e3 * v for v in r["extent"])
+        ax.imshow(r["plan"].T, origin="lower", extent=(x0, x1, y0, y1), cmap="Greys",
+                  interpolation="nearest")
+        ax.add_patch(plt.Circle((0.5 * (x0 + x1), 0.5 * (y0 + y1)), 0.5 * (x1 - x0),
+                                fill=False, lw=0.8, color="0.5"))
+        ax.set_title(f"{1e3 * r['thickness']:g} mm, $l_m$ = {1e3 * r['l_m']:g} mm "
+                     f"({r['nodes']} nodes)\ninitiation {r['crack_initiation_time'] / 86400:.1f} d, "
+                     f"spacing {1e3 * r['mean_crack_spacing']:.0f} mm", fontsize=9)
+        ax.set_xlabel("x [mm]")
+        ax.set_aspect("equal")
+    axes[0][0].set_ylabel("y [mm]")
+    fig.suptitle("Desiccation crack patterns in plan view (broken facets), drying from the top",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    print(f"wrote {out}")
+
+
+def spacing_plot(rows, out: Path) -> None:
+    fig, ax = plt.subplots(figsize=(5.2, 4.0))
+    H = np.array([1e3 * r["thickness"] for r in rows])
+    s = np.array([1e3 * r["mean_crack_spacing"] for r in rows])
+    ax.plot(H, s, "o", color="C0", label="this project")
+    for h, vals in SEED_SPACING.items():
+        ax.plot([1e3 * h] * len(vals), [1e3 * v for v in vals], "s", mfc="none", color="C3",
+                label="seed (two node densities)" if h == 0.008 else None)
+    ax.set_xlabel("thickness [mm]")
+    ax.set_ylabel("mean crack spacing [mm]")
+    ax.set_xlim(0, 18)
+    ax.set_ylim(0, None)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Mean crack spacing (Colina–Roux) vs thickness", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    print(f"wrote {out}")
+
+
+def table(rows) -> str:
+    lines = ["| thickness | l_m | nodes | initiation [d] | S at initiation | vertical strain "
+             "| mean spacing [mm] | seed spacing [mm] |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        seed = SEED_SPACING.get(round(r["thickness"], 3))
+        lines.append(
+            f"| {1e3 * r['thickness']:g} mm | {1e3 * r['l_m']:g} mm | {r['nodes']} "
+            f"| {r['crack_initiation_time'] / 86400:.2f} | {r['saturation_at_initiation']:.3f} "
+            f"| {100 * r['vertical_strain_at_initiation']:.2f} % "
+            f"| {1e3 * r['mean_crack_spacing']:.1f} "
+            f"| {' / '.join(f'{1e3 * v:.1f}' for v in seed) if seed else '–'} |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("results", nargs="+", type=Path)
+    p.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs")
+    args = p.parse_args(argv)
+    rows = sorted((summary(f) for f in args.results), key=lambda r: (r["thickness"], -r["l_m"]))
+    args.out.mkdir(parents=True, exist_ok=True)
+    patterns([r for r in rows if r is rows[0] or True], args.out / "desiccation_patterns.png")
+    spacing_plot(rows, args.out / "desiccation_spacing.png")
+    print(table(rows))
+
+
+if __name__ == "__main__":
+    main()

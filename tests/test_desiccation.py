@@ -1,0 +1,93 @@
+"""Desiccation cracking (seed §4): the three disk cases at a reduced size.
+
+A laterally restrained layer with ν = 0 (the RBSN with β1 = β2 = 1 is a ν = 0 continuum
+under uniform strain) carries the in-plane stress σ(S) = α_s ∫_S^1 E(s) ds of the
+incremental eigenstrain (Eq. 11) while its saturation stays uniform through the
+thickness; cracking starts where σ(S*) = f_t(S*). With the case files' E(S) and f_t(S)
+that is the root of a quadratic, S* = 0.9213. The drying rate is Eq. 15's
+J_v = D_v C_sat (1 − RH)/δ while the surface stays wet, so initiation comes at
+t* ≈ φ ρ_w H (1 − S*)/J_v.
+"""
+import numpy as np
+import pytest
+
+from coupler import load_case, run
+from coupler.results import open_results
+from flow import properties as pr
+from tests.conftest import CASES
+
+ALPHA_S, PHI = 0.358, 0.45
+
+
+def _s_star() -> float:
+    # α_s ∫_S^1 E ds = f_t(S), u = 1 − S ≤ 0.1: E = 2.4 (0.2 + 1.5 u) MPa,
+    # f_t = 12 + 70 u kPa  ->  α_s 2.4e6 (0.2 u + 0.75 u²) = 12e3 + 70e3 u
+    a, b, c = ALPHA_S * 2.4e6 * 0.75, ALPHA_S * 2.4e6 * 0.2 - 70e3, -12e3
+    return 1.0 - (-b + np.sqrt(b * b - 4 * a * c)) / (2 * a)
+
+
+def _evaporation_rate() -> float:
+    T = 295.15
+    c_sat = pr.saturated_vapour_pressure(T) * pr.M_WATER / (pr.R * T)
+    return 2.83e-5 * c_sat * (1 - 0.757) / 0.37
+
+
+def _run(tmp_path, thickness: str, radius: float, *extra):
+    case = load_case(CASES / f"desiccation_{thickness}.yaml",
+                     [f"grid.sample.radius={radius}", *extra])
+    out = tmp_path / f"d{thickness}.nc"
+    outcome = run(case, out)
+    assert outcome.status == "completed", outcome.message
+    return open_results(out), case
+
+
+@pytest.fixture(scope="module")
+def disk16(tmp_path_factory):
+    return _run(tmp_path_factory.mktemp("d16"), "16mm", 0.05, "time.end=2.0e6")
+
+
+def test_initiation_matches_the_restrained_layer_criterion(disk16):
+    ds, case = disk16
+    s_star = _s_star()
+    assert abs(float(ds.saturation_at_initiation) - s_star) < 0.003
+    H = 0.016
+    t_star = PHI * 997.8 * H * (1 - float(ds.saturation_at_initiation)) / _evaporation_rate()
+    assert float(ds.crack_initiation_time) == pytest.approx(t_star, rel=0.03)
+    # vertical shrinkage: free, α_s (1 − S) in the layer; measured between the node
+    # layers, whose held bottom nodes sit at random heights, it comes out lower
+    free = ALPHA_S * (1 - float(ds.saturation_at_initiation))
+    assert 0.75 * free < float(ds.vertical_strain_at_initiation) < 1.0 * free
+
+
+def test_cracks_bound_islands(disk16):
+    ds, _ = disk16
+    assert float(ds.crack_network_fraction) >= 0.8
+    assert int(ds.crack_triple_junctions) > 0
+    assert 0.01 < float(ds.mean_crack_spacing) < 0.1
+    assert ds["crack_plan"].values.any()
+
+
+@pytest.mark.parametrize("thickness", ["8mm", "4mm"])
+def test_thinner_disks_predict_the_trends(disk16, thickness, tmp_path):
+    """The 8 and 4 mm cases, unchanged but for the disk size: initiation at the same
+    saturation (so its time scales with the thickness: 1.5–2.5× per doubling), the same
+    vertical strain within 15 %, smaller crack spacing."""
+    ref, _ = disk16
+    ds, _ = _run(tmp_path, thickness, 0.05)
+    ratio = 2.0 if thickness == "8mm" else 4.0
+    t16, t = float(ref.crack_initiation_time), float(ds.crack_initiation_time)
+    assert 1.5 ** np.log2(ratio) <= t16 / t <= 2.5 ** np.log2(ratio)
+    assert float(ds.vertical_strain_at_initiation) == pytest.approx(
+        float(ref.vertical_strain_at_initiation), rel=0.15)
+    assert float(ds.mean_crack_spacing) < float(ref.mean_crack_spacing)
+
+
+def test_column_flow_matches_full_flow(disk16, tmp_path):
+    """Flow on a 1-D column mapped by depth against two-phase flow on the 3-D Voronoi
+    grid itself: drying is laterally uniform, so initiation and pattern agree."""
+    col, _ = disk16
+    full, _ = _run(tmp_path, "16mm", 0.05, "time.end=2.0e6", "coupling.flow_column.cells=null")
+    assert float(full.crack_initiation_time) == pytest.approx(
+        float(col.crack_initiation_time), rel=0.02)
+    assert float(full.mean_crack_spacing) == pytest.approx(
+        float(col.mean_crack_spacing), rel=0.05)

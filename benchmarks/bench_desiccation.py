@@ -1,0 +1,68 @@
+"""Benchmark: the three desiccation cases at their default node density.
+
+Runs ``cases/desiccation_{16,8,4}mm.yaml`` in full (or, with ``--results``, reads results
+files those runs wrote) and records per case the nodes, elements, fracture events, wall
+time of the run loop, events per second, and the crack measures (initiation time,
+saturation and vertical strain at initiation, mean crack spacing, network fraction,
+triple junctions). Writes ``benchmarks/results/desiccation.json``.
+
+Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--results D16.nc D8.nc D4.nc]``
+(a full run takes tens of minutes on 2 cores).
+"""
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+from _common import write_result
+
+from coupler import load_case, run
+from coupler.cracks import CRACK_SCALARS
+from coupler.results import open_results
+
+ROOT = Path(__file__).resolve().parents[1]
+CASES = [ROOT / "cases" / f"desiccation_{h}.yaml" for h in ("16mm", "8mm", "4mm")]
+
+
+def row(path) -> dict:
+    ds = open_results(path)
+    out = {"case": ds.attrs.get("case_name"), "status": ds.attrs.get("status"),
+           "nodes": int(ds.sizes["node"]), "elements": int(ds.sizes["element"])}
+    for name in CRACK_SCALARS:
+        if name in ds:
+            out[name] = float(ds[name].values)
+    if out.get("wall_time"):
+        out["events_per_s"] = out.get("fracture_events", 0.0) / out["wall_time"]
+    return out
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--results", nargs="+", type=Path,
+                   help="results files of the full cases, instead of running them")
+    args = p.parse_args(argv)
+    files = args.results
+    if not files:
+        tmp = Path(tempfile.mkdtemp(prefix="desiccation_"))
+        files = []
+        for case in CASES:
+            out = tmp / f"{case.stem}.nc"
+            print(f"running {case.name} …", flush=True)
+            run(load_case(case), out)
+            files.append(out)
+    rows = [row(f) for f in files]
+    print(f"{'case':18s} {'nodes':>6s} {'events':>7s} {'wall s':>8s} {'ev/s':>6s} "
+          f"{'t_init d':>8s} {'S_init':>7s} {'eps_v %':>7s} {'spacing mm':>10s}")
+    for r in rows:
+        print(f"{r['case']:18s} {r['nodes']:6d} {r.get('fracture_events', 0):7.0f} "
+              f"{r.get('wall_time', float('nan')):8.1f} {r.get('events_per_s', float('nan')):6.1f} "
+              f"{r.get('crack_initiation_time', float('nan')) / 86400:8.2f} "
+              f"{r.get('saturation_at_initiation', float('nan')):7.4f} "
+              f"{100 * r.get('vertical_strain_at_initiation', float('nan')):7.2f} "
+              f"{1e3 * r.get('mean_crack_spacing', float('nan')):10.1f}")
+    write_result(ROOT / "benchmarks" / "results" / "desiccation.json", {"rows": rows})
+
+
+if __name__ == "__main__":
+    main()

@@ -486,7 +486,10 @@ class RBSN(Component):
         """−Σ Bᵀ q assembled by the dolfinx load kernel (PETSc order)."""
         k = self._k0 * self._factor()[:, None]
         self.assembler.set_element_data(k, self.R, q)
-        return self.assembler.vector().array.copy()
+        v = self.assembler.vector()
+        out = v.array.copy()
+        v.destroy()        # dolfinx's Vec is not freed with its Python object
+        return out
 
     def _solve(self, K, qa, qb, bca, bcb, fa=0.0, fb=0.0, factorise=True):
         P = self.assembler.perm

@@ -227,16 +227,18 @@ class LinearSolver:
         xd.array[self.rows] = bc_values
         b = K.createVecLeft()
         K.mult(xd, b)
-        b.aypx(-1.0, _vec(K, f))                 # b = f − K u_D
+        fv = _vec(K, f)
+        b.aypx(-1.0, fv)                         # b = f − K u_D
         b.array[self.rows] = bc_values
         u = K.createVecRight()
         self.ksp.solve(b, u)
         reason = self.ksp.getConvergedReason()
+        y = u.array.copy()
+        _destroy(xd, b, fv, u)
         if reason < 0:
             raise RuntimeError(f"lattice solve failed (PETSc KSP reason {reason}); "
                                f"is the lattice free to move as a rigid body?")
         self.solves += 1
-        y = u.array.copy()
         if self.rank:                                # Sherman–Morrison–Woodbury
             y -= self._W @ self._apply_Sinv(self._apply_Ut(y[:, None]))[:, 0]
             y[self.rows] = bc_values
@@ -256,6 +258,7 @@ class LinearSolver:
             xd.array[self.rows] = bc_values[:, c]
             K.mult(xd, b)
             B[:, c] -= b.array
+        _destroy(xd, b)
         B[self.rows] = bc_values
         self._Y0 = self._solve0_many(B)
         self._bc = np.array(bc_values, dtype=float)
@@ -285,6 +288,13 @@ class LinearSolver:
             self._Y0 += self._Wbuf[:, r0:r1] @ c
         self._last = None
         return self._corrected(self._Y0)
+
+
+def _destroy(*objs) -> None:
+    """Free PETSc objects now: a Vec whose ``.array`` was taken is otherwise kept alive
+    (about one vector per solve, gigabytes over a long fracture run)."""
+    for o in objs:
+        o.destroy()
 
 
 def _vec(K, values: np.ndarray):

@@ -110,7 +110,7 @@ def main(argv=None):
     args = p.parse_args(argv)
     rows = sorted((summary(f) for f in args.results), key=lambda r: (r["thickness"], -r["l_m"]))
     args.out.mkdir(parents=True, exist_ok=True)
-    patterns([r for r in rows if r is rows[0] or True], args.out / "desiccation_patterns.png")
+    patterns(rows, args.out / "desiccation_patterns.png")
     spacing_plot(rows, args.out / "desiccation_spacing.png")
     print(table(rows))
 

@@ -14,6 +14,8 @@ Usage: ``.venv/bin/python scripts/desiccation_figures.py RESULTS.nc ... [--out d
 from __future__ import annotations
 
 import argparse
+import os
+import platform
 from pathlib import Path
 
 import matplotlib
@@ -83,7 +85,10 @@ def spacing_plot(rows, out: Path) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("Mean crack spacing (Colina–Roux) vs thickness", fontsize=10)
-    fig.tight_layout()
+    fig.text(0.01, 0.01, "reference: the seed's simulated spacings (its §4.3); runs: "
+                         f"cases/desiccation_*.yaml, {platform.machine()}, "
+                         f"{os.cpu_count()} cores", fontsize=6, color="0.4")
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     fig.savefig(out, dpi=130)
     print(f"wrote {out}")
 

@@ -421,3 +421,31 @@ def test_liquid_disappears_and_reappears(initial, rh, state):
     else:
         assert np.all(f.get_value("saturation") == 0.0)
     assert_balanced(f)
+
+
+def _dry_infiltration_hour(lam: float, dt: float, cutting: bool):
+    """One hour of cases/dry_infiltration.yaml with van Genuchten λ and steps of dt:
+    (converged, cuts); without cutting the steps may not change."""
+    over = [f"flow.capillary_pressure.lambda={lam}", f"flow.relative_permeability.lambda={lam}",
+            f"flow.time_stepping.initial={dt}", f"flow.time_stepping.maximum={dt}"]
+    if not cutting:
+        over += [f"flow.time_stepping.minimum={dt * 0.999}", "flow.time_stepping.grow=1.0"]
+    setup = prepare(load_case(CASES / "dry_infiltration.yaml", over))
+    try:
+        rf = setup.flow.update(3600.0)
+    except RuntimeError:
+        return False, None
+    return True, rf.cuts
+
+
+@pytest.mark.parametrize("dt, converges", [(100.0, True), (300.0, False)])
+def test_newton_map_either_side_of_its_boundary(dt, converges):
+    """docs/newton_map.png (scripts/newton_map.py) reports, at λ = 0.5, that fixed steps
+    converge at 100 s and fail at 300 s; step cutting gets through both, with cuts only
+    where the fixed step failed."""
+    ok, cuts = _dry_infiltration_hour(0.5, dt, cutting=False)
+    assert ok is converges
+    if ok:
+        assert cuts == 0
+    ok, cuts = _dry_infiltration_hour(0.5, dt, cutting=True)
+    assert ok and (cuts == 0) is converges

@@ -159,8 +159,9 @@ class CrackMonitor:
     Initiation is the first fracture event of the run (the first element whose stress
     reaches its strength, Eqs. 3–4). At that moment: the volume-mean saturation of the
     flow grid (interpolated linearly in time over the coupling step in which it falls),
-    and the mean vertical strain (:meth:`vertical_strain`, shrinkage positive). At the end: the mean crack spacing of the elements whose
-    damage reached ``crack_damage``, by :func:`mean_crack_spacing` on a plan view.
+    and the mean vertical strain (:meth:`vertical_strain`, shrinkage positive). At the
+    end: the mean crack spacing of the elements whose damage reached ``crack_damage``, by
+    :func:`mean_crack_spacing` on a plan view.
     """
 
     def __init__(self, cfg: dict, setup):
@@ -206,8 +207,8 @@ class CrackMonitor:
                 "vertical_strain_at_initiation": self.vertical_strain(u_e)})
         self._sat_a = sat_b
 
-    def finish(self) -> dict:
-        """The scalars and the plan view of the final pattern."""
+    def finish(self) -> tuple[dict, dict]:
+        """The scalars, and the :func:`crack_summary` of the final pattern."""
         mech, g = self.setup.mechanics, self.setup.grid
         broken = mech.get_value("damage") >= self.cfg["crack_damage"]
         summary = crack_summary(g, broken, self.cfg["pixels"], self.cfg["line_spacing"])

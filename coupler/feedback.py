@@ -17,7 +17,7 @@ import numpy as np
 
 from .schema import CaseError, Key, Section
 
-__all__ = ["Feedback", "feedback_schema"]
+__all__ = ["Feedback", "feedback_schema", "feeds_back"]
 
 
 def feedback_schema() -> dict:
@@ -36,6 +36,12 @@ def feedback_schema() -> dict:
     }
 
 
+def feeds_back(cfg) -> bool:
+    """Whether the ``coupling`` section asks for any mechanics → flow law."""
+    return (cfg["porosity"]["model"] != "none" or cfg["permeability"]["model"] != "none"
+            or cfg["crack_permeability"])
+
+
 class Feedback:
     """The mechanics → flow laws of one run; :meth:`fields` gives what flow receives."""
 
@@ -45,9 +51,7 @@ class Feedback:
         self.cfg = cfg
         self.flow, self.mech = flow, mech
         self.mapping = mapping or Identity()
-        self.active = mech is not None and (cfg["porosity"]["model"] != "none"
-                                            or cfg["permeability"]["model"] != "none"
-                                            or cfg["crack_permeability"])
+        self.active = mech is not None and feeds_back(cfg)
         if not self.active:
             return
         needs = {"porosity": ("volumetric_strain", "porosity"),

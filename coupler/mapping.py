@@ -78,11 +78,10 @@ def flow_grid_for(cfg, grid):
     length = float(hi[2] - lo[2])
     col = column(length, fc["cells"], float(grid.volume.sum()) / length,
                  origin=[lo[0], lo[1], lo[2]], nodes=fc["nodes"])
+    from .feedback import feeds_back
+
     cmap = ColumnMap(col, grid)
-    c = cfg["coupling"]
-    feeds_back = (c["porosity"]["model"] != "none" or c["permeability"]["model"] != "none"
-                  or c["crack_permeability"])
-    if feeds_back and not cmap.complete:
+    if feeds_back(cfg["coupling"]) and not cmap.complete:
         raise CaseError("coupling.flow_column.cells", "a column cell has no mechanics node "
                                                       "in its depth range, so mechanics "
                                                       "cannot feed back to it: use fewer "

@@ -221,8 +221,8 @@ def _write_crack_measures(writer, monitor, wall: float) -> None:
     for name, value in scalars.items():
         units, long_name = CRACK_SCALARS[name]
         writer.write_scalar(name, value, units, long_name)
-    writer.write_image("crack_plan", summary["crack"] & summary["inside"],
-                       summary["extent"], "plan view of the final crack pattern (1: crack)")
+    writer.write_image("crack_plan", summary["crack"], summary["extent"],
+                       "plan view of the final crack pattern (1: crack)")
 
 
 def run(case: Case, output: Path | str, progress: Progress | None = None,

@@ -284,6 +284,8 @@ class RBSN(Component):
         _, first = np.unique(all_rows, return_index=True)
         self.bc_keep = np.sort(first)
         self.bc_rows = all_rows[self.bc_keep]
+        self.bc_pos = np.full(g.n_nodes * self.nd, -1)   # grid DOF → index in bc_rows
+        self.bc_pos[self.bc_rows] = np.arange(self.bc_rows.size)
         self.bc_exprs = exprs
         ls = config["load_support"]
         if ls is not None and ls not in self.support_dofs:
@@ -433,10 +435,9 @@ class RBSN(Component):
         """
         if not self.incremental:
             return self._eigenstrain(inp_a), self._eigenstrain(inp_b)
-        g = self.grid
         eps_a = self.eps
         if self._k_prev is not None:
-            strain = np.einsum("mi,mi->m", self.B[:, 0, :], self.u[self.edofs]) / g.length
+            strain = self.normal_strain()
             eps_a = strain - self._k_prev[:, 0] / k0[:, 0] * (strain - self.eps)
         d = self.alpha_s * (self._elem(inp_b["saturation"]) - self._elem(inp_a["saturation"]))
         return eps_a, eps_a + d
@@ -499,19 +500,16 @@ class RBSN(Component):
         U = self.solver.solve_many(F, np.column_stack([bca, bcb]))
         return (self.assembler.to_grid(U[:, 0]).ravel(), self.assembler.to_grid(U[:, 1]).ravel())
 
-    def _resolve(self, e, dfac, k0, qa, qb, inp_a, inp_b, eps_a, eps_b, bca, bcb):
+    def _resolve(self, e, dfac, k0, dq, bca, bcb):
         """Both end states after element e's event, from the Woodbury update's own
-        columns: the right-hand sides changed by ``B_eᵀ c`` only (its prestress and its
-        share of the prescribed displacements), so no new solve is needed."""
-        ue = np.zeros((self.nd, 2))
-        c = np.zeros((self.nd, 2))
-        dq = np.stack([self._prestress(inp_a, k0, eps_a)[e] - qa[e],
-                       self._prestress(inp_b, k0, eps_b)[e] - qb[e]], axis=1)
-        for col, bc in enumerate((bca, bcb)):
-            uD = np.zeros(self.u.size)
-            uD[self.bc_rows] = bc
-            ue[:, col] = self.B[e] @ uD[self.edofs[e]]
-        c = -dq - (dfac * k0[e])[:, None] * ue
+        columns: the right-hand sides changed by ``B_eᵀ c`` only (its prestress change
+        ``dq`` (ndof, 2) and its share of the prescribed displacements), so no new solve
+        is needed."""
+        pos = self.bc_pos[self.edofs[e]]            # element DOFs among the held ones
+        held = pos >= 0
+        uD = np.zeros((pos.size, 2))
+        uD[held] = np.column_stack([bca, bcb])[pos[held]]
+        c = -dq - (dfac * k0[e])[:, None] * (self.B[e] @ uD)
         U = self.solver.resolve(c)
         if U is None:
             return None
@@ -552,9 +550,9 @@ class RBSN(Component):
         broken = 0
         lam = 0.0
         U = None                  # solutions carried through an event (Woodbury)
+        qa, qb = self._prestress(inp_a, k0, eps_a), self._prestress(inp_b, k0, eps_b)
         while True:
             k = k0 * self._factor()[:, None]
-            qa, qb = self._prestress(inp_a, k0, eps_a), self._prestress(inp_b, k0, eps_b)
             if U is None:
                 # woodbury: factorise once per step, fracture events update the factors
                 ua, ub = self._solve(K, qa, qb, bca, bcb, fa, fb,
@@ -589,8 +587,12 @@ class RBSN(Component):
             old = self._factor()[e]
             K = self._break(e, s, k0, ft, gf, K)
             broken += 1
-            U = self._resolve(e, self._factor()[e] - old, k0, qa, qb, inp_a, inp_b,
-                              eps_a, eps_b, bca, bcb) if self.woodbury else None
+            qa_new, qb_new = (self._prestress(inp_a, k0, eps_a),
+                              self._prestress(inp_b, k0, eps_b))
+            dq = np.stack([qa_new[e] - qa[e], qb_new[e] - qb[e]], axis=1)
+            U = (self._resolve(e, self._factor()[e] - old, k0, dq, bca, bcb)
+                 if self.woodbury else None)
+            qa, qb = qa_new, qb_new
             self.events.append((t_a + lam * dt, e, int(self.tooth[e]), *self.path[-1][1:]))
             if broken > self.cfg["max_events"]:
                 raise RuntimeError(f"more than {self.cfg['max_events']} fracture events in one "

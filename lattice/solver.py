@@ -239,10 +239,7 @@ class LinearSolver:
             raise RuntimeError(f"lattice solve failed (PETSc KSP reason {reason}); "
                                f"is the lattice free to move as a rigid body?")
         self.solves += 1
-        if self.rank:                                # Sherman–Morrison–Woodbury
-            y -= self._W @ self._apply_Sinv(self._apply_Ut(y[:, None]))[:, 0]
-            y[self.rows] = bc_values
-        return y
+        return self._corrected(y[:, None], np.asarray(bc_values)[:, None])[:, 0]
 
     def solve_many(self, F: np.ndarray, bc_values: np.ndarray) -> np.ndarray:
         """Solve for the columns of ``F`` (n, k) with ``u[rows] = bc_values[:, c]``
@@ -262,13 +259,14 @@ class LinearSolver:
         B[self.rows] = bc_values
         self._Y0 = self._solve0_many(B)
         self._bc = np.array(bc_values, dtype=float)
-        return self._corrected(self._Y0)
+        return self._corrected(self._Y0, self._bc)
 
-    def _corrected(self, Y0: np.ndarray) -> np.ndarray:
+    def _corrected(self, Y0: np.ndarray, bc: np.ndarray) -> np.ndarray:
+        """``A⁻¹ B`` from ``Y0 = A₀⁻¹ B`` (Sherman–Morrison–Woodbury), held rows ``bc``."""
         Y = Y0.copy()
-        if self.rank:                                # Sherman–Morrison–Woodbury
+        if self.rank:
             Y -= self._W @ self._apply_Sinv(self._apply_Ut(Y0))
-            Y[self.rows] = self._bc
+            Y[self.rows] = bc
         return Y
 
     def resolve(self, c: np.ndarray) -> np.ndarray | None:
@@ -287,7 +285,7 @@ class LinearSolver:
         if r1 > r0:
             self._Y0 += self._Wbuf[:, r0:r1] @ c
         self._last = None
-        return self._corrected(self._Y0)
+        return self._corrected(self._Y0, self._bc)
 
 
 def _destroy(*objs) -> None:

@@ -10,6 +10,7 @@
     coupler export OUT.nc -o OUT.xdmf
     coupler grid CASE.yaml -o GRID.nc|GRID.xdmf
     coupler schema [--markdown]
+    coupler study STUDY.yaml [--resume] [--check]
 
 Exit codes: 0 success; 2 bad input (the message names the dotted key); 1 a run that
 failed (the message says why; results up to the failure are kept); 130 a run
@@ -73,6 +74,13 @@ def _parser() -> argparse.ArgumentParser:
     q.add_argument("case", type=Path)
     q.add_argument("-o", "--output", type=Path, required=True)
     add_set(q)
+
+    q = sub.add_parser("study", help="run an accuracy–cost study (dataset and chart)")
+    q.add_argument("case", type=Path, metavar="STUDY", help="study file (.yaml)")
+    q.add_argument("--resume", action="store_true",
+                   help="keep the runs already in the study's dataset")
+    q.add_argument("--check", action="store_true",
+                   help="validate the study and every run's case, list the runs, run none")
 
     q = sub.add_parser("schema", help="print the case-file reference")
     q.add_argument("--markdown", action="store_true", help="as Markdown (docs/cases.md)")
@@ -207,7 +215,31 @@ def _cmd_schema(args) -> int:
     return EXIT_OK
 
 
-_COMMANDS = {"run": _cmd_run, "validate": _cmd_validate, "info": _cmd_info,
+def _cmd_study(args) -> int:
+    from .study import load_study, run_study
+
+    study = load_study(args.case)
+    if args.check:
+        for r in study.runs:
+            print(f"{r.key}: {r.case.name} {' '.join(r.overrides)}")
+        print(f"{args.case}: ok ({len(study.runs)} runs; dataset "
+              f"{study.directory / (study.name + '.nc')}, chart {study.chart})")
+        return EXIT_OK
+    with _sigterm_as_interrupt():
+        try:
+            ds = run_study(study, progress=lambda m: print(m, file=sys.stderr, flush=True),
+                           resume=args.resume)
+        except KeyboardInterrupt:
+            print(f"interrupted; the runs done are in {study.directory} (go on with "
+                  f"--resume)", file=sys.stderr)
+            return EXIT_INTERRUPTED
+    bad = int((ds["status"].values != "completed").sum())
+    print(f"wrote {study.directory / (study.name + '.nc')} and {study.chart}: "
+          f"{ds.sizes['run']} runs" + (f", {bad} not completed" if bad else ""))
+    return EXIT_FAILED if bad else EXIT_OK
+
+
+_COMMANDS = {"study": _cmd_study, "run": _cmd_run, "validate": _cmd_validate, "info": _cmd_info,
              "plot": _cmd_plot, "export": _cmd_export, "grid": _cmd_grid,
              "schema": _cmd_schema}
 

@@ -161,6 +161,9 @@ class RBSN(Component):
         Variable("load", "N", "reaction force of the load support", location="global"),
         Variable("load_displacement", "m", "mean prescribed displacement of the load support",
                  location="global"),
+        Variable("load_work", "J", "work of the load support's reaction along its "
+                 "displacement since t = 0 (trapezoids over every solve, saw-tooth drops "
+                 "included)", location="global"),
     )
     input_var_names = ("saturation", "gas_pressure", "liquid_pressure")
     output_var_names = ("displacement", "stress", "normal_stress", "damage", "crack_opening",
@@ -293,7 +296,8 @@ class RBSN(Component):
                                                       f"{', '.join(self.support_dofs)}")
         self.load_support = ls
         if ls is not None:  # load outputs only with a load support
-            self.output_var_names = type(self).output_var_names + ("load", "load_displacement")
+            self.output_var_names = type(self).output_var_names + ("load", "load_displacement",
+                                                                 "load_work")
 
     def _loads(self, config):
         """Surface tractions as (grid DOF indices, per-DOF areas, expression) triples."""
@@ -397,6 +401,8 @@ class RBSN(Component):
             return np.asarray(self._load[1])
         if name == "load_displacement":
             return np.asarray(self._load[0])
+        if name == "load_work":
+            return np.asarray(self._load_work())
         if name in self.inputs:
             return self.inputs[name].copy()
         raise KeyError(f"rbsn: no output {name!r}")
@@ -518,6 +524,14 @@ class RBSN(Component):
 
     def _forces(self, u, q, k):
         return k * np.einsum("mai,mi->ma", self.B, u[self.edofs]) + q
+
+    def _load_work(self) -> float:
+        """∫ F du along the load path (every solve of every step, events included)."""
+        if len(self.path) < 2:
+            return 0.0
+        path = np.array(self.path)
+        u, F = path[:, 1], path[:, 2]
+        return float(np.sum(0.5 * (F[1:] + F[:-1]) * np.diff(u)))
 
     def _load_state(self, s) -> tuple[float, float]:
         if not self.load_support:

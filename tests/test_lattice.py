@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from coupler import load_case, load_text, prepare, run
+from coupler.results import open_results
 from geometry import Sample, random_grid
 from lattice import elements as el
 from lattice._dolfinx import LatticeAssembler
@@ -221,6 +222,9 @@ def _tension(case_file, l_m, tmp_path):
     path = np.array(m.path)
     u, F = path[:, 1], path[:, 2]
     work = float(np.sum(0.5 * (F[1:] + F[:-1]) * np.diff(u)))
+    # the results file carries the same work (what `coupler study` reads)
+    ds = open_results(tmp_path / f"t{l_m}.nc")
+    assert float(ds["load_work"][-1]) == pytest.approx(work, rel=1e-12)
     return m, g, u, F, work
 
 

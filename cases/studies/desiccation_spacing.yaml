@@ -1,0 +1,28 @@
+# Accuracy against cost for desiccation cracking: the Colina-Roux mean crack spacing
+# of the 16 mm layer (cases/desiccation_16mm.yaml) on a reduced
+# 100 mm disk against node spacing; the reference is the finest 16 mm run (no exact
+# value exists). The held base layer follows l_m (z < l_m / 2). This chart is where
+# the lattice's mesh sensitivity shows (issue 7: G_F at the brittle limit).
+#   coupler study cases/studies/desiccation_spacing.yaml
+study:
+  name: desiccation_spacing
+  description: desiccation crack spacing (100 mm disk) vs node density
+  warm_up: true
+set: [grid.sample.radius=0.05]
+metric: {kind: final_value, variable: mean_crack_spacing, unit: m}
+reference:
+  kind: finest
+  run: "16 mm layer/l_m 4 mm"
+  text: "the finest 16 mm run (l_m 4 mm); no exact spacing exists"
+series:
+  16 mm layer:
+    case: ../desiccation_16mm.yaml
+    runs:
+      l_m 8 mm: [grid.l_m=0.008, "mechanics.supports.base.nodes=z < 0.004"]
+      l_m 7 mm: [grid.l_m=0.007, "mechanics.supports.base.nodes=z < 0.0035"]
+      l_m 6 mm: [grid.l_m=0.006, "mechanics.supports.base.nodes=z < 0.003"]
+      l_m 5 mm: [grid.l_m=0.005, "mechanics.supports.base.nodes=z < 0.0025"]
+      l_m 4 mm: [grid.l_m=0.004, "mechanics.supports.base.nodes=z < 0.002"]
+output:
+  directory: ../../results/studies/desiccation_spacing
+  chart: ../../docs/study_desiccation_spacing.png

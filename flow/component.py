@@ -36,6 +36,9 @@ _KINDS = {"fixed": FIXED, "evaporation": EVAPORATION, "flux": FLUX}
 def boundary_schema() -> Section:
     return Section("A boundary condition on a named surface of the grid.", {
         "surface": Key("string", "boundary surface or alias (bottom, top, side)"),
+        "cells": Key("string", "the facets of which cells: all, matrix, or fracture (the "
+                               "fracture cells' edges on the surface, flow.fractures)",
+                     default="all", choices=("all", "matrix", "fracture")),
         "type": Key("string", "fixed: a boundary cell of fixed state (TOUGH's infinite-"
                               "volume cell); evaporation: vapour loss through a still-air "
                               "layer (seed Eq. 15); flux: given mass fluxes",
@@ -121,6 +124,18 @@ def common_schema(initial: Section) -> dict:
             "rtol": Key("number", "iterative: relative tolerance", default=1e-10,
                         exclusive_minimum=0.0),
         }),
+        "fractures": Section("Fracture cells on fracture facets (seed Fig. 3): their own "
+                             "pressure and saturation, the cubic law along the network, "
+                             "exchange with the two cells on either side", {
+            "facets": Key("string", "which facets: none, or dfn (those the DFN mapper "
+                                    "marked, grid.fractures)", default="none",
+                          choices=("none", "dfn")),
+            "aperture": Key("expression", "hydraulic aperture b, of x, y, z (facet "
+                                          "centroids)", default=1.0e-4, unit="m",
+                            exclusive_minimum=0.0),
+            "porosity": Key("number", "porosity of the fracture cells (volume b A)",
+                            default=1.0, exclusive_minimum=0.0, maximum=1.0),
+        }),
     }
 
 
@@ -131,8 +146,10 @@ class BoundarySet:
     position of the facet's condition in ``names`` (-1 where closed).
     """
 
-    def __init__(self, config: Mapping[str, Mapping], grid, path: str):
+    def __init__(self, config: Mapping[str, Mapping], grid, path: str,
+                 n_matrix: int | None = None):
         nb = grid.boundary_node.shape[0]
+        on_fracture = grid.boundary_node >= (grid.n_nodes if n_matrix is None else n_matrix)
         self.kind = np.zeros(nb, dtype=np.int64)
         self.index = np.full(nb, -1, dtype=np.int64)
         self.names = tuple(config)
@@ -142,9 +159,12 @@ class BoundarySet:
                 facets = grid.boundary_facets(spec["surface"])
             except KeyError as exc:
                 raise CaseError(f"{path}.{name}.surface", str(exc.args[0])) from None
+            if spec["cells"] != "all":
+                facets = facets[on_fracture[facets] == (spec["cells"] == "fracture")]
             if facets.size == 0:
+                which = "" if spec["cells"] == "all" else f"{spec['cells']} "
                 raise CaseError(f"{path}.{name}.surface",
-                                f"surface {spec['surface']!r} has no facets")
+                                f"surface {spec['surface']!r} has no {which}facets")
             free = facets[self.kind[facets] == 0]
             self.kind[free] = _KINDS[spec["type"]]
             self.index[free] = k
@@ -225,9 +245,13 @@ class FiniteVolumeFlow(Component):
     # ----------------------------------------------------------- set-up
     def initialize(self, config: Mapping[str, Any], grid) -> None:
         path = "flow"
-        self.grid = grid
+        self.grid = grid             # the shared grid: what the coupler sees
         self.time = 0.0
         self.config = config
+        self.fractures = None
+        # the flow's own cells: the grid's, and a fracture cell on each fracture facet
+        grid = self.flow_grid = self._with_fractures(grid, config["fractures"],
+                                                     f"{path}.fractures")
         mat = config["material"]
         self.T = float(mat["temperature"])
         porosity = _field(mat, "porosity", grid, f"{path}.material")
@@ -237,13 +261,18 @@ class FiniteVolumeFlow(Component):
                                                                and v.max() >= 1):
                 raise CaseError(f"{path}.material.{name}",
                                 f"values {v.min():g} … {v.max():g} are out of range")
+        if self.fractures is not None:
+            fc = self.fractures
+            porosity[fc.n_matrix:] = config["fractures"]["porosity"]
+            k_cell[fc.n_matrix:] = fc.aperture ** 2 / 12.0
         self.conn = Connections.from_grid(grid, config["gravity"])
         try:
             self.retention = retention_from(config["capillary_pressure"])
             self.relperm = relperm_from(config["relative_permeability"])
         except ValueError as exc:
             raise CaseError(f"{path}.capillary_pressure", str(exc)) from None
-        self.boundaries = BoundarySet(config["boundaries"], grid, f"{path}.boundaries")
+        self.boundaries = BoundarySet(config["boundaries"], grid, f"{path}.boundaries",
+                                      n_matrix=self.grid.n_nodes)
         self.sources = Sources(config["sources"], grid, self.components, f"{path}.sources")
         self.eq = self.equations_class(self, porosity, k_cell)
         x, state = self._initial_state(config["initial"], f"{path}.initial")
@@ -255,6 +284,8 @@ class FiniteVolumeFlow(Component):
         s = config["solver"]
         solver = LinearSolver(s["type"], s["preconditioner"], s["rtol"])
         self.system = System(self.eq, self.conn, solver, np.array(self.floors))
+        if self.fractures is not None:
+            self.system.roundoff_cells = np.arange(grid.n_nodes) >= self.fractures.n_matrix
         R, cache = self.system.residual(x, state, np.zeros((grid.n_nodes, len(self.components))),
                                         1.0, 0.0)
         self.stepper = TimeStepper(self.system, controls, x, state, cache["acc"],
@@ -270,8 +301,50 @@ class FiniteVolumeFlow(Component):
         self.output_var_names = tuple(v.name for v in self.variables
                                       if v.name != "cell_permeability")
 
+    def _with_fractures(self, grid, cfg, path):
+        """The flow grid: ``grid``, or ``grid`` with fracture cells (``self.fractures``)."""
+        if cfg["facets"] == "none":
+            return grid
+        from geometry.fracture_flow import fracture_flow_grid
+
+        elements = np.flatnonzero(np.asarray(grid.fracture) >= 0)
+        if not elements.size:
+            raise CaseError(f"{path}.facets", "the grid has no fracture facets (map "
+                                              "fractures with grid.fractures)")
+        try:
+            b = Expression(cfg["aperture"]).on_points(grid.facet_centroid[elements], 0.0)
+        except Exception as exc:
+            raise CaseError(f"{path}.aperture", str(exc)) from None
+        b = np.broadcast_to(np.asarray(b, dtype=float), elements.shape)
+        if not np.all(np.isfinite(b)) or b.min() <= 0:
+            raise CaseError(f"{path}.aperture", f"values {b.min():g} … {b.max():g}: "
+                                                f"apertures must be > 0")
+        flow_grid, self.fractures = fracture_flow_grid(grid, elements, b)
+        return flow_grid
+
     def extra_variables(self) -> tuple[Variable, ...]:
-        return ()
+        if self.fractures is None:
+            return ()
+        return (Variable("fracture_liquid_pressure", "Pa", "liquid pressure of the fracture "
+                         "cell on the facet (NaN where none)", location="element"),
+                Variable("fracture_saturation", "1", "liquid saturation of the fracture "
+                         "cell on the facet (NaN where none)", location="element"),
+                Variable("fracture_aperture", "m", "hydraulic aperture of the fracture "
+                         "cell on the facet (NaN where none)", location="element"))
+
+    def _on_facets(self, values: np.ndarray) -> np.ndarray:
+        """Fracture-cell values on the grid's elements, NaN where no fracture cell."""
+        fc = self.fractures
+        out = np.full(self.grid.n_elements, np.nan)
+        out[fc.element] = values[fc.n_matrix:] if values.shape[0] > fc.n_fracture \
+            else values
+        return out
+
+    def _matrix_part(self, values: np.ndarray) -> np.ndarray:
+        fc = self.fractures
+        if fc is not None and values.ndim and values.shape[0] == fc.n_matrix + fc.n_fracture:
+            return values[:fc.n_matrix]
+        return values
 
     def _ledger_vars(self) -> tuple[Variable, ...]:
         out = []
@@ -333,9 +406,17 @@ class FiniteVolumeFlow(Component):
     def get_value(self, name: str) -> np.ndarray:
         p = self._props
         eq = self.eq
-        simple = {"porosity": lambda: eq.porosity.copy(),
-                  "permeability": lambda: eq.k_conn.copy(),
-                  "cell_permeability": lambda: eq.k_cell.copy()}
+        fc = self.fractures
+        if fc is not None:
+            if name == "fracture_liquid_pressure":
+                return self._on_facets(eq.output(p, "liquid_pressure"))
+            if name == "fracture_saturation":
+                return self._on_facets(eq.output(p, "saturation"))
+            if name == "fracture_aperture":
+                return self._on_facets(fc.aperture)
+        simple = {"porosity": lambda: self._matrix_part(eq.porosity.copy()),
+                  "permeability": self._element_permeability,
+                  "cell_permeability": lambda: self._matrix_part(eq.k_cell.copy())}
         if name in simple:
             return simple[name]()
         for c_i, c in enumerate(self.components):
@@ -352,21 +433,44 @@ class FiniteVolumeFlow(Component):
         if out is None:
             raise KeyError(f"{self.model}: no output {name!r}; outputs: "
                            f"{', '.join(self.output_var_names)}")
-        return np.array(out, dtype=float)
+        return self._matrix_part(np.array(out, dtype=float))
+
+    def _element_permeability(self) -> np.ndarray:
+        """Connection permeabilities on the grid's elements; a fracture facet gives its
+        fracture cell's ``b² / 12``."""
+        k = self.eq.k_conn
+        fc = self.fractures
+        if fc is None:
+            return k.copy()
+        out = np.empty(self.grid.n_elements)
+        sel = fc.source >= 0
+        out[fc.source[sel]] = k[sel]
+        out[fc.element] = self.eq.k_cell[fc.n_matrix:]
+        return out
 
     def set_value(self, name: str, value) -> None:
         value = self._check_input(name, value)
+        fc = self.fractures
         if name == "porosity":
             if value.min() <= 0 or value.max() >= 1:
                 raise ValueError(f"{self.model}: porosity must be in (0, 1)")
+            if fc is not None:
+                value = np.concatenate([value, self.eq.porosity[fc.n_matrix:]])
             self.eq.porosity = value
         elif name == "permeability":
             if value.min() < 0:
                 raise ValueError(f"{self.model}: permeability must be >= 0")
+            if fc is not None:     # the matrix connections; fracture ones keep theirs
+                k = self.eq.k_conn.copy()
+                sel = fc.source >= 0
+                k[sel] = value[fc.source[sel]]
+                value = k
             self.eq.set_permeability(k_conn=value)
         else:
             if value.min() <= 0:
                 raise ValueError(f"{self.model}: cell permeability must be > 0")
+            if fc is not None:
+                value = np.concatenate([value, self.eq.k_cell[fc.n_matrix:]])
             self.eq.set_permeability(k_cell=value)
 
     def checkpoint(self) -> dict:

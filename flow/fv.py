@@ -185,6 +185,9 @@ class System:
         self.conn = conn
         self.solver = solver
         self.floors = np.asarray(floors, dtype=float)
+        #: (n,) bool or None: cells whose convergence allows for the rounding of
+        #: their own primary variables (see :meth:`scaled`)
+        self.roundoff_cells = None
         self.stats = StepStats()
         n, nv, nc = conn.n_cells, equations.nvar, equations.ncomp
         a, b = conn.a, conn.b
@@ -218,13 +221,18 @@ class System:
         self.stats.assembly += _time.perf_counter() - t1
         return R, dict(p=p, acc=acc, q=q, qb=qb, src=src)
 
-    def scaled(self, R, cache, dt, tol) -> np.ndarray:
+    def scaled(self, R, cache, dt, tol, jx=None) -> np.ndarray:
         """The residual in units of what convergence allows: converged where ``≤ 1``.
 
         TOUGH's relative measure ``|R| dt / (V max(|M|, floor)) ≤ tol``, plus an
         allowance of 100 rounding errors of the gross flux through the cell: near
         equilibrium, and at large steps, the residual is a difference of large,
-        nearly equal fluxes and cannot be smaller than their rounding error.
+        nearly equal fluxes and cannot be smaller than their rounding error. With
+        ``jx`` (n, nvar), ``|∂R_k/∂x_k| |x_k|`` from the last Jacobian, and in the
+        cells ``roundoff_cells`` (the fracture cells), also 100 rounding errors of
+        the cell's own primary variables: a fracture cell of tiny volume between large
+        conductances cannot be balanced closer than the last bits of its pressure
+        move its fluxes.
         """
         c = self.conn
         n = c.n_cells
@@ -234,7 +242,12 @@ class System:
             gross[:, k] += (np.bincount(c.a, aq[:, k], n) + np.bincount(c.b, aq[:, k], n)
                             + np.bincount(c.b_cell, aqb[:, k], n))
         scale = c.volume[:, None] * np.maximum(np.abs(cache["acc"]), self.floors[None, :])
-        return np.abs(R) / (tol * scale / dt + 100.0 * np.finfo(float).eps * gross)
+        eps = np.finfo(float).eps
+        floor = 100.0 * eps * gross
+        if jx is not None and self.roundoff_cells is not None:
+            sel = self.roundoff_cells
+            floor[sel] += 100.0 * eps * jx[sel]
+        return np.abs(R) / (tol * scale / dt + floor)
 
     def jacobian(self, x, state, cache, dt, t) -> sp.csr_matrix:
         eq, c = self.eq, self.conn
@@ -323,11 +336,12 @@ class TimeStepper:
         x, state = self.x.copy(), self.state.copy()
         t_mid = self.time + 0.5 * h   # sources and given fluxes: midpoint rule in time
         switched = False
+        jx = None
         for it in range(c.max_iterations + 1):
             R, cache = sysm.residual(x, state, self.m, h, t_mid)
             if not np.all(np.isfinite(R)):
                 raise ConvergenceFailure("residual is not finite")
-            err = sysm.scaled(R, cache, h, c.tolerance).max(initial=0.0)
+            err = sysm.scaled(R, cache, h, c.tolerance, jx).max(initial=0.0)
             if err <= 1.0 and not switched and it > 0:
                 return x, state, cache, it
             if it == c.max_iterations:
@@ -335,6 +349,8 @@ class TimeStepper:
             if self.fail_hook is not None and self.fail_hook(self.time, h, it):
                 raise ConvergenceFailure("failure forced by a test")
             J = sysm.jacobian(x, state, cache, h, t_mid)
+            if J.shape[0] == J.shape[1]:
+                jx = np.abs(J.diagonal()).reshape(x.shape) * np.abs(x)
             dx = sysm.solve(J, R)
             if not np.all(np.isfinite(dx)):
                 raise ConvergenceFailure("Newton update is not finite (singular Jacobian)")

@@ -173,7 +173,7 @@ class RichardsFlow(FiniteVolumeFlow):
         super().initialize(config, grid)
 
     def _initial_state(self, cfg, path):
-        grid = self.grid
+        grid = self.flow_grid
         if (cfg["saturation"] is None) == (cfg["liquid_pressure"] is None):
             raise CaseError(path, "give exactly one of saturation and liquid_pressure")
         if cfg["liquid_pressure"] is not None:

@@ -336,7 +336,7 @@ class TwoPhaseFlow(FiniteVolumeFlow):
                 Variable("phase_state", "1", "phase state: 0 liquid, 1 two-phase, 2 gas"))
 
     def _initial_state(self, cfg, path):
-        g = self.grid
+        g = self.flow_grid
         S = _field(cfg, "saturation", g, path)
         P_g = _field(cfg, "gas_pressure", g, path)
         P_l = _field(cfg, "liquid_pressure", g, path) if cfg["liquid_pressure"] is not None \

@@ -1,0 +1,221 @@
+"""Fracture nodes on Voronoi facets: the flow grid of a discrete fracture network.
+
+Seed §2.4.2 and Fig. 3: "additional nodes and connections are introduced in TOUGH2 to
+activate flow pathways associated with fracture". Every fracture facet (a connection
+``a–b`` whose facet carries a fracture, from the DFN mapper or a crack) becomes a
+fracture cell ``f`` with its own pressure and saturation:
+
+- the cell: volume ``b A`` (aperture times facet area), at the facet centroid;
+- fracture–matrix: ``a–f`` and ``f–b`` through the facet (area ``A``, distances
+  ``d_a`` and 0: crossing the open gap costs nothing, the cubic law is for flow along
+  it), replacing the matrix connection ``a–b``: the two in series give back ``a–b``'s
+  matrix resistance, so a fracture of vanishing volume changes nothing;
+- fracture–fracture: between facets that share a Voronoi edge (a vertex in 2-D), every
+  pair of the facets on that edge (an intersection line carries four), with the
+  flow section ``b̄ L`` (mean aperture times the shared edge length, the 2-D
+  thickness in 2-D) and the distances of the two facet centroids to the edge line: the
+  cubic law ``q = b³ L Δp / (12 μ (d_p + d_q))`` with the harmonic mean of ``b² / 12``;
+- boundaries: a facet edge on a boundary surface of the grid (on the plane of a
+  boundary facet of the cell ``a`` or ``b``) is a boundary facet of the fracture cell
+  on that surface, of area ``b L``.
+
+The result is an ordinary :class:`~geometry.Grid` (matrix cells first, fracture cells
+after) for the finite-volume flow, with a :class:`FractureCells` index back to the
+lattice elements.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .grid import Grid
+
+__all__ = ["FractureCells", "fracture_flow_grid", "facet_edges"]
+
+#: connection kinds of the flow grid
+MATRIX, FRACTURE, EXCHANGE = 0, 1, 2
+
+
+@dataclass(frozen=True, eq=False)
+class FractureCells:
+    """Where the fracture cells of a flow grid come from. ``nf`` fracture cells."""
+
+    #: matrix cells (the cells of the grid the network was built on)
+    n_matrix: int
+    #: (nf,) lattice element (facet) of each fracture cell
+    element: np.ndarray
+    #: (nf,) hydraulic aperture [m]
+    aperture: np.ndarray
+    #: (m_flow,) MATRIX, FRACTURE or EXCHANGE for every flow connection
+    kind: np.ndarray
+    #: (m_flow,) the grid element a MATRIX connection is, -1 for the others
+    source: np.ndarray
+
+    @property
+    def n_fracture(self) -> int:
+        return int(self.element.size)
+
+
+def facet_edges(grid, elements: np.ndarray):
+    """The edges of the facets ``elements``: one row per (facet, edge).
+
+    Returns
+    -------
+    owner : (k,) position in ``elements`` of the facet
+    key : (k,) an id of the edge, the same for every facet on it
+    v0, v1 : (k, dim) its end points [m] (in 2-D the facet's end vertex, twice)
+    """
+    from .dfn import _gather
+
+    elements = np.asarray(elements, dtype=np.int64)
+    idx, counts = _gather(grid.facet_vertex_offsets, elements)
+    owner = np.repeat(np.arange(elements.size), counts)
+    v = grid.facet_vertices[idx]
+    scale = float(np.ptp(grid.x, axis=0).max())
+    key = np.round(v / (1e-9 * scale)).astype(np.int64)
+    _, vid = np.unique(key, axis=0, return_inverse=True)
+    vid = vid.ravel()
+    if grid.dim == 2:
+        return owner, vid.astype(np.int64), v, v
+    start = np.repeat(np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+    local = np.arange(vid.size) - start
+    nxt = np.where(local + 1 == np.repeat(counts, counts), start, np.arange(vid.size) + 1)
+    e0, e1 = np.minimum(vid, vid[nxt]), np.maximum(vid, vid[nxt])
+    good = e0 != e1
+    ekey = e0[good].astype(np.int64) * (vid.max() + 1) + e1[good]
+    return owner[good], ekey, v[good], v[nxt[good]]
+
+
+def _line_distance(p, v0, v1):
+    """Distance of points ``p`` to the lines through ``v0, v1`` (to ``v0`` where they
+    coincide: the 2-D case)."""
+    e = v1 - v0
+    n = np.linalg.norm(e, axis=1, keepdims=True)
+    u = np.divide(e, n, out=np.zeros_like(e), where=n > 0)
+    r = p - v0
+    return np.linalg.norm(r - np.einsum("kd,kd->k", r, u)[:, None] * u, axis=1)
+
+
+def fracture_flow_grid(grid: Grid, elements, aperture) -> tuple[Grid, FractureCells]:
+    """The flow grid of ``grid`` with a fracture cell on each facet of ``elements``.
+
+    Parameters
+    ----------
+    grid : Grid
+        The shared (matrix) grid.
+    elements : (nf,) int
+        Lattice elements whose facets are fractures.
+    aperture : float or (nf,) float
+        Hydraulic aperture of each [m], > 0.
+    """
+    elements = np.asarray(elements, dtype=np.int64)
+    nf = elements.size
+    b = np.broadcast_to(np.asarray(aperture, dtype=float), (nf,)).copy()
+    if nf and (not np.all(np.isfinite(b)) or b.min() <= 0):
+        raise ValueError("fracture apertures must be > 0")
+    if np.unique(elements).size != nf:
+        raise ValueError("a facet is listed twice as a fracture")
+    n, dim, m = grid.n_nodes, grid.dim, grid.n_elements
+    fid = n + np.arange(nf)
+    cen = grid.facet_centroid[elements]
+    ia, ib = grid.element_nodes[elements].T
+
+    keep = np.ones(m, dtype=bool)
+    keep[elements] = False
+    src = np.flatnonzero(keep)
+    # ---- matrix–matrix connections not crossed by a fracture
+    parts = {"nodes": [grid.element_nodes[src]], "area": [grid.area[src]],
+             "fc": [grid.facet_centroid[src]], "d": [grid.d[src]],
+             "kind": [np.full(src.size, MATRIX)], "source": [src]}
+    # ---- fracture–matrix: a–f and b–f (the matrix node first: it has the lower index)
+    for side, node in ((0, ia), (1, ib)):
+        parts["nodes"].append(np.stack([node, fid], 1))
+        parts["area"].append(grid.area[elements])
+        parts["fc"].append(cen)
+        # the gap is open fluid: no resistance on the fracture side (d = 0)
+        parts["d"].append(np.stack([grid.d[elements, side], np.zeros(nf)], 1))
+        parts["kind"].append(np.full(nf, EXCHANGE))
+        parts["source"].append(np.full(nf, -1))
+    # ---- fracture–fracture: every pair of network facets on a shared edge
+    owner, key, v0, v1 = facet_edges(grid, elements)
+    order = np.lexsort((owner, key))
+    owner, key, v0, v1 = owner[order], key[order], v0[order], v1[order]
+    starts = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+    sizes = np.diff(np.concatenate([starts, [key.size]]))
+    p_list, q_list = [], []
+    for s, c in zip(starts[sizes > 1], sizes[sizes > 1]):
+        for u in range(c):
+            for w in range(u + 1, c):
+                if owner[s + u] != owner[s + w]:
+                    p_list.append(s + u)
+                    q_list.append(s + w)
+    P, Q = np.array(p_list, dtype=np.int64), np.array(q_list, dtype=np.int64)
+    fp, fq = owner[P], owner[Q]
+    L = np.linalg.norm(v1[P] - v0[P], axis=1) if dim == 3 else np.full(P.size, grid.thickness)
+    dp = _line_distance(cen[fp], v0[P], v1[P])
+    dq = _line_distance(cen[fq], v0[P], v1[P])
+    floor = 1e-6 * float(np.mean(grid.length))
+    parts["nodes"].append(np.stack([fid[fp], fid[fq]], 1))
+    parts["area"].append(0.5 * (b[fp] + b[fq]) * L)
+    parts["fc"].append(0.5 * (v0[P] + v1[P]))
+    parts["d"].append(np.maximum(np.stack([dp, dq], 1), floor))
+    parts["kind"].append(np.full(P.size, FRACTURE))
+    parts["source"].append(np.full(P.size, -1))
+
+    nodes = np.concatenate(parts["nodes"]).astype(np.int64)
+    x = np.vstack([grid.x, cen])
+    vec = x[nodes[:, 1]] - x[nodes[:, 0]]
+    length = np.linalg.norm(vec, axis=1)
+    normal = vec / np.maximum(length, 1e-300)[:, None]
+
+    # ---- boundary facets of the fracture cells: facet edges on a boundary plane
+    bn, bc, bnorm, bsurf = (grid.boundary_node, grid.boundary_centroid,
+                            grid.boundary_normal, grid.boundary_surface)
+    by_node = {}
+    for k, node in enumerate(bn):
+        by_node.setdefault(int(node), []).append(k)
+    tol = 1e-7 * float(np.ptp(grid.x, axis=0).max())
+    fb_cell, fb_area, fb_norm, fb_cen, fb_surf = [], [], [], [], []
+    for r in range(owner.size):
+        f = owner[r]
+        seen = set()
+        for node in (ia[f], ib[f]):
+            for k in by_node.get(int(node), ()):
+                if bsurf[k] in seen:
+                    continue
+                off0 = abs(float((v0[r] - bc[k]) @ bnorm[k]))
+                off1 = abs(float((v1[r] - bc[k]) @ bnorm[k]))
+                if off0 < tol and off1 < tol:
+                    seen.add(bsurf[k])
+                    Lr = float(np.linalg.norm(v1[r] - v0[r])) if dim == 3 else grid.thickness
+                    fb_cell.append(fid[f])
+                    fb_area.append(b[f] * Lr)
+                    fb_norm.append(bnorm[k])
+                    fb_cen.append(0.5 * (v0[r] + v1[r]))
+                    fb_surf.append(bsurf[k])
+    nfb = len(fb_cell)
+    fb_norm = np.reshape(fb_norm, (nfb, dim))
+    fb_cen = np.reshape(fb_cen, (nfb, dim))
+
+    mf = nodes.shape[0]
+    flow = Grid(
+        x=x, volume=np.concatenate([grid.volume, b * grid.area[elements]]),
+        centroid=np.vstack([grid.centroid, cen]), element_nodes=nodes,
+        area=np.concatenate(parts["area"]), facet_centroid=np.vstack(parts["fc"]),
+        normal=normal, length=length, d=np.vstack(parts["d"]),
+        facet_moments=np.zeros((mf, dim - 1)), facet_axes=np.zeros((mf, dim - 1, dim)),
+        facet_vertex_offsets=np.zeros(mf + 1, dtype=np.int64),
+        facet_vertices=np.zeros((0, dim)),
+        boundary_node=np.concatenate([bn, np.asarray(fb_cell, dtype=np.int64)]),
+        boundary_area=np.concatenate([grid.boundary_area, fb_area]),
+        boundary_normal=np.vstack([bnorm, fb_norm]),
+        boundary_centroid=np.vstack([bc, fb_cen]),
+        boundary_surface=np.concatenate([bsurf, np.asarray(fb_surf, dtype=bsurf.dtype)]),
+        surface_names=grid.surface_names, surface_aliases=grid.surface_aliases,
+        thickness=grid.thickness,
+        description=f"{grid.description} + {nf} fracture cells")
+    cells = FractureCells(n_matrix=n, element=elements, aperture=b,
+                          kind=np.concatenate(parts["kind"]),
+                          source=np.concatenate(parts["source"]).astype(np.int64))
+    return flow, cells

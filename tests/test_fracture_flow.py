@@ -1,0 +1,168 @@
+"""Fracture cells on Voronoi facets (issue 9): the cubic law, exchange with the
+matrix, intersections.
+
+Every number comes from an analytical solution: the cubic law ``Q = b³ W Δp / (12 μ L)``
+for a planar fracture; a resistor network for two intersecting fractures; 1-D
+pressure diffusion from a plane held at a pressure for the leak-off; and the identity
+that a fracture cell in series with its two matrix cells gives back the matrix
+connection it replaces.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from coupler import load_case, load_text, prepare
+from flow import properties as pr
+from geometry.fracture_flow import EXCHANGE, FRACTURE, MATRIX
+from tests.conftest import CASES
+
+MU = float(pr.liquid_viscosity(298.15))
+
+def _case(overrides=(), edit=None):
+    """cases/dfn_flow.yaml, edited as a mapping, with overrides."""
+    data = yaml.safe_load((CASES / "dfn_flow.yaml").read_text())
+    if edit is not None:
+        edit(data)
+    return load_text(yaml.safe_dump(data), overrides, path=CASES / "dfn_flow.yaml")
+
+
+def _only_fracture_a(data):
+    del data["grid"]["fractures"]["B"]
+    for b in ("out_xmin", "out_xmax"):
+        del data["flow"]["boundaries"][b]
+
+
+def _single(l_m, extra=()):
+    """Fracture A of cases/dfn_flow.yaml alone, inlet ymin, outlet ymax."""
+    return prepare(_case([f"grid.l_m={l_m}", "flow.fractures.aperture=1.0e-4", *extra],
+                         _only_fracture_a))
+
+
+def _steady(setup, t=100.0):
+    setup.flow.update(t)
+    return setup.flow
+
+
+def test_single_fracture_follows_the_cubic_law():
+    """Flow rate b³ W Δp / (12 μ L) within 3 % at the finest of three random grids,
+    the error shrinking with density; outflow = inflow to 1e-8."""
+    errors = []
+    for l_m in (0.01, 0.007, 0.005):
+        f = _steady(_single(l_m))
+        rho = float(pr.liquid_density(1.7e5, 298.15))
+        exact = rho * (1e-4) ** 3 * 0.05 * 1e5 / (12 * MU * 0.1)
+        q_in = float(f.get_value("rate_inlet_water"))
+        q_out = -float(f.get_value("rate_out_ymax_water"))
+        assert q_out == pytest.approx(q_in, rel=1e-8)
+        errors.append(abs(q_in / exact - 1))
+        assert abs(f.mass_balance_error()[0]) < 1e-8
+    assert errors[-1] < 0.03, errors
+    assert errors[0] > errors[1] > errors[2], errors
+
+
+def test_exchange_in_series_is_the_matrix_connection_it_replaces():
+    """Across a fracture facet, ``a–f`` and ``f–b`` in series have exactly the
+    transmissibility of the matrix connection ``a–b`` they replace (the gap itself
+    costs nothing), for any aperture and a permeability varying in space."""
+    s = _single(0.01, ["flow.material.permeability=1.0e-14 * (1 + 10 * x)"])
+    f, g = s.flow, s.grid
+    fc = f.fractures
+    ref = _single(0.01, ["flow.material.permeability=1.0e-14 * (1 + 10 * x)",
+                         "flow.fractures.facets=none"]).flow
+    T = f.eq.trans
+    ex = np.flatnonzero(fc.kind == EXCHANGE)
+    cell = f.flow_grid.element_nodes[ex, 1] - fc.n_matrix
+    t_a = np.zeros(fc.n_fracture)
+    t_b = np.zeros(fc.n_fracture)
+    first = np.arange(ex.size) < fc.n_fracture          # a–f first, then b–f
+    t_a[cell[first]], t_b[cell[~first]] = T[ex[first]], T[ex[~first]]
+    series = t_a * t_b / (t_a + t_b)
+    np.testing.assert_allclose(series, ref.eq.trans[fc.element], rtol=1e-12)
+    keep = fc.kind == MATRIX
+    np.testing.assert_allclose(T[keep], ref.eq.trans[fc.source[keep]], rtol=1e-14)
+
+
+def test_flow_grid_connections():
+    """Kinds and counts: two exchange connections per fracture cell, one matrix
+    connection fewer per fracture facet, fracture cells at the facet centroids with
+    volume b A, and every cubic-law connection between two fracture cells."""
+    s = _single(0.01)
+    f, g = s.flow, s.grid
+    fc, fg = f.fractures, f.flow_grid
+    n = g.n_nodes
+    assert fc.n_matrix == n and fg.n_nodes == n + fc.n_fracture
+    assert (fc.kind == MATRIX).sum() == g.n_elements - fc.n_fracture
+    assert (fc.kind == EXCHANGE).sum() == 2 * fc.n_fracture
+    ff = fg.element_nodes[fc.kind == FRACTURE]
+    assert ff.size and ff.min() >= n
+    np.testing.assert_allclose(fg.volume[n:], 1e-4 * g.area[fc.element])
+    np.testing.assert_allclose(fg.x[n:], g.facet_centroid[fc.element])
+    # fracture cells of a plane spanning the block are one connected network
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    a = coo_matrix((np.ones(len(ff)), (ff[:, 0] - n, ff[:, 1] - n)),
+                   shape=(fc.n_fracture,) * 2)
+    assert connected_components(a, directed=False)[0] == 1
+    # outputs on the shared grid: matrix cells only, fracture values on facets
+    assert f.get_value("liquid_pressure").shape == (n,)
+    pf = f.get_value("fracture_liquid_pressure")
+    assert pf.shape == (g.n_elements,) and np.isfinite(pf).sum() == fc.n_fracture
+
+
+def test_intersecting_fractures_partition_the_flow():
+    """cases/dfn_flow.yaml (reduced): mass balance to 1e-8; outflows split as the
+    resistor network of the two fractures' conductances, C_A : C_B : C_B, and the
+    junction pressure is the network's, within 5 %."""
+    s = prepare(load_case(CASES / "dfn_flow.yaml", ["grid.l_m=0.007"]))
+    f = _steady(s)
+    q = {b: float(f.get_value(f"rate_{b}_water"))
+         for b in ("inlet", "out_ymax", "out_xmin", "out_xmax")}
+    assert sum(q.values()) == pytest.approx(0.0, abs=1e-8 * q["inlet"])
+    assert abs(f.mass_balance_error()[0]) < 1e-8
+    cA, cB = 1e-4 ** 3, 0.8e-4 ** 3          # C ∝ b³ (same W, L)
+    split = np.array([-q["out_ymax"], -q["out_xmin"], -q["out_xmax"]]) / q["inlet"]
+    np.testing.assert_allclose(split, np.array([cA, cB, cB]) / (cA + 2 * cB), rtol=0.05)
+    pj = (cA * 2.2e5 + (cA + 2 * cB) * 1.2e5) / (2 * cA + 2 * cB)
+    pf = f.get_value("fracture_liquid_pressure")
+    g = s.grid
+    near = np.flatnonzero(np.isfinite(pf) & (np.linalg.norm(g.facet_centroid[:, :2] - 0.05,
+                                                            axis=1) < 0.006))
+    assert near.size
+    assert np.mean(pf[near]) - 1.2e5 == pytest.approx(pj - 1.2e5, rel=0.05)
+
+
+def test_leak_off_from_a_fracture_held_at_a_pressure():
+    """A fracture held at p0 + Δp in a saturated matrix at p0: the mass the matrix
+    gains is 1-D diffusion from a plane, ``2 A φ ρ c Δp √(D t / π)`` on each side,
+    ``D = k / (μ φ c)`` with c the water's compressibility, within 3 %."""
+    def edit(data):
+        _only_fracture_a(data)
+        data["grid"]["sample"]["size"] = [0.1, 0.03, 0.03]
+        data.pop("probes")
+        held = {"type": "fixed", "liquid_pressure": 3.0e5, "cells": "fracture"}
+        data["flow"]["boundaries"] = {f"held_{s}": {**held, "surface": s}
+                                      for s in ("ymin", "ymax", "zmin", "zmax")}
+
+    p0, dp, phi, k, t = 2.0e5, 1.0e5, 0.2, 1.0e-18, 16.0
+    s = prepare(_case(["grid.l_m=0.003", f"flow.material.permeability={k}",
+                       f"flow.material.porosity={phi}", "flow.fractures.aperture=1.0e-3",
+                       f"flow.initial.liquid_pressure={p0}",
+                       "flow.time_stepping.initial=0.001",
+                       "flow.time_stepping.maximum=0.1"], edit))
+    f = s.flow
+    n = s.grid.n_nodes
+    V = f.conn.volume[:n]
+    m0 = V @ f.stepper.m[:n, 0]
+    f.update(t)
+    gained = V @ f.stepper.m[:n, 0] - m0
+    rho0 = float(pr.liquid_density(p0, 298.15))
+    c = (float(pr.liquid_density(p0 + dp, 298.15)) / rho0 - 1) / dp
+    D = k / (MU * phi * c)
+    exact = 2 * (2 * 0.03 * 0.03 * phi * rho0 * c * dp * np.sqrt(D * t / np.pi))  # 2 sides
+    assert 2 * np.sqrt(D * t) < 0.05         # the front stays clear of the end walls
+    pf = f.get_value("fracture_liquid_pressure")
+    assert np.nanmin(pf) > p0 + 0.99 * dp     # the fracture is held
+    assert gained == pytest.approx(exact, rel=0.03)

@@ -10,6 +10,10 @@ coupled by them:
   connection, with φ the mean of its two cells.
 - ``crack_permeability: true``: a cracked connection conducts at least as a parallel
   plate of the crack opening ``b``, ``k = b²/12`` (the seed's model).
+- ``crack_flow: {opening: w}``: a facet whose crack opening passes ``w`` gets a fracture
+  cell of its own (``flow.fractures``), and every fracture cell's aperture follows the
+  lattice: its initial (DFN) aperture plus the crack opening, at least
+  ``residual_aperture``. Once there, a cell stays (a closed crack keeps the residual).
 """
 from __future__ import annotations
 
@@ -33,13 +37,21 @@ def feedback_schema() -> dict:
         }),
         "crack_permeability": Key("bool", "cracked connections get k = max(k, b²/12) from "
                                           "the crack opening b", default=False),
+        "crack_flow": Section("Fracture cells on cracked facets (needs flow.fractures).", {
+            "opening": Key("number", "crack opening above which a facet gets a fracture "
+                                     "cell (default: off)", default=None, unit="m",
+                           exclusive_minimum=0.0),
+            "residual_aperture": Key("number", "smallest hydraulic aperture of a "
+                                               "fracture cell", default=1.0e-6, unit="m",
+                                     exclusive_minimum=0.0),
+        }),
     }
 
 
 def feeds_back(cfg) -> bool:
     """Whether the ``coupling`` section asks for any mechanics → flow law."""
     return (cfg["porosity"]["model"] != "none" or cfg["permeability"]["model"] != "none"
-            or cfg["crack_permeability"])
+            or cfg["crack_permeability"] or cfg["crack_flow"]["opening"] is not None)
 
 
 class Feedback:
@@ -69,9 +81,47 @@ class Feedback:
         if cfg["crack_permeability"] and self.mapping.reduced:
             raise CaseError("coupling.crack_permeability", "cracks cannot conduct on a flow "
                                                            "column: use the full grid")
+        self.crack_flow = cfg["crack_flow"]["opening"] is not None
+        if self.crack_flow:
+            self._check_crack_flow(cfg)
         self.phi0 = flow.get_value("porosity")
         self.k0 = flow.get_value("permeability")
         self.eps0 = (self._strain() if cfg["porosity"]["model"] != "none" else None)
+
+    def _check_crack_flow(self, cfg):
+        flow, mech = self.flow, self.mech
+        if self.mapping.reduced:
+            raise CaseError("coupling.crack_flow", "cracks cannot carry flow on a flow "
+                                                   "column: use the full grid")
+        if cfg["scheme"] != "explicit":
+            raise CaseError("coupling.crack_flow", "fracture cells that appear during a "
+                                                   "step need coupling.scheme: explicit")
+        if "crack_opening" not in mech.output_var_names:
+            raise CaseError("coupling.crack_flow", f"mechanics model {mech.model!r} has no "
+                                                   f"crack_opening")
+        if not hasattr(flow, "set_fractures") or \
+                flow.config["fractures"]["facets"] == "none":
+            raise CaseError("coupling.crack_flow", "needs flow.fractures.facets: cracks or "
+                                                   "dfn (a finite-volume flow model)")
+        fc = flow.fractures
+        self.b0 = np.zeros(flow.grid.n_elements)          # initial (DFN) apertures
+        if fc is not None:
+            self.b0[fc.element] = fc.aperture
+        self.cells = self.b0 > 0
+
+    def _grow(self) -> None:
+        """Fracture cells on the facets cracked past the opening; apertures follow."""
+        cfg = self.cfg["crack_flow"]
+        w = self.mech.get_value("crack_opening")
+        self.cells |= w > cfg["opening"]
+        e = np.flatnonzero(self.cells)
+        if not e.size:
+            return
+        b = np.maximum(self.b0[e] + w[e], cfg["residual_aperture"])
+        fc = self.flow.fractures
+        if fc is not None and np.array_equal(fc.element, e) and np.array_equal(fc.aperture, b):
+            return
+        self.flow.set_fractures(e, b)
 
     def _strain(self):
         return self.mapping.to_flow(self.mech.get_value("volumetric_strain"))
@@ -102,4 +152,6 @@ class Feedback:
         fields = self.fields() if fields is None else fields
         for name, value in fields.items():
             self.flow.set_value(name, value)
+        if self.active and self.crack_flow:
+            self._grow()
         return fields

@@ -127,9 +127,10 @@ def common_schema(initial: Section) -> dict:
         "fractures": Section("Fracture cells on fracture facets (seed Fig. 3): their own "
                              "pressure and saturation, the cubic law along the network, "
                              "exchange with the two cells on either side", {
-            "facets": Key("string", "which facets: none, or dfn (those the DFN mapper "
-                                    "marked, grid.fractures)", default="none",
-                          choices=("none", "dfn")),
+            "facets": Key("string", "which facets: none; dfn (those the DFN mapper "
+                                    "marked, grid.fractures); cracks (none at first: "
+                                    "cells are added by set_fractures as cracks open)",
+                          default="none", choices=("none", "dfn", "cracks")),
             "aperture": Key("expression", "hydraulic aperture b, of x, y, z (facet "
                                           "centroids)", default=1.0e-4, unit="m",
                             exclusive_minimum=0.0),
@@ -147,7 +148,7 @@ class BoundarySet:
     """
 
     def __init__(self, config: Mapping[str, Mapping], grid, path: str,
-                 n_matrix: int | None = None):
+                 n_matrix: int | None = None, growing: bool = False):
         nb = grid.boundary_node.shape[0]
         on_fracture = grid.boundary_node >= (grid.n_nodes if n_matrix is None else n_matrix)
         self.kind = np.zeros(nb, dtype=np.int64)
@@ -161,7 +162,7 @@ class BoundarySet:
                 raise CaseError(f"{path}.{name}.surface", str(exc.args[0])) from None
             if spec["cells"] != "all":
                 facets = facets[on_fracture[facets] == (spec["cells"] == "fracture")]
-            if facets.size == 0:
+            if facets.size == 0 and not (growing and spec["cells"] == "fracture"):
                 which = "" if spec["cells"] == "all" else f"{spec['cells']} "
                 raise CaseError(f"{path}.{name}.surface",
                                 f"surface {spec['surface']!r} has no {which}facets")
@@ -265,30 +266,22 @@ class FiniteVolumeFlow(Component):
             fc = self.fractures
             porosity[fc.n_matrix:] = config["fractures"]["porosity"]
             k_cell[fc.n_matrix:] = fc.aperture ** 2 / 12.0
-        self.conn = Connections.from_grid(grid, config["gravity"])
         try:
             self.retention = retention_from(config["capillary_pressure"])
             self.relperm = relperm_from(config["relative_permeability"])
         except ValueError as exc:
             raise CaseError(f"{path}.capillary_pressure", str(exc)) from None
-        self.boundaries = BoundarySet(config["boundaries"], grid, f"{path}.boundaries",
-                                      n_matrix=self.grid.n_nodes)
-        self.sources = Sources(config["sources"], grid, self.components, f"{path}.sources")
-        self.eq = self.equations_class(self, porosity, k_cell)
-        x, state = self._initial_state(config["initial"], f"{path}.initial")
         ts = config["time_stepping"]
-        controls = Controls(initial=ts["initial"], maximum=ts["maximum"] or np.inf,
-                            minimum=ts["minimum"], grow=ts["grow"], cut=ts["cut"],
-                            grow_below=ts["grow_below"], max_iterations=ts["max_iterations"],
-                            tolerance=ts["tolerance"])
-        s = config["solver"]
-        solver = LinearSolver(s["type"], s["preconditioner"], s["rtol"])
-        self.system = System(self.eq, self.conn, solver, np.array(self.floors))
-        if self.fractures is not None:
-            self.system.roundoff_cells = np.arange(grid.n_nodes) >= self.fractures.n_matrix
+        self.controls = Controls(initial=ts["initial"], maximum=ts["maximum"] or np.inf,
+                                 minimum=ts["minimum"], grow=ts["grow"], cut=ts["cut"],
+                                 grow_below=ts["grow_below"],
+                                 max_iterations=ts["max_iterations"],
+                                 tolerance=ts["tolerance"])
+        self._build(porosity, k_cell)
+        x, state = self._initial_state(config["initial"], f"{path}.initial")
         R, cache = self.system.residual(x, state, np.zeros((grid.n_nodes, len(self.components))),
                                         1.0, 0.0)
-        self.stepper = TimeStepper(self.system, controls, x, state, cache["acc"],
+        self.stepper = TimeStepper(self.system, self.controls, x, state, cache["acc"],
                                    on_step=self._account)
         self._props = cache["p"]
         nbc = len(self.boundaries.names)
@@ -301,9 +294,77 @@ class FiniteVolumeFlow(Component):
         self.output_var_names = tuple(v.name for v in self.variables
                                       if v.name != "cell_permeability")
 
+    def _build(self, porosity, k_cell) -> None:
+        """Connections, boundaries, sources, equations and Newton system of the flow
+        grid ``self.flow_grid`` with these cell porosities and permeabilities."""
+        config, grid, path = self.config, self.flow_grid, "flow"
+        self.conn = Connections.from_grid(grid, config["gravity"])
+        self.boundaries = BoundarySet(config["boundaries"], grid, f"{path}.boundaries",
+                                      n_matrix=self.grid.n_nodes,
+                                      growing=config["fractures"]["facets"] == "cracks")
+        self.sources = Sources(config["sources"], grid, self.components, f"{path}.sources")
+        self.eq = self.equations_class(self, porosity, k_cell)
+        s = config["solver"]
+        solver = LinearSolver(s["type"], s["preconditioner"], s["rtol"])
+        self.system = System(self.eq, self.conn, solver, np.array(self.floors))
+        if self.fractures is not None:
+            self.system.roundoff_cells = np.arange(grid.n_nodes) >= self.fractures.n_matrix
+
+    def set_fractures(self, elements, aperture) -> None:
+        """Fracture cells on the facets ``elements`` (grid element indices) with
+        hydraulic apertures ``aperture`` [m], replacing the present set (a crack grows:
+        give the old facets and the new). Mass is unchanged: a cell already there keeps
+        its mass when its aperture changes, a new cell starts with none (its first
+        guess is the state of the cell on its first side), and the water that the new
+        volume holds flows in from the cells around in the next step: the suction of an
+        opening crack. The matrix connections keep their permeabilities (what mechanics
+        fed back)."""
+        from geometry.fracture_flow import MATRIX, fracture_flow_grid
+
+        g, st, eq, old = self.grid, self.stepper, self.eq, self.fractures
+        n = g.n_nodes
+        elements = np.asarray(elements, dtype=np.int64)
+        b = np.broadcast_to(np.asarray(aperture, dtype=float), elements.shape)
+        flow_grid, fc = fracture_flow_grid(g, elements, b)
+        nf = fc.n_fracture
+        ia = g.element_nodes[elements, 0]
+        x = np.concatenate([st.x[:n], st.x[ia]])
+        state = np.concatenate([st.state[:n], st.state[ia]])
+        v_old = np.zeros(nf)                          # fracture volume before
+        m_old = np.zeros((nf, st.m.shape[1]))         # and its mass per volume
+        old_k = np.full(g.n_elements, np.nan)       # matrix permeabilities by element
+        if old is None:
+            old_k[:] = eq.k_conn
+        else:
+            sel = old.kind == MATRIX
+            old_k[old.source[sel]] = eq.k_conn[sel]
+            where = np.full(g.n_elements, -1)
+            where[old.element] = np.arange(old.n_fracture)
+            j = where[elements]
+            kept = np.flatnonzero(j >= 0)
+            x[n + kept] = st.x[n + j[kept]]
+            state[n + kept] = st.state[n + j[kept]]
+            v_old[kept] = self.conn.volume[n + j[kept]]
+            m_old[kept] = st.m[n + j[kept]]
+        porosity = np.concatenate([eq.porosity[:n],
+                                   np.full(nf, self.config["fractures"]["porosity"])])
+        k_cell = np.concatenate([eq.k_cell[:n], b ** 2 / 12.0])
+        self.fractures, self.flow_grid = fc, flow_grid
+        self._build(porosity, k_cell)
+        # a fracture cell keeps its mass (a new one has none): the water that a new or
+        # wider crack holds flows in during the next step, the total is unchanged
+        m = np.concatenate([st.m[:n], m_old * (v_old / flow_grid.volume[n:])[:, None]])
+        k = self.eq.k_conn.copy()
+        sel = np.flatnonzero(fc.kind == MATRIX)
+        k[sel] = old_k[fc.source[sel]]
+        self.eq.set_permeability(k_conn=k)
+        self.stepper = TimeStepper(self.system, self.controls, x, state, m, time=st.time,
+                                   dt=st.dt, on_step=self._account, fail_hook=st.fail_hook)
+        self._props = self.eq.properties(x, state)
+
     def _with_fractures(self, grid, cfg, path):
         """The flow grid: ``grid``, or ``grid`` with fracture cells (``self.fractures``)."""
-        if cfg["facets"] == "none":
+        if cfg["facets"] in ("none", "cracks"):
             return grid
         from geometry.fracture_flow import fracture_flow_grid
 
@@ -323,7 +384,7 @@ class FiniteVolumeFlow(Component):
         return flow_grid
 
     def extra_variables(self) -> tuple[Variable, ...]:
-        if self.fractures is None:
+        if self.config["fractures"]["facets"] == "none":
             return ()
         return (Variable("fracture_liquid_pressure", "Pa", "liquid pressure of the fracture "
                          "cell on the facet (NaN where none)", location="element"),
@@ -336,8 +397,9 @@ class FiniteVolumeFlow(Component):
         """Fracture-cell values on the grid's elements, NaN where no fracture cell."""
         fc = self.fractures
         out = np.full(self.grid.n_elements, np.nan)
-        out[fc.element] = values[fc.n_matrix:] if values.shape[0] > fc.n_fracture \
-            else values
+        if fc is not None:
+            out[fc.element] = values[fc.n_matrix:] if values.shape[0] > fc.n_fracture \
+                else values
         return out
 
     def _matrix_part(self, values: np.ndarray) -> np.ndarray:
@@ -407,13 +469,12 @@ class FiniteVolumeFlow(Component):
         p = self._props
         eq = self.eq
         fc = self.fractures
-        if fc is not None:
-            if name == "fracture_liquid_pressure":
-                return self._on_facets(eq.output(p, "liquid_pressure"))
-            if name == "fracture_saturation":
-                return self._on_facets(eq.output(p, "saturation"))
-            if name == "fracture_aperture":
-                return self._on_facets(fc.aperture)
+        if name == "fracture_liquid_pressure":
+            return self._on_facets(eq.output(p, "liquid_pressure"))
+        if name == "fracture_saturation":
+            return self._on_facets(eq.output(p, "saturation"))
+        if name == "fracture_aperture":
+            return self._on_facets(fc.aperture if fc is not None else np.zeros(0))
         simple = {"porosity": lambda: self._matrix_part(eq.porosity.copy()),
                   "permeability": self._element_permeability,
                   "cell_permeability": lambda: self._matrix_part(eq.k_cell.copy())}

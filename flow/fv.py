@@ -338,7 +338,8 @@ class TimeStepper:
         switched = False
         jx = None
         for it in range(c.max_iterations + 1):
-            R, cache = sysm.residual(x, state, self.m, h, t_mid)
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                R, cache = sysm.residual(x, state, self.m, h, t_mid)   # inf: cut below
             if not np.all(np.isfinite(R)):
                 raise ConvergenceFailure("residual is not finite")
             err = sysm.scaled(R, cache, h, c.tolerance, jx).max(initial=0.0)

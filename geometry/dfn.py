@@ -25,7 +25,7 @@ from typing import Sequence
 import numpy as np
 
 __all__ = ["Segment", "Polygon", "Disk", "FractureMarks", "map_fractures", "read_fractures",
-           "facet_adjacency", "fracture_surface"]
+           "facet_adjacency", "facet_edges", "fracture_surface"]
 
 
 @dataclass(frozen=True)
@@ -227,6 +227,34 @@ def _gather(offsets: np.ndarray, items: np.ndarray):
     return idx.astype(np.int64), counts
 
 
+def facet_edges(grid, elements: np.ndarray):
+    """The edges of the facets ``elements``: one row per (facet, edge).
+
+    Returns
+    -------
+    owner : (k,) position in ``elements`` of the facet
+    key : (k,) an id of the edge, the same for every facet on it
+    v0, v1 : (k, dim) its end points [m] (in 2-D the facet's end vertex, twice)
+    """
+    elements = np.asarray(elements, dtype=np.int64)
+    idx, counts = _gather(grid.facet_vertex_offsets, elements)
+    owner = np.repeat(np.arange(elements.size), counts)
+    v = grid.facet_vertices[idx]
+    scale = float(np.ptp(grid.x, axis=0).max())
+    key = np.round(v / (1e-9 * scale)).astype(np.int64)
+    _, vid = np.unique(key, axis=0, return_inverse=True)
+    vid = vid.ravel()
+    if grid.dim == 2:
+        return owner, vid.astype(np.int64), v, v
+    start = np.repeat(np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+    local = np.arange(vid.size) - start
+    nxt = np.where(local + 1 == np.repeat(counts, counts), start, np.arange(vid.size) + 1)
+    e0, e1 = np.minimum(vid, vid[nxt]), np.maximum(vid, vid[nxt])
+    good = e0 != e1
+    ekey = e0[good].astype(np.int64) * (vid.max() + 1) + e1[good]
+    return owner[good], ekey, v[good], v[nxt[good]]
+
+
 def facet_adjacency(grid, elements: np.ndarray | None = None, return_edges: bool = False):
     """Pairs of facets sharing a Voronoi edge (3-D) or vertex (2-D).
 
@@ -238,34 +266,15 @@ def facet_adjacency(grid, elements: np.ndarray | None = None, return_edges: bool
     edges : (k,) an id of the shared edge (vertex in 2-D), with ``return_edges``
     """
     elements = np.arange(grid.n_elements) if elements is None else np.asarray(elements)
-    idx, counts = _gather(grid.facet_vertex_offsets, elements)
-    owner = np.repeat(elements, counts)
-    v = grid.facet_vertices[idx]
-    scale = float(np.ptp(grid.x, axis=0).max())
-    key = np.round(v / (1e-9 * scale)).astype(np.int64)
-    _, vid = np.unique(key, axis=0, return_inverse=True)
-    vid = vid.ravel()
-    if grid.dim == 2:
-        a = vid
-        order = np.argsort(a, kind="stable")
-        a, o = a[order], owner[order]
-        same = np.flatnonzero(a[1:] == a[:-1])
-        pairs = np.stack([o[same], o[same + 1]], 1)
-        out = (pairs, np.full(pairs.shape[0], grid.thickness))
-        return (*out, a[same]) if return_edges else out
-    start = np.repeat(np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
-    local = np.arange(vid.size) - start
-    nxt = np.where(local + 1 == np.repeat(counts, counts), start, np.arange(vid.size) + 1)
-    e0, e1 = np.minimum(vid, vid[nxt]), np.maximum(vid, vid[nxt])
-    good = e0 != e1
-    e0, e1, own, pa, pb = e0[good], e1[good], owner[good], np.flatnonzero(good), nxt[good]
-    ekey = e0.astype(np.int64) * (vid.max() + 1) + e1
-    order = np.argsort(ekey, kind="stable")
-    ekey, own, pa, pb = ekey[order], own[order], pa[order], pb[order]
-    same = np.flatnonzero((ekey[1:] == ekey[:-1]) & (own[1:] != own[:-1]))
+    owner, key, v0, v1 = facet_edges(grid, elements)
+    own = elements[owner]
+    order = np.argsort(key, kind="stable")
+    key, own, v0, v1 = key[order], own[order], v0[order], v1[order]
+    same = np.flatnonzero((key[1:] == key[:-1]) & (own[1:] != own[:-1]))
     pairs = np.stack([own[same], own[same + 1]], 1)
-    length = np.linalg.norm(v[pa[same]] - v[pb[same]], axis=1)
-    return (pairs, length, ekey[same]) if return_edges else (pairs, length)
+    length = (np.full(pairs.shape[0], grid.thickness) if grid.dim == 2
+              else np.linalg.norm(v1[same] - v0[same], axis=1))
+    return (pairs, length, key[same]) if return_edges else (pairs, length)
 
 
 def fracture_surface(grid, elements: np.ndarray | None = None):

@@ -29,9 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .dfn import facet_edges
 from .grid import Grid
 
-__all__ = ["FractureCells", "fracture_flow_grid", "facet_edges"]
+__all__ = ["FractureCells", "fracture_flow_grid"]
 
 #: connection kinds of the flow grid
 MATRIX, FRACTURE, EXCHANGE = 0, 1, 2
@@ -55,36 +56,6 @@ class FractureCells:
     @property
     def n_fracture(self) -> int:
         return int(self.element.size)
-
-
-def facet_edges(grid, elements: np.ndarray):
-    """The edges of the facets ``elements``: one row per (facet, edge).
-
-    Returns
-    -------
-    owner : (k,) position in ``elements`` of the facet
-    key : (k,) an id of the edge, the same for every facet on it
-    v0, v1 : (k, dim) its end points [m] (in 2-D the facet's end vertex, twice)
-    """
-    from .dfn import _gather
-
-    elements = np.asarray(elements, dtype=np.int64)
-    idx, counts = _gather(grid.facet_vertex_offsets, elements)
-    owner = np.repeat(np.arange(elements.size), counts)
-    v = grid.facet_vertices[idx]
-    scale = float(np.ptp(grid.x, axis=0).max())
-    key = np.round(v / (1e-9 * scale)).astype(np.int64)
-    _, vid = np.unique(key, axis=0, return_inverse=True)
-    vid = vid.ravel()
-    if grid.dim == 2:
-        return owner, vid.astype(np.int64), v, v
-    start = np.repeat(np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
-    local = np.arange(vid.size) - start
-    nxt = np.where(local + 1 == np.repeat(counts, counts), start, np.arange(vid.size) + 1)
-    e0, e1 = np.minimum(vid, vid[nxt]), np.maximum(vid, vid[nxt])
-    good = e0 != e1
-    ekey = e0[good].astype(np.int64) * (vid.max() + 1) + e1[good]
-    return owner[good], ekey, v[good], v[nxt[good]]
 
 
 def _line_distance(p, v0, v1):

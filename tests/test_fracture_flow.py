@@ -166,3 +166,104 @@ def test_leak_off_from_a_fracture_held_at_a_pressure():
     pf = f.get_value("fracture_liquid_pressure")
     assert np.nanmin(pf) > p0 + 0.99 * dp     # the fracture is held
     assert gained == pytest.approx(exact, rel=0.03)
+
+
+def test_growing_network_conserves_mass_and_reaches_the_dfn_solution():
+    """Fracture cells added mid-run (``flow.fractures.facets: cracks``, then
+    ``set_fractures``): the mass is the same just before and after each change, the
+    balance holds to 1e-8 through the run, a new cell starts empty and fills, and the
+    steady state equals that of the network present from the start."""
+    over = ["grid.l_m=0.01", "flow.fractures.facets=cracks"]
+    s = prepare(_case(over))
+    f, g = s.flow, s.grid
+    A = np.flatnonzero(g.fracture == 0)
+    both = np.flatnonzero(g.fracture >= 0)
+    assert f.fractures is None and np.isnan(f.get_value("fracture_liquid_pressure")).all()
+    f.update(10.0)
+    m0 = f.mass()
+    f.set_fractures(A, 0.5e-4)                   # fracture A opens
+    assert f.mass() == pytest.approx(m0, rel=1e-14)
+    assert np.all(f.stepper.m[g.n_nodes:] == 0)  # new cells start empty
+    f.update(10.0)
+    assert f.get_value("fracture_saturation")[A].min() > 0.99
+    m1 = f.mass()
+    c = g.facet_centroid[both]                   # the case's aperture expression
+    aperture = np.where(abs(c[:, 0] - 0.05) < abs(c[:, 1] - 0.05), 1e-4, 0.8e-4)
+    f.set_fractures(both, aperture)              # A widens, B opens
+    assert f.mass() == pytest.approx(m1, rel=1e-14)
+    f.update(100.0)
+    assert abs(f.mass_balance_error()[0]) < 1e-8
+    ref = _steady(prepare(load_case(CASES / "dfn_flow.yaml", ["grid.l_m=0.01"])))
+    for b in ("inlet", "out_ymax", "out_xmin", "out_xmax"):
+        assert float(f.get_value(f"rate_{b}_water")) == pytest.approx(
+            float(ref.get_value(f"rate_{b}_water")), rel=1e-6)
+
+
+GROWING = """
+grid:
+  type: voronoi
+  sample: {shape: box, size: [0.05, 0.1]}
+  l_m: 0.005
+  seed: 1
+time: {end: 200.0, step: 10.0, output_interval: 50.0}
+flow:
+  model: richards
+  material: {porosity: 0.1, permeability: 1.0e-16}
+  gravity: 0.0
+  capillary_pressure: {model: van_genuchten, P0: 1.0e5, lambda: 0.5}
+  relative_permeability: {model: power_law, n_l: 1}
+  initial: {liquid_pressure: 2.0e5}
+  fractures: {facets: cracks}
+  boundaries:
+    sides: {surface: side, type: fixed, liquid_pressure: 2.0e5, cells: fracture}
+mechanics:
+  model: rbsn
+  material:
+    youngs_modulus: 30.0e9
+    tensile_strength: "3.0e6 * (1 - 0.25 * exp(-((y - 0.05) / 0.006)**2))"
+    fracture_energy: 100.0
+  supports:
+    base: {surface: bottom}
+    top: {surface: top, fix: [ux, uy, rz], displacement: {uy: "1.0e-6 * t"}}
+coupling:
+  crack_flow: {opening: 1.0e-6}
+"""
+
+
+def test_a_crack_opening_mid_run_creates_fracture_cells(tmp_path):
+    """The 2-D tension prism with water in its pores, the crack's ends on the sides
+    held at the pore pressure: as the crack crosses the prism its facets get fracture
+    cells (aperture = crack opening) during the run; the mass is the same just before
+    and after every change, and the balance holds to 1e-8."""
+    from coupler import run
+    from coupler.runner import coupled_step
+
+    s = prepare(load_text(GROWING))
+    f, m = s.flow, s.mechanics
+    jumps = []
+    grow = f.set_fractures
+
+    def recorded(elements, aperture):
+        before = f.mass()
+        grow(elements, aperture)
+        jumps.append(abs(f.mass()[0] / before[0] - 1))
+    f.set_fractures = recorded
+    assert f.fractures is None                   # no crack, no fracture cell
+    counts = []
+    for _ in range(20):
+        coupled_step(s, 10.0)
+        counts.append(0 if f.fractures is None else f.fractures.n_fracture)
+    assert counts[-1] > 5 and np.all(np.diff(counts) >= 0), counts
+    assert jumps and max(jumps) < 1e-14
+    w = m.get_value("crack_opening")
+    fc = f.fractures
+    assert set(np.flatnonzero(w > 1e-6)) <= set(fc.element.tolist())
+    np.testing.assert_allclose(fc.aperture, np.maximum(w[fc.element], 1e-6), rtol=1e-12)
+    assert abs(f.mass_balance_error()[0]) < 1e-8
+    # the same through the runner: fracture variables in the results, NaN off the crack
+    assert run(load_text(GROWING), tmp_path / "g.nc").status == "completed"
+    from coupler.results import open_results
+
+    ds = open_results(tmp_path / "g.nc")
+    b = ds["fracture_aperture"].values
+    assert np.isnan(b[0]).all() and np.isfinite(b[-1]).sum() == counts[-1]

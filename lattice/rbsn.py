@@ -39,6 +39,14 @@ _DOFS = {3: ("ux", "uy", "uz", "rx", "ry", "rz"), 2: ("ux", "uy", "rz")}
 _TOL = 1e-9
 
 
+def _weakened(ft: np.ndarray, factor: np.ndarray) -> np.ndarray:
+    """Tensile strengths times the DFN factors (an infinite strength stays infinite)."""
+    out = np.array(ft, dtype=float)
+    sel = (factor < 1.0) & np.isfinite(out)
+    out[sel] *= factor[sel]
+    return out
+
+
 def _support_item():
     return Section("A set of nodes with prescribed displacements or rotations.", {
         "surface": Key("string", "boundary surface (or alias: bottom, top, side; boundary: "
@@ -92,6 +100,10 @@ class RBSN(Component):
                              choices=("linear", "bilinear")),
             "teeth": Key("integer", "saw-tooth steps to complete fracture", default=10,
                          minimum=1),
+            "dfn_strength": Key("number", "tensile strength factor of the facets the DFN "
+                                          "mapper marked (grid.fractures): 1 intact, 0 "
+                                          "open (they start fully broken)", default=1.0,
+                                minimum=0.0, maximum=1.0),
             "min_projection": Key("number", "lower bound of c = F_n / F_R in A_P = A c "
                                             "(Eq. 4): 0 is the seed's criterion, whose "
                                             "σ_R diverges for shear-dominated facets",
@@ -150,6 +162,9 @@ class RBSN(Component):
                           default=100000, minimum=1),
     }
     variables = FLOW_INPUTS + (
+        Variable("fracture_liquid_pressure", "Pa", "fluid pressure in the fracture cell on "
+                 "the facet (NaN where none): it pushes the two faces apart",
+                 location="element"),
         Variable("displacement", "m", "node displacement", components=("dim",)),
         Variable("stress", "Pa", "Voronoi-cell average stress, tension positive",
                  components=("dim", "dim2")),
@@ -165,7 +180,8 @@ class RBSN(Component):
                  "displacement since t = 0 (trapezoids over every solve, saw-tooth drops "
                  "included)", location="global"),
     )
-    input_var_names = ("saturation", "gas_pressure", "liquid_pressure")
+    input_var_names = ("saturation", "gas_pressure", "liquid_pressure",
+                       "fracture_liquid_pressure")
     output_var_names = ("displacement", "stress", "normal_stress", "damage", "crack_opening",
                         "volumetric_strain")
 
@@ -216,7 +232,14 @@ class RBSN(Component):
         self.path: list[tuple] = []          # (time, load displacement, load) at every solve
         self.inputs = {"saturation": np.ones(g.n_nodes),
                        "gas_pressure": np.full(g.n_nodes, 101325.0),
-                       "liquid_pressure": np.full(g.n_nodes, 101325.0)}
+                       "liquid_pressure": np.full(g.n_nodes, 101325.0),
+                       "fracture_liquid_pressure": np.full(m, np.nan)}
+        self.weak = np.ones(m)               # strength factor (DFN facets)
+        dfn = np.asarray(g.fracture) >= 0
+        self.weak[dfn] = mat["dfn_strength"]
+        open_ = dfn & (self.weak == 0.0)     # open fractures start fully broken
+        self.tooth[open_] = self.sawtooth.teeth
+        self.table_k[open_, -1] = 0.0
         self.ref = None                      # inputs at t = 0 (set before the first update)
         self.prev = None                     # inputs at the start of the step
         self.assembler = LatticeAssembler(g)
@@ -456,6 +479,12 @@ class RBSN(Component):
         dp = self._elem(self._pore_pressure(inp)) - self._elem(self._pore_pressure(self.ref))
         q[:, 0] = fac * (-k0[:, 0] * eps_s * g.length         # Eq. 11: σ'_n = E (ε_n − ε_s)
                          + g.area * (self.sigma0 - self.alpha_p * dp))   # Eqs. 5, 9
+        # fluid in a fracture cell pushes the faces apart over the facet (issue 9),
+        # gauged against the reference pore pressure, whatever the element's damage
+        pf = inp.get("fracture_liquid_pressure")
+        if pf is not None and np.isfinite(pf).any():
+            p_ref = self._elem(self._pore_pressure(self.ref))
+            q[:, 0] -= g.area * np.where(np.isfinite(pf), pf - p_ref, 0.0)
         return q
 
     def _bc_values(self, t: float) -> np.ndarray:
@@ -555,7 +584,7 @@ class RBSN(Component):
         S_b = self._elem(inp_b["saturation"])
         self._k0 = k0 = self._springs(inp_b["saturation"])
         ft = self._field(self.ft_expr, S_b) if self.ft_expr else np.full(g.n_elements, np.inf)
-        ft = np.where(self.inert, np.inf, ft)
+        ft = np.where(self.inert, np.inf, _weakened(ft, self.weak))
         eps_a, eps_b = self._step_eigenstrains(inp_a, inp_b, k0)
         gf = self._field(self.gf_expr, S_b) if self.gf_expr else None
         bca, bcb = self._bc_values(t_a), self._bc_values(t_b)

@@ -267,3 +267,75 @@ def test_a_crack_opening_mid_run_creates_fracture_cells(tmp_path):
     ds = open_results(tmp_path / "g.nc")
     b = ds["fracture_aperture"].values
     assert np.isnan(b[0]).all() and np.isfinite(b[-1]).sum() == counts[-1]
+
+
+SLIT = """
+grid:
+  type: voronoi
+  sample: {{shape: box, size: [0.24, 0.24]}}
+  l_m: {l_m}
+  seed: 4
+  fractures:
+    slit: {{type: segment, a: [0.09, 0.12], b: [0.15, 0.12]}}
+time: {{end: 1.0, step: 1.0}}
+flow:
+  model: prescribed
+  fields: {{saturation: 1.0, liquid_pressure: 1.0e5, gas_pressure: 1.0e5}}
+mechanics:
+  model: rbsn
+  material: {{youngs_modulus: 1.0e9, dfn_strength: 0.0}}
+  supports:
+    base: {{surface: bottom}}
+"""
+
+
+def test_fracture_pressure_opens_the_crack_as_sneddon():
+    """Two-way: fluid at p in an open slit of half-length a = 30 mm (a DFN fracture with
+    dfn_strength 0) pushes its faces apart; the crack volume is Sneddon's
+    2π p a² / E' (ν = 0 for the lattice with β = 1) within the finite plate's
+    compliance: at a/W = 1/8 the plate adds about 8 % (K ∝ √sec(πa/W)), so
+    1.0 ≤ V / V_Sneddon ≤ 1.15 on two node densities; no pressure, no opening."""
+    a, p, E = 0.03, 1.0e6, 1.0e9
+    for l_m in (0.004, 0.0025):
+        s = prepare(load_text(SLIT.format(l_m=l_m)))
+        m, g = s.mechanics, s.grid
+        slit = np.flatnonzero(g.fracture >= 0)
+        assert np.all(m.get_value("damage")[slit] == 1.0)       # open from the start
+        m.update(1.0)
+        assert np.abs(m.get_value("crack_opening")).max() == 0.0
+        pf = np.full(g.n_elements, np.nan)
+        pf[slit] = 1.0e5 + p                                    # gauge: 1e5 Pa pores
+        m.set_value("fracture_liquid_pressure", pf)
+        m.update(1.0)
+        w = m.get_value("crack_opening")
+        V = float(np.sum(w[slit] * g.area[slit]))
+        assert 1.0 <= V / (2 * np.pi * p * a * a / E) <= 1.15, (l_m, V)
+        assert np.abs(w[np.setdiff1d(np.arange(g.n_elements), slit)]).max() == 0.0
+
+
+def test_fracture_pressure_reaches_the_lattice_through_the_coupler():
+    """Injection into the open slit's fracture cells: after a coupling step the lattice
+    holds the flow's fracture pressures on the slit facets, and the slit opens."""
+    from coupler.runner import coupled_step
+
+    text = SLIT.format(l_m=0.006).replace("""flow:
+  model: prescribed
+  fields: {saturation: 1.0, liquid_pressure: 1.0e5, gas_pressure: 1.0e5}""", """flow:
+  model: richards
+  material: {porosity: 0.1, permeability: 1.0e-20}
+  gravity: 0.0
+  capillary_pressure: {model: van_genuchten, P0: 1.0e5, lambda: 0.5}
+  relative_permeability: {model: power_law, n_l: 1}
+  initial: {liquid_pressure: 2.0e5}
+  fractures: {facets: dfn, aperture: 1.0e-5}
+  sources:
+    well: {position: [0.12, 0.12], rate: 1.0e-7}""")
+    s = prepare(load_text(text))
+    coupled_step(s, 1.0)
+    g = s.grid
+    slit = np.flatnonzero(g.fracture >= 0)
+    pf = s.flow.get_value("fracture_liquid_pressure")
+    assert pf[slit].max() > 2.0e5 + 1e3                 # the injection raised it
+    np.testing.assert_array_equal(s.mechanics.get_value("fracture_liquid_pressure")[slit],
+                                  pf[slit])
+    assert s.mechanics.get_value("crack_opening")[slit].max() > 0.0

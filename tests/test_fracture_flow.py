@@ -199,6 +199,16 @@ def test_growing_network_conserves_mass_and_reaches_the_dfn_solution():
             float(ref.get_value(f"rate_{b}_water")), rel=1e-6)
 
 
+#: saturated water in a Richards flow, the permeability left to fill in
+WATER = """
+  model: richards
+  material: {porosity: 0.1, permeability: PERM}
+  gravity: 0.0
+  capillary_pressure: {model: van_genuchten, P0: 1.0e5, lambda: 0.5}
+  relative_permeability: {model: power_law, n_l: 1}
+  initial: {liquid_pressure: 2.0e5}
+"""
+
 GROWING = """
 grid:
   type: voronoi
@@ -206,14 +216,7 @@ grid:
   l_m: 0.005
   seed: 1
 time: {end: 200.0, step: 10.0, output_interval: 50.0}
-flow:
-  model: richards
-  material: {porosity: 0.1, permeability: 1.0e-16}
-  gravity: 0.0
-  capillary_pressure: {model: van_genuchten, P0: 1.0e5, lambda: 0.5}
-  relative_permeability: {model: power_law, n_l: 1}
-  initial: {liquid_pressure: 2.0e5}
-  fractures: {facets: cracks}
+flow:""" + WATER.replace("PERM", "1.0e-16") + """  fractures: {facets: cracks}
   boundaries:
     sides: {surface: side, type: fixed, liquid_pressure: 2.0e5, cells: fracture}
 mechanics:
@@ -320,14 +323,8 @@ def test_fracture_pressure_reaches_the_lattice_through_the_coupler():
 
     text = SLIT.format(l_m=0.006).replace("""flow:
   model: prescribed
-  fields: {saturation: 1.0, liquid_pressure: 1.0e5, gas_pressure: 1.0e5}""", """flow:
-  model: richards
-  material: {porosity: 0.1, permeability: 1.0e-20}
-  gravity: 0.0
-  capillary_pressure: {model: van_genuchten, P0: 1.0e5, lambda: 0.5}
-  relative_permeability: {model: power_law, n_l: 1}
-  initial: {liquid_pressure: 2.0e5}
-  fractures: {facets: dfn, aperture: 1.0e-5}
+  fields: {saturation: 1.0, liquid_pressure: 1.0e5, gas_pressure: 1.0e5}""", "flow:"
+        + WATER.replace("PERM", "1.0e-20") + """  fractures: {facets: dfn, aperture: 1.0e-5}
   sources:
     well: {position: [0.12, 0.12], rate: 1.0e-7}""")
     s = prepare(load_text(text))

@@ -46,7 +46,7 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
-from .schema import REQUIRED, CaseError, Key, Section, validate
+from .schema import CaseError, Key, Section, validate
 
 __all__ = ["Study", "load_study", "run_study", "METRICS", "machine_text"]
 

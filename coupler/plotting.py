@@ -97,6 +97,14 @@ def plot_files(paths: Sequence, out, variables: Sequence[str] = (),
     load displacement, one curve per file), ``fields``.
     """
     paths = list(paths)
+    if len(paths) == 1 and kind == "auto":
+        from .post import is_study_file
+
+        ds = open_results(paths[0])
+        if is_study_file(ds):            # a `coupler study` dataset: its chart again
+            from .study import plot_study
+
+            return plot_study(ds, out)
     if kind in ("auto", "fields") and len(paths) > 1 and (variables or probes):
         return _plot_overlay(paths, out, variables, probes)
     if kind == "auto" and len(paths) > 1:

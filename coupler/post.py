@@ -15,6 +15,11 @@ def is_grid_file(ds) -> bool:
     return "time" not in ds.dims and "element_nodes" in ds
 
 
+def is_study_file(ds) -> bool:
+    """A dataset written by ``coupler study`` (one row per run)."""
+    return "run" in ds.dims and "study" in ds.attrs
+
+
 def probe_series(ds, probe: str, name: str) -> np.ndarray:
     """Time series of node variable ``name`` at the node nearest ``probe``."""
     if "probe" not in ds:
@@ -31,6 +36,8 @@ def describe(path) -> str:
     ds = open_results(path)
     lines = [f"{path}"]
     a = ds.attrs
+    if is_study_file(ds):
+        return "\n".join(lines + _study_lines(ds))
     if is_grid_file(ds):
         lines.append(f"  grid: {ds.sizes['node']} nodes, {ds.sizes['element']} connections, "
                      f"{ds.sizes['dim']}-D, {ds.sizes.get('boundary_facet', 0)} boundary facets")
@@ -76,3 +83,22 @@ def describe(path) -> str:
             v = ds[n]
             lines.append(f"    {n} = {float(v.values):.6g} {v.attrs.get('units', '')}".rstrip())
     return "\n".join(lines)
+
+
+def _study_lines(ds) -> list[str]:
+    """The runs of a study dataset as a table: series, label, wall time, value, error."""
+    a = ds.attrs
+    unit = ds["value"].attrs.get("units", "")
+    out = [f"  study: {a['study']} ({a.get('description', '')}), {ds.sizes['run']} runs",
+           f"  reference ({a.get('reference_kind', '?')}): {a.get('reference', '?')}",
+           f"  machine: {a.get('machine', '?')}, {a.get('date', '?')}",
+           f"  {'series':<34} {'run':<16} {'wall [s]':>9} {'value [' + unit + ']':>16} "
+           f"{'error':>10}"]
+    ref = int(a.get("reference_run", -1))
+    for i in range(ds.sizes["run"]):
+        mark = "  (reference)" if i == ref else (
+            "" if ds["status"].values[i] == "completed" else f"  ({ds['status'].values[i]})")
+        out.append(f"  {str(ds['series'].values[i]):<34} {str(ds['label'].values[i]):<16} "
+                   f"{float(ds['wall_time'][i]):9.2f} {float(ds['value'][i]):16.6g} "
+                   f"{float(ds['error'][i]):10.3g}{mark}")
+    return out

@@ -61,6 +61,11 @@ def test_study_values_errors_and_chart(tmp_path, cli, reference, expect):
     assert ds.attrs["machine"] and ds.attrs["reference"]
     assert (tmp_path / "ramp" / "ramp.png").stat().st_size > 10_000
     assert len(list((tmp_path / "ramp" / "runs").glob("*.nc"))) == 3
+    # coupler info lists the runs; coupler plot draws the chart again
+    code, out, err = cli("info", tmp_path / "ramp" / "ramp.nc")
+    assert code == 0 and "study: ramp" in out and "t 43200 s" in out and "0.175" in out
+    code, out, err = cli("plot", tmp_path / "ramp" / "ramp.nc", "-o", tmp_path / "again.png")
+    assert code == 0 and (tmp_path / "again.png").stat().st_size > 10_000
     # --resume runs nothing again and gives the same dataset
     code, out, err = cli("study", tmp_path / "study.yaml", "--resume")
     assert code == 0 and err.count("kept from") == 3

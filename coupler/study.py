@@ -186,6 +186,11 @@ class Run:
     def key(self) -> str:
         return f"{self.series}/{self.label}"
 
+    @property
+    def resume_key(self) -> tuple[str, str]:
+        """What identifies the run in an earlier dataset: its key and overrides."""
+        return self.key, " ".join(self.overrides)
+
 
 @dataclass(frozen=True)
 class Study:
@@ -302,13 +307,13 @@ def run_study(study: Study, progress: Callable[[str], None] = print,
     done = _previous(nc) if resume else {}
     metric = study.config["metric"]
     rows = []
-    todo = [r for r in study.runs if (r.key, " ".join(r.overrides)) not in done]
+    todo = [r for r in study.runs if r.resume_key not in done]
     if study.config["study"]["warm_up"] and todo:
         r = todo[0]
         progress(f"warming up with {r.key} (untimed)")
         run(load_case(r.case, r.overrides), out_dir / "runs" / "warm_up.nc")
     for k, r in enumerate(study.runs, 1):
-        prev = done.get((r.key, " ".join(r.overrides)))
+        prev = done.get(r.resume_key)
         if prev is not None:
             rows.append(prev)
             progress(f"[{k}/{len(study.runs)}] {r.key}: kept from {nc.name}")
@@ -323,7 +328,7 @@ def run_study(study: Study, progress: Callable[[str], None] = print,
             cfg = yaml.safe_load(ds.attrs["case"])
             value = METRICS[metric["kind"]].fn(ds, cfg, metric) * metric["scale"]
             ds.close()
-        rows.append({"series": r.series, "label": r.label, "overrides": " ".join(r.overrides),
+        rows.append({"series": r.series, "label": r.label, "overrides": r.resume_key[1],
                      "wall_time": wall, "value": float(value), "status": outcome.status})
         unit = f" {metric['unit']}" if metric["unit"] else ""
         progress(f"[{k}/{len(study.runs)}] {r.key}: {metric['kind']} = {value:.6g}{unit}, "

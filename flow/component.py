@@ -319,7 +319,7 @@ class FiniteVolumeFlow(Component):
         volume holds flows in from the cells around in the next step: the suction of an
         opening crack. The matrix connections keep their permeabilities (what mechanics
         fed back)."""
-        from geometry.fracture_flow import MATRIX, fracture_flow_grid
+        from geometry.fracture_flow import fracture_flow_grid
 
         g, st, eq, old = self.grid, self.stepper, self.eq, self.fractures
         n = g.n_nodes
@@ -332,12 +332,9 @@ class FiniteVolumeFlow(Component):
         state = np.concatenate([st.state[:n], st.state[ia]])
         v_old = np.zeros(nf)                          # fracture volume before
         m_old = np.zeros((nf, st.m.shape[1]))         # and its mass per volume
-        old_k = np.full(g.n_elements, np.nan)       # matrix permeabilities by element
-        if old is None:
-            old_k[:] = eq.k_conn
-        else:
-            sel = old.kind == MATRIX
-            old_k[old.source[sel]] = eq.k_conn[sel]
+        old_k = self._element_permeability()       # what mechanics fed back, by element
+        if old is not None:
+            old_k[old.element] = np.nan             # not matrix connections until now
             where = np.full(g.n_elements, -1)
             where[old.element] = np.arange(old.n_fracture)
             j = where[elements]
@@ -354,10 +351,7 @@ class FiniteVolumeFlow(Component):
         # a fracture cell keeps its mass (a new one has none): the water that a new or
         # wider crack holds flows in during the next step, the total is unchanged
         m = np.concatenate([st.m[:n], m_old * (v_old / flow_grid.volume[n:])[:, None]])
-        k = self.eq.k_conn.copy()
-        sel = np.flatnonzero(fc.kind == MATRIX)
-        k[sel] = old_k[fc.source[sel]]
-        self.eq.set_permeability(k_conn=k)
+        self.eq.set_permeability(k_conn=self._matrix_permeability(old_k))
         self.stepper = TimeStepper(self.system, self.controls, x, state, m, time=st.time,
                                    dt=st.dt, on_step=self._account, fail_hook=st.fail_hook)
         self._props = self.eq.properties(x, state)
@@ -509,6 +503,19 @@ class FiniteVolumeFlow(Component):
         out[fc.element] = self.eq.k_cell[fc.n_matrix:]
         return out
 
+    def _matrix_permeability(self, k_elem: np.ndarray) -> np.ndarray:
+        """Flow-connection permeabilities with each matrix connection taken from its
+        grid element in ``k_elem`` (NaN: keep the connection's own); the fracture
+        connections keep theirs."""
+        fc = self.fractures
+        if fc is None:
+            return np.where(np.isnan(k_elem), self.eq.k_conn, k_elem)
+        k = self.eq.k_conn.copy()
+        sel = np.flatnonzero(fc.source >= 0)
+        given = k_elem[fc.source[sel]]
+        k[sel] = np.where(np.isnan(given), k[sel], given)
+        return k
+
     def set_value(self, name: str, value) -> None:
         value = self._check_input(name, value)
         fc = self.fractures
@@ -521,12 +528,7 @@ class FiniteVolumeFlow(Component):
         elif name == "permeability":
             if value.min() < 0:
                 raise ValueError(f"{self.model}: permeability must be >= 0")
-            if fc is not None:     # the matrix connections; fracture ones keep theirs
-                k = self.eq.k_conn.copy()
-                sel = fc.source >= 0
-                k[sel] = value[fc.source[sel]]
-                value = k
-            self.eq.set_permeability(k_conn=value)
+            self.eq.set_permeability(k_conn=self._matrix_permeability(value))
         else:
             if value.min() <= 0:
                 raise ValueError(f"{self.model}: cell permeability must be > 0")

@@ -350,7 +350,7 @@ class TimeStepper:
             if self.fail_hook is not None and self.fail_hook(self.time, h, it):
                 raise ConvergenceFailure("failure forced by a test")
             J = sysm.jacobian(x, state, cache, h, t_mid)
-            if J.shape[0] == J.shape[1]:
+            if sysm.roundoff_cells is not None and J.shape[0] == J.shape[1]:
                 jx = np.abs(J.diagonal()).reshape(x.shape) * np.abs(x)
             dx = sysm.solve(J, R)
             if not np.all(np.isfinite(dx)):

@@ -476,14 +476,14 @@ class RBSN(Component):
         g = self.grid
         q = np.zeros((g.n_elements, self.nd))
         fac = self._factor()
-        dp = self._elem(self._pore_pressure(inp)) - self._elem(self._pore_pressure(self.ref))
+        p_ref = self._elem(self._pore_pressure(self.ref))
+        dp = self._elem(self._pore_pressure(inp)) - p_ref
         q[:, 0] = fac * (-k0[:, 0] * eps_s * g.length         # Eq. 11: σ'_n = E (ε_n − ε_s)
                          + g.area * (self.sigma0 - self.alpha_p * dp))   # Eqs. 5, 9
         # fluid in a fracture cell pushes the faces apart over the facet (issue 9),
         # gauged against the reference pore pressure, whatever the element's damage
         pf = inp.get("fracture_liquid_pressure")
         if pf is not None and np.isfinite(pf).any():
-            p_ref = self._elem(self._pore_pressure(self.ref))
             q[:, 0] -= g.area * np.where(np.isfinite(pf), pf - p_ref, 0.0)
         return q
 

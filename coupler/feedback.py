@@ -14,6 +14,10 @@ coupled by them:
   cell of its own (``flow.fractures``), and every fracture cell's aperture follows the
   lattice: its initial (DFN) aperture plus the crack opening, at least
   ``residual_aperture``. Once there, a cell stays (a closed crack keeps the residual).
+  With ``compliance: true`` (the default) each fracture cell also stores water as the
+  lattice says its crack widens under pressure, ``b(P) = b + (dw/dp) (P − P_ref)``, over
+  the next flow step (a fixed-stress split): a stiff fluid in a compliant crack is a
+  coupling far too strong for the explicit scheme otherwise (τ = (dV/dp)/(V c_w) ≫ 1).
 """
 from __future__ import annotations
 
@@ -44,6 +48,10 @@ def feedback_schema() -> dict:
             "residual_aperture": Key("number", "smallest hydraulic aperture of a "
                                                "fracture cell", default=1.0e-6, unit="m",
                                      exclusive_minimum=0.0),
+            "compliance": Key("bool", "fracture cells store water as their crack widens "
+                                      "under pressure (the lattice's dw/dp, fixed-stress "
+                                      "split); needed for injection into cracks",
+                              default=True),
         }),
     }
 
@@ -108,6 +116,13 @@ class Feedback:
         if fc is not None:
             self.b0[fc.element] = fc.aperture
         self.cells = self.b0 > 0
+        self.compliance = cfg["crack_flow"]["compliance"]
+        if self.compliance and not hasattr(mech, "crack_compliance"):
+            raise CaseError("coupling.crack_flow.compliance", f"mechanics model "
+                                                              f"{mech.model!r} gives no "
+                                                              f"crack compliance")
+        if self.compliance and self.cells.any():
+            self._grow()             # the DFN cells' storage before the first step
 
     def _grow(self) -> None:
         """Fracture cells on the facets cracked past the opening; apertures follow."""
@@ -118,6 +133,10 @@ class Feedback:
         if not e.size:
             return
         b = np.maximum(self.b0[e] + w[e], cfg["residual_aperture"])
+        if self.compliance:
+            s, p_ref = self.mech.crack_compliance(e)
+            self.flow.set_fractures(e, b, compliance=s, reference_pressure=p_ref)
+            return
         fc = self.flow.fractures
         if fc is not None and np.array_equal(fc.element, e) and np.array_equal(fc.aperture, b):
             return

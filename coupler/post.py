@@ -5,7 +5,7 @@ import numpy as np
 
 from .results import open_results
 
-__all__ = ["describe", "probe_series", "is_grid_file"]
+__all__ = ["describe", "probe_series", "is_grid_file", "fracture_series"]
 
 _STATIC = {"x", "element_nodes", "volume", "area", "facet_centroid", "probe", "probe_x",
            "probe_node", "time"}
@@ -29,6 +29,55 @@ def probe_series(ds, probe: str, name: str) -> np.ndarray:
         raise KeyError(f"unknown probe {probe!r}; probes: {', '.join(names)}")
     node = int(ds["probe_node"].values[names.index(probe)])
     return ds[name].isel(node=node).values
+
+
+def fracture_series(ds) -> dict[str, np.ndarray]:
+    """Time series of the flow's fracture cells (issue 9), from a results dataset.
+
+    ``cells`` (nt,): number of fracture cells; ``pressure`` (nt,) [Pa]: the highest
+    fracture-cell liquid pressure (the injection pressure when fluid is injected into
+    the network); ``pressure_min`` (nt,) [Pa]: the lowest; ``extent`` (nt,) [m]: the
+    spread of the fracture cells' facet centroids along their principal direction (a
+    straight crack's length); ``volume`` (nt,) [m³]: the liquid the fracture cells
+    hold, ``Σ A b S``. Raises KeyError without fracture variables.
+    """
+    for name in ("fracture_liquid_pressure", "fracture_aperture", "fracture_saturation"):
+        if name not in ds:
+            raise KeyError(f"the results file has no {name} (flow.fractures)")
+    p = ds["fracture_liquid_pressure"].values
+    b = ds["fracture_aperture"].values
+    S = ds["fracture_saturation"].values
+    area, xc = ds["area"].values, ds["facet_centroid"].values
+    nt = p.shape[0]
+    out = {k: np.full(nt, np.nan) for k in ("pressure", "pressure_min", "extent", "volume")}
+    out["cells"] = np.zeros(nt, dtype=np.int64)
+    for k in range(nt):
+        on = np.isfinite(b[k])
+        out["cells"][k] = int(on.sum())
+        if not on.any():
+            continue
+        out["pressure"][k], out["pressure_min"][k] = np.max(p[k, on]), np.min(p[k, on])
+        out["volume"][k] = float(np.sum(area[on] * b[k, on] * S[k, on]))
+        x = xc[on] - xc[on].mean(axis=0)
+        axis = np.linalg.svd(x, full_matrices=False)[2][0] if on.sum() > 1 else x[0] * 0
+        out["extent"][k] = float(np.ptp(x @ axis)) if on.sum() > 1 else 0.0
+    return out
+
+
+def _fracture_lines(ds) -> list[str]:
+    try:
+        f = fracture_series(ds)
+    except KeyError:
+        return []
+    if not f["cells"].any():
+        return ["  fracture cells: none"]
+    t = ds["time"].values
+    k = int(np.nanargmax(f["pressure"]))
+    return ["  fracture cells (flow.fractures):",
+            f"    cells {f['cells'][0]} at t = {t[0]:g} s, {f['cells'][-1]} at the end; extent "
+            f"{f['extent'][0]:.4g} → {f['extent'][-1]:.4g} m",
+            f"    highest fracture pressure {f['pressure'][k]:.6g} Pa at t = {t[k]:g} s; "
+            f"liquid held at the end {f['volume'][-1]:.4g} m3"]
 
 
 def describe(path) -> str:
@@ -77,6 +126,7 @@ def describe(path) -> str:
             vals = ", ".join(f"{n} = {probe_series(ds, str(p), n)[-1]:.6g}"
                              for n in node_fields)
             lines.append(f"    {p} at ({x}) m, node {int(ds['probe_node'].values[k])}: {vals}")
+    lines += _fracture_lines(ds)
     if scalars:
         lines.append("  results:")
         for n in scalars:

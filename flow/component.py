@@ -70,6 +70,9 @@ def boundary_schema() -> Section:
 def _source_schema() -> Section:
     return Section("A point source or sink at the node nearest to a position.", {
         "position": Key("numbers", "where", unit="m", length=(2, 3)),
+        "cells": Key("string", "the nearest of which cells: all, matrix, or fracture "
+                               "(flow.fractures: injection into a fracture)",
+                     default="all", choices=("all", "matrix", "fracture")),
         "component": Key("string", "water or air", default="water", choices=("water", "air")),
         "rate": Key("expression", "mass rate into the domain (negative: a sink), of t",
                     unit="kg/s"),
@@ -190,8 +193,9 @@ class Sources:
     """Point sources: (n, ncomp) rates at a time."""
 
     def __init__(self, config: Mapping[str, Mapping], grid, components: tuple[str, ...],
-                 path: str):
+                 path: str, n_matrix: int | None = None, growing: bool = False):
         self.n, self.components = grid.n_nodes, components
+        n_matrix = grid.n_nodes if n_matrix is None else n_matrix
         self.items = []
         for name, spec in config.items():
             if spec["component"] not in components:
@@ -200,7 +204,15 @@ class Sources:
             if len(spec["position"]) != grid.dim:
                 raise CaseError(f"{path}.{name}.position",
                                 f"needs {grid.dim} coordinates for a {grid.dim}-D grid")
-            node = int(grid.nearest_node([spec["position"]])[0])
+            cells = {"all": np.arange(grid.n_nodes), "matrix": np.arange(n_matrix),
+                     "fracture": np.arange(n_matrix, grid.n_nodes)}[spec["cells"]]
+            if not cells.size:
+                if growing:
+                    continue             # no fracture cell yet: the source waits for one
+                raise CaseError(f"{path}.{name}.cells", "there are no fracture cells "
+                                                        "(flow.fractures)")
+            d = np.linalg.norm(grid.x[cells] - np.asarray(spec["position"]), axis=1)
+            node = int(cells[np.argmin(d)])
             self.items.append((node, components.index(spec["component"]),
                                _time_function(spec["rate"], f"{path}.{name}.rate")))
 
@@ -302,7 +314,9 @@ class FiniteVolumeFlow(Component):
         self.boundaries = BoundarySet(config["boundaries"], grid, f"{path}.boundaries",
                                       n_matrix=self.grid.n_nodes,
                                       growing=config["fractures"]["facets"] == "cracks")
-        self.sources = Sources(config["sources"], grid, self.components, f"{path}.sources")
+        self.sources = Sources(config["sources"], grid, self.components, f"{path}.sources",
+                               n_matrix=self.grid.n_nodes,
+                               growing=config["fractures"]["facets"] == "cracks")
         self.eq = self.equations_class(self, porosity, k_cell)
         s = config["solver"]
         solver = LinearSolver(s["type"], s["preconditioner"], s["rtol"])
@@ -310,7 +324,8 @@ class FiniteVolumeFlow(Component):
         if self.fractures is not None:
             self.system.roundoff_cells = np.arange(grid.n_nodes) >= self.fractures.n_matrix
 
-    def set_fractures(self, elements, aperture) -> None:
+    def set_fractures(self, elements, aperture, compliance=None,
+                      reference_pressure=None) -> None:
         """Fracture cells on the facets ``elements`` (grid element indices) with
         hydraulic apertures ``aperture`` [m], replacing the present set (a crack grows:
         give the old facets and the new). Mass is unchanged: a cell already there keeps
@@ -318,7 +333,13 @@ class FiniteVolumeFlow(Component):
         guess is the state of the cell on its first side), and the water that the new
         volume holds flows in from the cells around in the next step: the suction of an
         opening crack. The matrix connections keep their permeabilities (what mechanics
-        fed back)."""
+        fed back).
+
+        ``compliance`` (nf,) [m Pa⁻¹], with ``reference_pressure`` (nf,) [Pa]: how each
+        aperture widens with its cell's liquid pressure about the pressure mechanics
+        last saw, ``b (P) = b + s (P − P_ref)``, taken into the cell's storage until the
+        next call (a fixed-stress split: without it a stiff fluid in a compliant crack
+        makes the staggered coupling unstable)."""
         from geometry.fracture_flow import fracture_flow_grid
 
         g, st, eq, old = self.grid, self.stepper, self.eq, self.fractures
@@ -352,6 +373,15 @@ class FiniteVolumeFlow(Component):
         # wider crack holds flows in during the next step, the total is unchanged
         m = np.concatenate([st.m[:n], m_old * (v_old / flow_grid.volume[n:])[:, None]])
         self.eq.set_permeability(k_conn=self._matrix_permeability(old_k))
+        if compliance is not None:
+            s = np.broadcast_to(np.asarray(compliance, dtype=float), elements.shape)
+            p_ref = np.broadcast_to(np.asarray(reference_pressure, dtype=float),
+                                    elements.shape)
+            if not (np.all(np.isfinite(s)) and np.all(np.isfinite(p_ref))):
+                raise ValueError(f"{self.model}: fracture compliance and reference "
+                                 f"pressure must be finite")
+            self.eq.compliance = np.concatenate([np.zeros(n), np.maximum(s, 0.0) / b])
+            self.eq.reference_pressure = np.concatenate([np.zeros(n), p_ref])
         self.stepper = TimeStepper(self.system, self.controls, x, state, m, time=st.time,
                                    dt=st.dt, on_step=self._account, fail_hook=st.fail_hook)
         self._props = self.eq.properties(x, state)

@@ -28,7 +28,16 @@ def series_conductance(area, d_a, G_a, d_b, G_b):
 
 
 class Equations:
-    """Per-cell porosity, cell and connection permeabilities, and transmissibilities."""
+    """Per-cell porosity, cell and connection permeabilities, and transmissibilities.
+
+    ``compliance`` (n,) [Pa⁻¹] and ``reference_pressure`` (n,) [Pa], when set, make the
+    pore volume of each cell follow its liquid pressure,
+    ``φ (1 + c (P_l − P_ref))``: the storage of a fracture cell whose aperture mechanics
+    widens with the pressure (the fixed-stress split of issue 9). ``None``: rigid pores.
+    """
+
+    compliance: np.ndarray | None = None
+    reference_pressure: np.ndarray | None = None
 
     def __init__(self, owner, porosity: np.ndarray, k_cell: np.ndarray):
         self.owner = owner
@@ -57,6 +66,12 @@ class Equations:
         if k_conn is not None:
             self.k_conn = np.asarray(k_conn, dtype=float).copy()
         self._transmissibilities()
+
+    def pore_volume_factor(self, P_l: np.ndarray):
+        """``1 + c (P_l − P_ref)`` per cell (at least 10⁻³), or 1 with rigid pores."""
+        if self.compliance is None:
+            return 1.0
+        return np.maximum(1.0 + self.compliance * (P_l - self.reference_pressure), 1e-3)
 
     def sources(self, t: float) -> np.ndarray:
         return self.owner.sources(t)

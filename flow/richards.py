@@ -98,7 +98,8 @@ class RichardsEquations(Equations):
         return {"P": P, "Pc": Pc, "S": S, "rho": rho, "mob": self.kr.liquid(S) * rho / self.mu}
 
     def accumulation(self, p):
-        return (self.porosity * p["S"] * p["rho"])[:, None]
+        phi = self.porosity * self.pore_volume_factor(p["P"])
+        return (phi * p["S"] * p["rho"])[:, None]
 
     def flux(self, pa, pb):
         q, _ = phase_flux(self.trans, self.conn.grav, pa["P"], pb["P"], pa["rho"], pb["rho"],

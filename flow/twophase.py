@@ -171,7 +171,7 @@ class TwoPhaseEquations(Equations):
         return p
 
     def accumulation(self, p):
-        phi, S_l, S_g = p["phi"], p["S_l"], p["S_g"]
+        phi, S_l, S_g = p["phi"] * self.pore_volume_factor(p["P_l"]), p["S_l"], p["S_g"]
         liquid = S_l * p["rho_l"]
         return np.stack([phi * (liquid * (1.0 - p["X_al"]) + S_g * p["rho_v"]),
                          phi * (liquid * p["X_al"] + S_g * p["rho_a"])], axis=1)

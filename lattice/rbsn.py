@@ -160,6 +160,12 @@ class RBSN(Component):
         }),
         "max_events": Key("integer", "most fracture events in one coupling step",
                           default=100000, minimum=1),
+        "fracture_fluid": Key("string", "fluid in fracture cells (fracture_liquid_pressure) "
+                                        "through a fracture event: volume, it keeps its "
+                                        "volume and its pressure drops as the crack widens "
+                                        "(a fast event drains nothing); pressure, it keeps "
+                                        "its pressure", default="volume",
+                              choices=("volume", "pressure")),
     }
     variables = FLOW_INPUTS + (
         Variable("fracture_liquid_pressure", "Pa", "fluid pressure in the fracture cell on "
@@ -505,11 +511,43 @@ class RBSN(Component):
 
     def _crack_opening(self) -> np.ndarray:
         g = self.grid
+        if self.ref is None:                      # not started: nothing has moved
+            return np.zeros(g.n_elements)
         fac = self._factor()
         k0n = self._k0[:, 0]
         delta = np.einsum("mai,mi->ma", self.B, self.u[self.edofs])
         w = delta[:, 0] - self.eps * g.length - self._s[:, 0] / k0n
         return np.where(fac < 1.0, np.maximum(w, 0.0), 0.0)
+
+    def crack_compliance(self, elements) -> tuple[np.ndarray, np.ndarray]:
+        """How the cracks on the facets ``elements`` open under their fluid.
+
+        Returns ``dw/dp`` (k,) [m Pa⁻¹], the opening of each facet per unit of fluid
+        pressure raised on all of them at once, under the present damage (one solve
+        with the present factors; intact facets: 0), and the fluid pressure (k,) [Pa]
+        each facet carried in the last update (the reference pore pressure where it
+        carried none, i.e. no load). The flow's fracture cells take these as their
+        storage (a fixed-stress split, issue 9).
+        """
+        self._ensure_started()
+        g = self.grid
+        e = np.asarray(elements, dtype=np.int64)
+        if self.solver.K is None:                 # before the first update
+            self.solver.set_operator(self._assemble(self._k0),
+                                     self.assembler.perm[self.bc_rows])
+        q = np.zeros((g.n_elements, self.nd))
+        q[e, 0] = -g.area[e]                      # a unit pressure on the facets
+        U = self.solver.solve_many(self._load_vector(q)[:, None],
+                                   np.zeros((self.bc_rows.size, 1)))
+        du = self.assembler.to_grid(U[:, 0]).ravel()
+        fac = self._factor()[e]
+        k0n = self._k0[e, 0]
+        dn = np.einsum("mi,mi->m", self.B[e, 0, :], du[self.edofs[e]])
+        # w = δ_n − ε h − s_n / k0n with s_n = fac k0n δ_n + q_n (see _crack_opening)
+        dw = np.where(fac < 1.0, (1.0 - fac) * dn + g.area[e] / k0n, 0.0)
+        p_ref = self._elem(self._pore_pressure(self.ref))[e]
+        pf = self.prev["fracture_liquid_pressure"][e]      # what the last update ended at
+        return np.maximum(dw, 0.0), np.where(np.isfinite(pf), pf, p_ref)
 
     # --------------------------------------------------------------- step
     def _assemble(self, k0):
@@ -527,29 +565,45 @@ class RBSN(Component):
         v.destroy()        # dolfinx's Vec is not freed with its Python object
         return out
 
-    def _solve(self, K, qa, qb, bca, bcb, fa=0.0, fb=0.0, factorise=True):
+    def _solve(self, K, qa, qb, bca, bcb, fa=0.0, fb=0.0, factorise=True, qu=None):
+        """The end states of the step (and, given ``qu``, the response to that prestress
+        alone with the supports held at zero)."""
         P = self.assembler.perm
         if factorise:
             self.solver.set_operator(K, P[self.bc_rows])
-        F = np.column_stack([self._load_vector(qa) + fa, self._load_vector(qb) + fb])
-        U = self.solver.solve_many(F, np.column_stack([bca, bcb]))
-        return (self.assembler.to_grid(U[:, 0]).ravel(), self.assembler.to_grid(U[:, 1]).ravel())
+        cols = [self._load_vector(qa) + fa, self._load_vector(qb) + fb]
+        bcs = [bca, bcb]
+        if qu is not None:
+            cols.append(self._load_vector(qu))
+            bcs.append(np.zeros_like(bca))
+        U = self.solver.solve_many(np.column_stack(cols), np.column_stack(bcs))
+        return tuple(self.assembler.to_grid(U[:, c]).ravel() for c in range(U.shape[1]))
 
     def _resolve(self, e, dfac, k0, dq, bca, bcb):
-        """Both end states after element e's event, from the Woodbury update's own
-        columns: the right-hand sides changed by ``B_eᵀ c`` only (its prestress change
-        ``dq`` (ndof, 2) and its share of the prescribed displacements), so no new solve
-        is needed."""
+        """The end states (and the unit response, if solved for) after element e's
+        event, from the Woodbury update's own columns: the right-hand sides changed by
+        ``B_eᵀ c`` only (its prestress change ``dq`` (ndof, 2) and its share of the
+        prescribed displacements; nothing for the unit response, whose prestress does
+        not depend on damage), so no new solve is needed."""
         pos = self.bc_pos[self.edofs[e]]            # element DOFs among the held ones
         held = pos >= 0
         uD = np.zeros((pos.size, 2))
         uD[held] = np.column_stack([bca, bcb])[pos[held]]
         c = -dq - (dfac * k0[e])[:, None] * (self.B[e] @ uD)
+        if self.solver._bc is not None and self.solver._bc.shape[1] == 3:
+            c = np.column_stack([c, np.zeros(c.shape[0])])
         U = self.solver.resolve(c)
         if U is None:
             return None
         to = self.assembler.to_grid
-        return to(U[:, 0]).ravel(), to(U[:, 1]).ravel()
+        return tuple(to(U[:, k]).ravel() for k in range(U.shape[1]))
+
+    def _crack_volume(self, u, s, mask) -> float:
+        """``Σ A (δ_n − s_n / k0n)`` over ``mask``: the crack volume of those facets up to
+        the eigenstrain term, which cancels in the differences it is used for."""
+        g = self.grid
+        dn = np.einsum("mi,mi->m", self.B[mask, 0, :], u[self.edofs[mask]])
+        return float(np.sum(g.area[mask] * (dn - s[mask, 0] / self._k0[mask, 0])))
 
     def _forces(self, u, q, k):
         return k * np.einsum("mai,mi->ma", self.B, u[self.edofs]) + q
@@ -594,15 +648,35 @@ class RBSN(Component):
         lam = 0.0
         U = None                  # solutions carried through an event (Woodbury)
         qa, qb = self._prestress(inp_a, k0, eps_a), self._prestress(inp_b, k0, eps_b)
+        # fluid in the fracture cells keeps its volume through an event: its pressure
+        # drops by dp (the same on every wet facet) as the crack widens
+        pf = inp_b.get("fracture_liquid_pressure")
+        wet = np.isfinite(pf) if pf is not None else np.zeros(g.n_elements, bool)
+        qu = None
+        if self.cfg["fracture_fluid"] == "volume" and wet.any():
+            qu = np.zeros((g.n_elements, self.nd))
+            qu[wet, 0] = -g.area[wet]                # a unit rise on the wet facets
+        dp, v_held = 0.0, None
         while True:
             k = k0 * self._factor()[:, None]
             if U is None:
                 # woodbury: factorise once per step, fracture events update the factors
-                ua, ub = self._solve(K, qa, qb, bca, bcb, fa, fb,
-                                     factorise=broken == 0 or not self.woodbury)
-            else:
-                ua, ub = U
+                U = self._solve(K, qa, qb, bca, bcb, fa, fb,
+                                factorise=broken == 0 or not self.woodbury, qu=qu)
+            ua, ub = U[0], U[1]
             sa, sb = self._forces(ua, qa, k), self._forces(ub, qb, k)
+            if qu is not None:
+                uu, su = U[2], self._forces(U[2], qu, k)
+                if v_held is not None:   # the volume before the event, at this λ
+                    mask = wet & (self._factor() < 1.0)
+                    v_now = self._crack_volume(ua + lam * (ub - ua) + dp * uu,
+                                               sa + lam * (sb - sa) + dp * su, mask)
+                    v_unit = self._crack_volume(uu, su, mask)
+                    if v_unit > 0:
+                        dp -= (v_now - v_held) / v_unit
+                    v_held = None
+                ua, ub = ua + dp * uu, ub + dp * uu
+                sa, sb = sa + dp * su, sb + dp * su
             strength = np.where(self.tooth == 0, ft,
                                 self.table_f[np.arange(g.n_elements), self.tooth])
             strength = np.where(self.tooth >= self.sawtooth.teeth, np.inf, strength)
@@ -628,8 +702,11 @@ class RBSN(Component):
             if self.initiation is None:
                 self.initiation = (t_a + lam * dt, self.u.copy())
             old = self._factor()[e]
+            u_pre = self.u
             K = self._break(e, s, k0, ft, gf, K)
             broken += 1
+            if qu is not None:
+                v_held = self._crack_volume(u_pre, s, wet & (self._factor() < 1.0))
             qa_new, qb_new = (self._prestress(inp_a, k0, eps_a),
                               self._prestress(inp_b, k0, eps_b))
             dq = np.stack([qa_new[e] - qa[e], qb_new[e] - qb[e]], axis=1)
@@ -647,6 +724,8 @@ class RBSN(Component):
         self._load = self._load_state(sb)
         self.time = t_b
         self.prev = {k: v.copy() for k, v in self.inputs.items()}
+        if dp:          # the step ends at the pressure the fluid was left with
+            self.prev["fracture_liquid_pressure"][wet] += dp
         return StepReport(substeps=1, broken_elements=broken, last_dt=dt)
 
     def _ensure_started(self):

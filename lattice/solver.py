@@ -59,6 +59,7 @@ class LinearSolver:
         self.rtol = rtol
         self.max_rank = max_rank
         self.ksp = None
+        self.K = None                                # the operator, once set
         self.factorisations = 0
         self.solves = 0
         self._reset_updates()
@@ -70,6 +71,7 @@ class LinearSolver:
         self._S = np.zeros((0, 0))
         self._S_lu = None                            # LU factors of S
         self._Y0 = None                              # A₀⁻¹ B of the last solve_many
+        self._bc = None                              # and its held values
         self._last = None                            # (first, end, kept springs) of the
         #                                              last update's columns
     @property
@@ -210,6 +212,10 @@ class LinearSolver:
             raise RuntimeError(f"lattice factorisation failed ({exc}); is part of the lattice "
                                f"free to move as a rigid body (missing supports)?") from None
         if self.kind == "direct":
+            info = pc.getFactorMatrix().getMumpsInfog(1)
+            if info < 0:         # PETSc records a failed factorisation without raising
+                raise RuntimeError(f"lattice factorisation failed (MUMPS INFOG(1) = {info}, "
+                                   f"INFOG(2) = {pc.getFactorMatrix().getMumpsInfog(2)})")
             null = pc.getFactorMatrix().getMumpsInfog(28)
             if null > 0:
                 raise RuntimeError(f"the lattice stiffness is singular ({null} null pivots): "

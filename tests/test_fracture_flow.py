@@ -246,9 +246,9 @@ def test_a_crack_opening_mid_run_creates_fracture_cells(tmp_path):
     jumps = []
     grow = f.set_fractures
 
-    def recorded(elements, aperture):
+    def recorded(elements, aperture, **storage):
         before = f.mass()
-        grow(elements, aperture)
+        grow(elements, aperture, **storage)
         jumps.append(abs(f.mass()[0] / before[0] - 1))
     f.set_fractures = recorded
     assert f.fractures is None                   # no crack, no fracture cell
@@ -336,3 +336,132 @@ def test_fracture_pressure_reaches_the_lattice_through_the_coupler():
     np.testing.assert_array_equal(s.mechanics.get_value("fracture_liquid_pressure")[slit],
                                   pf[slit])
     assert s.mechanics.get_value("crack_opening")[slit].max() > 0.0
+
+
+def test_fracture_cell_storage_follows_the_given_compliance():
+    """Fracture cells whose aperture widens with pressure, ``b + s (P − P_ref)``
+    (``set_fractures(compliance=s)``): water injected into a closed slit in an
+    impermeable block raises its pressure by exactly what the widened slit and the
+    compressed water hold, ``Q t = Σ A ((b + s Δp) ρ(P) − b ρ(P_ref))``."""
+    from scipy.optimize import brentq
+
+    text = SLIT.format(l_m=0.006).split("flow:")[0] + "flow:" + WATER.replace(
+        "PERM", "1.0e-24") + """  fractures: {facets: dfn, aperture: 1.0e-5}
+  sources:
+    well: {position: [0.12, 0.12], cells: fracture, rate: 2.0e-6}
+"""
+    s = prepare(load_text(text))
+    f = s.flow
+    fc, n = f.fractures, s.grid.n_nodes
+    area = f.flow_grid.volume[n:] / fc.aperture
+    s_c, p0 = 1.0e-11, 2.0e5
+    f.set_fractures(fc.element, fc.aperture, compliance=s_c, reference_pressure=p0)
+    f.update(20.0)
+    P = f.eq.output(f._props, "liquid_pressure")[n:]
+    assert np.ptp(P) < 1e-2 * (P.max() - p0)                  # one pressure: it conducts
+    rho = pr.liquid_density
+    held = np.sum(area * ((fc.aperture + s_c * (P - p0)) * rho(P, 298.15)
+                          - fc.aperture * rho(p0, 298.15)))
+    assert abs(held / (2.0e-6 * 20.0) - 1) < 1e-5            # leak-off: 1e-24 m2 matrix
+    # and the mean rise is the one a uniform pressure would have
+    dp = brentq(lambda d: float(np.sum(area * ((fc.aperture + s_c * d) * rho(p0 + d, 298.15)
+                                               - fc.aperture * rho(p0, 298.15))))
+                - 2.0e-6 * 20.0, 0.0, 1e8)
+    assert abs(P.mean() - p0 - dp) < 1e-3 * dp, (P.mean() - p0, dp)
+    assert abs(f.mass_balance_error()[0]) < 1e-10
+
+
+def test_lattice_crack_compliance_is_its_response_and_sneddon():
+    """``crack_compliance`` of an open slit is the lattice's own linear response (the
+    opening per pascal of a pressure raised on every slit facet, to 1e-8) and sums to
+    Sneddon's dV/dp = 2π a²/E' within the finite plate's 0–15 %; it reports the
+    pressure each facet carried."""
+    a, E, p = 0.03, 1.0e9, 1.0e5
+    s = prepare(load_text(SLIT.format(l_m=0.004)))
+    m, g = s.mechanics, s.grid
+    slit = np.flatnonzero(g.fracture >= 0)
+    dwdp, p_seen = m.crack_compliance(slit)           # before any update: no load
+    np.testing.assert_allclose(p_seen, 1.0e5)         # the reference pore pressure
+    m.update(1.0)
+    pf = np.full(g.n_elements, np.nan)
+    pf[slit] = 1.0e5 + p
+    m.set_value("fracture_liquid_pressure", pf)
+    m.update(1.0)
+    w = m.get_value("crack_opening")[slit]
+    np.testing.assert_allclose(dwdp * p, w, rtol=1e-8, atol=1e-8 * w.max())
+    ratio = float(np.sum(g.area[slit] * dwdp)) / (2 * np.pi * a * a / E)
+    assert 1.0 <= ratio <= 1.15, ratio
+    np.testing.assert_allclose(m.crack_compliance(slit)[1], 1.0e5 + p)
+
+
+def test_fluid_keeps_its_volume_through_fracture_events():
+    """``mechanics.fracture_fluid: volume``: a slit pressurised past its strength in one
+    step cracks on; through every event the fluid keeps its volume, so the step ends at
+    a lower pressure than the flow gave, and that end state is the lattice's elastic
+    state under that pressure (a second update holding it changes nothing). With
+    ``pressure`` the fluid keeps the flow's pressure and the crack opens wider."""
+    text = SLIT.format(l_m=0.004).replace(
+        "youngs_modulus: 1.0e9,", "youngs_modulus: 1.0e10, tensile_strength: 1.0e6, "
+                                  "fracture_energy: 1.0,")
+    volumes, ends = {}, {}
+    for mode in ("volume", "pressure"):
+        s = prepare(load_text(text, [f"mechanics.fracture_fluid={mode}"]))
+        m, g = s.mechanics, s.grid
+        slit = np.flatnonzero(g.fracture >= 0)
+        m.update(1.0)
+        pf = np.full(g.n_elements, np.nan)
+        pf[slit] = 1.0e5 + 4.0e5              # past breakdown (LEFM 0.31 MPa)
+        m.set_value("fracture_liquid_pressure", pf)
+        rep = m.update(1.0)
+        assert rep.broken_elements > 0
+        end = m.crack_compliance(slit)[1]
+        w = m.get_value("crack_opening")
+        volumes[mode] = float(np.sum(g.area[slit] * w[slit]))
+        ends[mode] = end[0]
+        m.set_value("fracture_liquid_pressure", np.where(np.isfinite(pf), end[0], np.nan))
+        assert m.update(1.0).broken_elements == 0
+        np.testing.assert_allclose(m.get_value("crack_opening"), w, rtol=1e-9,
+                                   atol=1e-9 * w.max())
+    assert ends["pressure"] == 1.0e5 + 4.0e5
+    assert ends["volume"] < ends["pressure"]
+    assert volumes["volume"] < volumes["pressure"]
+
+
+def test_fluid_driven_crack_case(tmp_path):
+    """cases/fluid_driven_crack.yaml at l_m = 5 mm (about 15 s): before breakdown the
+    injection pressure rises as Q t / (ρ dV/dp) with the slit's compliance within the
+    finite plate's 0–20 % of Sneddon's 2π a²/E', one pressure along the slit; no crack
+    growth before the LEFM breakdown pressure; then the crack grows, the pressure falls
+    from its peak, and the fracture cells hold the water injected (mass balance 1e-10)."""
+    from coupler import run
+    from coupler.post import fracture_series
+    from coupler.results import open_results
+    from lattice.analytic import lefm_breakdown_pressure, sneddon_compliance
+
+    case = load_case(CASES / "fluid_driven_crack.yaml", ["grid.l_m=0.005"])
+    setup = prepare(case)
+    fl, n = setup.flow, setup.grid.n_nodes
+    m_frac0 = fl.conn.volume[n:] @ fl.stepper.m[n:, 0]
+    out = run(case, tmp_path / "fdc.nc", setup=setup)
+    assert out.status == "completed", out.message
+    ds = open_results(tmp_path / "fdc.nc")
+    f = fracture_series(ds)
+    t = ds["time"].values
+    p0, Q, rho = 2.0e5, 3.9e-6, float(pr.liquid_density(2.0e5, 298.15))
+    a, E, W = 0.0375, 1.0e10, 0.3
+    p = f["pressure"] - p0
+    before = (t > 0) & (t <= 100.0) & (f["cells"] == f["cells"][0])
+    assert before.sum() >= 40
+    ratio = Q * t[before] / (rho * p[before]) / sneddon_compliance(a, E)
+    assert np.all((ratio > 1.0) & (ratio < 1.2)), ratio
+    spread = f["pressure"][before] - f["pressure_min"][before]
+    assert spread.max() < 0.01 * p[before].max(), spread.max()      # one pressure
+    grown = np.flatnonzero(f["cells"] > f["cells"][0])
+    assert grown.size and p[grown[0] - 1] > lefm_breakdown_pressure(a, E, 2.0, W)
+    k = int(np.argmax(p))
+    assert 0 < k < t.size - 1 and p[k:].min() < 0.95 * p[k]
+    assert f["extent"][-1] > 2 * a + 0.01
+    # the water is in the crack: what the fracture cells gained vs what was injected
+    gained = fl.conn.volume[n:] @ fl.stepper.m[n:, 0] - m_frac0
+    assert 0.98 < gained / (Q * t[-1]) <= 1.0 + 1e-9       # the rest: leak-off
+    assert abs(float(ds["mass_balance_error_water"].values[-1])) < 1e-10

@@ -1,0 +1,66 @@
+# A fluid-driven crack (issue 9): water injected at a constant rate into an open slit
+# in a 2-D plate, until the slit breaks down and a crack grows from its tips.
+#
+# A 300 x 300 mm plate (1 m thick, plane, nu = 0 for the lattice with beta = 1) on a
+# random Voronoi grid (l_m = 2.5 mm), held along its base. The slit, 2a = 75 mm long
+# at mid-height, is a DFN fracture: open and strengthless from the start
+# (dfn_strength 0), a fracture cell on every facet it crosses (aperture 10 um). The
+# water goes into the slit's middle fracture cell at 3.9e-6 kg/s (per metre of
+# thickness); the matrix (1e-20 m2) takes almost none of it. Every facet whose crack
+# opens past 1 um gets a fracture cell (coupling.crack_flow) and the fluid in it
+# pushes the crack faces apart; each fracture cell stores water as the lattice says
+# its crack widens (coupling.crack_flow.compliance, a fixed-stress split: the explicit
+# coupling of a stiff fluid and a compliant crack diverges without it), and through a
+# fracture event the fluid keeps its volume (mechanics.fracture_fluid: volume).
+#
+# Rock: E = 10 GPa, f_t = 2 MPa, G_F = 2 N/m (l_ch = E G_F / f_t^2 = 5 mm).
+# Classical estimate (LEFM, a pressurised centre crack; by superposition the same K as
+# remote tension, with Feddersen's finite-width factor):
+#   p_b = sqrt(E' G_F) / (sqrt(pi a) sqrt(sec(pi a / W))) = 0.396 MPa.
+# Before breakdown the pressure rises as Q t / (rho dV/dp), dV/dp close to Sneddon's
+# 2 pi a^2 / E' (the finite plate adds about 10 %).
+# Measured (scripts/fluid_driven_crack.py): growth from 1.26 x and a peak at 1.48 x the
+# LEFM estimate; the lattice resists crack growth from a sharp slit well above G_F.
+case:
+  name: fluid_driven_crack
+  description: injection into an open slit breaks it down and drives a crack
+
+grid:
+  type: voronoi
+  sample: {shape: box, size: [0.3, 0.3]}
+  l_m: 0.0025
+  seed: 4
+  fractures:
+    slit: {type: segment, a: [0.1125, 0.15], b: [0.1875, 0.15]}
+
+time: {end: 240.0, step: 2.0}
+
+flow:
+  model: richards
+  material: {porosity: 0.01, permeability: 1.0e-20}
+  gravity: 0.0
+  capillary_pressure: {model: van_genuchten, P0: 1.0e6, lambda: 0.5}
+  relative_permeability: {model: power_law, n_l: 1}
+  initial: {liquid_pressure: 2.0e5}
+  fractures: {facets: dfn, aperture: 1.0e-5}
+  sources:
+    injection: {position: [0.15, 0.15], cells: fracture, rate: 3.9e-6}
+
+mechanics:
+  model: rbsn
+  material: {youngs_modulus: 1.0e10, tensile_strength: 2.0e6, fracture_energy: 2.0,
+             dfn_strength: 0.0}
+  supports:
+    base: {surface: bottom}
+  max_events: 20000
+
+coupling:
+  crack_flow: {opening: 1.0e-6}
+
+probes:
+  injection: [0.15, 0.15]
+
+output:
+  variables: [liquid_pressure, saturation, displacement, damage, crack_opening,
+              fracture_liquid_pressure, fracture_saturation, fracture_aperture,
+              mass_water, mass_balance_error_water]

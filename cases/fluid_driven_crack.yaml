@@ -19,8 +19,9 @@
 #   p_b = sqrt(E' G_F) / (sqrt(pi a) sqrt(sec(pi a / W))) = 0.396 MPa.
 # Before breakdown the pressure rises as Q t / (rho dV/dp), dV/dp close to Sneddon's
 # 2 pi a^2 / E' (the finite plate adds about 10 %).
-# Measured (scripts/fluid_driven_crack.py): growth from 1.26 x and a peak at 1.48 x the
-# LEFM estimate; the lattice resists crack growth from a sharp slit well above G_F.
+# Measured (scripts/fluid_driven_crack.py): growth from 1.26 x and a peak at 1.32 x the
+# LEFM estimate, then the pressure follows LEFM for the growing crack at about 1.26 x:
+# the lattice's crack-growth resistance is about 1.6-1.7 G_F.
 case:
   name: fluid_driven_crack
   description: injection into an open slit breaks it down and drives a crack

@@ -488,10 +488,19 @@ class RBSN(Component):
                          + g.area * (self.sigma0 - self.alpha_p * dp))   # Eqs. 5, 9
         # fluid in a fracture cell pushes the faces apart over the facet (issue 9),
         # gauged against the reference pore pressure, whatever the element's damage
-        pf = inp.get("fracture_liquid_pressure")
-        if pf is not None and np.isfinite(pf).any():
-            q[:, 0] -= g.area * np.where(np.isfinite(pf), pf - p_ref, 0.0)
+        q[:, 0] -= self._fluid_push(inp, p_ref)
         return q
+
+    def _fluid_push(self, inp, p_ref=None) -> np.ndarray:
+        """(m,) force [N] with which the fluid of the fracture cells pushes the two faces
+        of each facet apart, ``A (p_f − p_ref)`` (0 where no fracture cell)."""
+        g = self.grid
+        pf = inp.get("fracture_liquid_pressure")
+        if pf is None or not np.isfinite(pf).any():
+            return np.zeros(g.n_elements)
+        if p_ref is None:
+            p_ref = self._elem(self._pore_pressure(self.ref))
+        return g.area * np.where(np.isfinite(pf), pf - p_ref, 0.0)
 
     def _bc_values(self, t: float) -> np.ndarray:
         vals = []
@@ -516,7 +525,8 @@ class RBSN(Component):
         fac = self._factor()
         k0n = self._k0[:, 0]
         delta = np.einsum("mai,mi->ma", self.B, self.u[self.edofs])
-        w = delta[:, 0] - self.eps * g.length - self._s[:, 0] / k0n
+        solid = self._s[:, 0] + self._fluid_push(self.prev)   # the fluid's push is not the solid's
+        w = delta[:, 0] - self.eps * g.length - solid / k0n
         return np.where(fac < 1.0, np.maximum(w, 0.0), 0.0)
 
     def crack_compliance(self, elements) -> tuple[np.ndarray, np.ndarray]:
@@ -541,10 +551,10 @@ class RBSN(Component):
                                    np.zeros((self.bc_rows.size, 1)))
         du = self.assembler.to_grid(U[:, 0]).ravel()
         fac = self._factor()[e]
-        k0n = self._k0[e, 0]
         dn = np.einsum("mi,mi->m", self.B[e, 0, :], du[self.edofs[e]])
-        # w = δ_n − ε h − s_n / k0n with s_n = fac k0n δ_n + q_n (see _crack_opening)
-        dw = np.where(fac < 1.0, (1.0 - fac) * dn + g.area[e] / k0n, 0.0)
+        # w = δ_n − ε h − s_n / k0n with the solid force s_n = fac k0n δ_n + … (see
+        # _crack_opening): the unit push adds nothing to it
+        dw = np.where(fac < 1.0, (1.0 - fac) * dn, 0.0)
         p_ref = self._elem(self._pore_pressure(self.ref))[e]
         pf = self.prev["fracture_liquid_pressure"][e]      # what the last update ended at
         return np.maximum(dw, 0.0), np.where(np.isfinite(pf), pf, p_ref)
@@ -599,8 +609,9 @@ class RBSN(Component):
         return tuple(to(U[:, k]).ravel() for k in range(U.shape[1]))
 
     def _crack_volume(self, u, s, mask) -> float:
-        """``Σ A (δ_n − s_n / k0n)`` over ``mask``: the crack volume of those facets up to
-        the eigenstrain term, which cancels in the differences it is used for."""
+        """``Σ A (δ_n − s_n / k0n)`` over ``mask``, ``s`` the solid forces: the crack
+        volume of those facets up to the eigenstrain term, which cancels in the
+        differences it is used for."""
         g = self.grid
         dn = np.einsum("mi,mi->m", self.B[mask, 0, :], u[self.edofs[mask]])
         return float(np.sum(g.area[mask] * (dn - s[mask, 0] / self._k0[mask, 0])))
@@ -657,6 +668,16 @@ class RBSN(Component):
             qu = np.zeros((g.n_elements, self.nd))
             qu[wet, 0] = -g.area[wet]                # a unit rise on the wet facets
         dp, v_held = 0.0, None
+        # the fluid's push on the faces is not carried by the solid: strength, crack
+        # opening and crack volume use the solid force, the total plus that push
+        aw = np.where(wet, g.area, 0.0)
+        push_a, push_b = self._fluid_push(inp_a), self._fluid_push(inp_b)
+
+        def solid(s_a, s_b, lam_, dp_):
+            out = s_a + lam_ * (s_b - s_a)
+            out[:, 0] += push_a + lam_ * (push_b - push_a) + dp_ * aw
+            return out
+
         while True:
             k = k0 * self._factor()[:, None]
             if U is None:
@@ -669,9 +690,11 @@ class RBSN(Component):
                 uu, su = U[2], self._forces(U[2], qu, k)
                 if v_held is not None:   # the volume before the event, at this λ
                     mask = wet & (self._factor() < 1.0)
+                    su_solid = su.copy()
+                    su_solid[:, 0] += aw
                     v_now = self._crack_volume(ua + lam * (ub - ua) + dp * uu,
-                                               sa + lam * (sb - sa) + dp * su, mask)
-                    v_unit = self._crack_volume(uu, su, mask)
+                                               solid(sa, sb, lam, 0.0) + dp * su_solid, mask)
+                    v_unit = self._crack_volume(uu, su_solid, mask)
                     if v_unit > 0:
                         dp -= (v_now - v_held) / v_unit
                     v_held = None
@@ -687,15 +710,18 @@ class RBSN(Component):
             self.path.append((t_a + lam * dt, *self._load_state(s)))
             if not np.isfinite(ft).any():
                 break
-            rho = el.resultant_stress(s, g.area, g.dim, self.cmin) / strength
+            s_solid = solid(sa, sb, lam, dp)
+            rho = el.resultant_stress(s_solid, g.area, g.dim, self.cmin) / strength
             e = int(np.argmax(rho))
             if rho[e] < 1.0 - _TOL:
-                lam_next, e = self._next_critical(sa, sb, strength, lam)
+                lam_next, e = self._next_critical(solid(sa, sb, 0.0, dp),
+                                                  solid(sa, sb, 1.0, dp), strength, lam)
                 if e < 0:
                     break
                 lam = lam_next
                 self.u = ua + lam * (ub - ua)
                 s = sa + lam * (sb - sa)
+                s_solid = solid(sa, sb, lam, dp)
                 self._s = s
                 self.eps = eps_a + lam * (eps_b - eps_a)
                 self.path.append((t_a + lam * dt, *self._load_state(s)))
@@ -703,10 +729,10 @@ class RBSN(Component):
                 self.initiation = (t_a + lam * dt, self.u.copy())
             old = self._factor()[e]
             u_pre = self.u
-            K = self._break(e, s, k0, ft, gf, K)
+            K = self._break(e, s_solid, k0, ft, gf, K)
             broken += 1
             if qu is not None:
-                v_held = self._crack_volume(u_pre, s, wet & (self._factor() < 1.0))
+                v_held = self._crack_volume(u_pre, s_solid, wet & (self._factor() < 1.0))
             qa_new, qb_new = (self._prestress(inp_a, k0, eps_a),
                               self._prestress(inp_b, k0, eps_b))
             dq = np.stack([qa_new[e] - qa[e], qb_new[e] - qb[e]], axis=1)

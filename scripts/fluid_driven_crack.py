@@ -46,7 +46,8 @@ def summary(ds) -> dict:
     p = f["pressure"] - p0
     k = int(np.nanargmax(p))
     grown = np.flatnonzero(f["cells"] > f["cells"][0])
-    return {"t": t, "p": p, "series": f, "a": a, "W": W, "p0": p0, "E": E, "Q": Q, "rho": rho,
+    return {"t": t, "p": p, "series": f, "a": a, "W": W, "p0": p0, "E": E, "G_F": G_F,
+            "Q": Q, "rho": rho,
             "p_peak": float(p[k]), "t_peak": float(t[k]),
             "t_growth": float(t[grown[0]]) if grown.size else np.nan,
             "p_growth": float(p[grown[0] - 1]) if grown.size else np.nan,
@@ -62,6 +63,10 @@ def figure(ds, out: Path) -> dict:
     a0.plot(t, p / 1e6, "k-", label="injection (highest fracture-cell) pressure")
     a0.axhline(s["p_lefm"] / 1e6, color="C3", ls="--",
                label=f"LEFM breakdown {s['p_lefm'] / 1e6:.3f} MPa (Feddersen width factor)")
+    c = np.maximum(0.5 * f["extent"], s["a"])
+    p_c = [lefm_breakdown_pressure(ci, s["E"], s["G_F"], s["W"]) for ci in c]
+    a0.plot(t, np.asarray(p_c) / 1e6, color="C3", lw=0.8,
+            label="LEFM at the crack's present half-length (extent / 2)")
     a0.plot(t, s["Q"] * t / (s["rho"] * s["compliance"]) / 1e6, color="C0", ls=":",
             label="Sneddon: Q t / (ρ 2πa²/E')")
     a0.plot([s["t_peak"]], [s["p_peak"] / 1e6], "o", color="C3",
@@ -123,4 +128,8 @@ if __name__ == "__main__":
           f"first crack growth at t = {s['t_growth']:g} s ({s['p_growth'] / 1e6:.4f} MPa)")
     print(f"LEFM estimate {s['p_lefm'] / 1e6:.4f} MPa: peak / LEFM = "
           f"{s['p_peak'] / s['p_lefm']:.3f}, growth / LEFM = {s['p_growth'] / s['p_lefm']:.3f}")
+    c_end = max(0.5 * s["series"]["extent"][-1], s["a"])
+    p_end = lefm_breakdown_pressure(c_end, s["E"], s["G_F"], s["W"])
+    print(f"at the end: half-length {c_end * 1e3:.1f} mm, pressure {s['p'][-1] / 1e6:.4f} MPa "
+          f"= {s['p'][-1] / p_end:.3f} x LEFM at that length")
     print(f"wrote {out}")

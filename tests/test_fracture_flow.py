@@ -316,6 +316,23 @@ def test_fracture_pressure_opens_the_crack_as_sneddon():
         assert np.abs(w[np.setdiff1d(np.arange(g.n_elements), slit)]).max() == 0.0
 
 
+def test_fluid_push_is_not_a_force_of_the_solid():
+    """The fluid's push on the faces of a fracture facet is not carried by the solid:
+    the crack opening of an open (fully broken) slit facet is the jump of its faces'
+    displacements, exactly, with no elastic share of the push."""
+    s = prepare(load_text(SLIT.format(l_m=0.006)))
+    m, g = s.mechanics, s.grid
+    slit = np.flatnonzero(g.fracture >= 0)
+    m.update(1.0)
+    pf = np.full(g.n_elements, np.nan)
+    pf[slit] = 1.0e5 + 1.0e6
+    m.set_value("fracture_liquid_pressure", pf)
+    m.update(1.0)
+    jump = m.normal_strain()[slit] * g.length[slit]
+    np.testing.assert_allclose(m.get_value("crack_opening")[slit], np.maximum(jump, 0.0),
+                               rtol=1e-12, atol=1e-12 * jump.max())
+
+
 def test_fracture_pressure_reaches_the_lattice_through_the_coupler():
     """Injection into the open slit's fracture cells: after a coupling step the lattice
     holds the flow's fracture pressures on the slit facets, and the slit opens."""
@@ -431,8 +448,8 @@ def test_fluid_driven_crack_case(tmp_path):
     """cases/fluid_driven_crack.yaml at l_m = 5 mm (about 15 s): before breakdown the
     injection pressure rises as Q t / (ρ dV/dp) with the slit's compliance within the
     finite plate's 0–20 % of Sneddon's 2π a²/E', one pressure along the slit; no crack
-    growth before the LEFM breakdown pressure; then the crack grows, the pressure falls
-    from its peak, and the fracture cells hold the water injected (mass balance 1e-10)."""
+    growth before the LEFM breakdown pressure, nor a fall of pressure; then the crack
+    grows, the pressure falls by more than 5 % from its peak, and the fracture cells hold the water injected (mass balance 1e-10)."""
     from coupler import run
     from coupler.post import fracture_series
     from coupler.results import open_results
@@ -450,16 +467,17 @@ def test_fluid_driven_crack_case(tmp_path):
     p0, Q, rho = 2.0e5, 3.9e-6, float(pr.liquid_density(2.0e5, 298.15))
     a, E, W = 0.0375, 1.0e10, 0.3
     p = f["pressure"] - p0
-    before = (t > 0) & (t <= 100.0) & (f["cells"] == f["cells"][0])
+    before = (t >= 10.0) & (t <= 100.0) & (f["cells"] == f["cells"][0])
     assert before.sum() >= 40
     ratio = Q * t[before] / (rho * p[before]) / sneddon_compliance(a, E)
-    assert np.all((ratio > 1.0) & (ratio < 1.2)), ratio
+    assert np.all((ratio > 1.0) & (ratio < 1.15)), ratio
     spread = f["pressure"][before] - f["pressure_min"][before]
     assert spread.max() < 0.01 * p[before].max(), spread.max()      # one pressure
     grown = np.flatnonzero(f["cells"] > f["cells"][0])
     assert grown.size and p[grown[0] - 1] > lefm_breakdown_pressure(a, E, 2.0, W)
-    k = int(np.argmax(p))
-    assert 0 < k < t.size - 1 and p[k:].min() < 0.95 * p[k]
+    drop = 1.0 - p[1:] / np.maximum.accumulate(p[1:])  # breakdown: the pressure falls
+    t1 = t[1:]
+    assert drop[t1 > t[grown[0]]].max() > 0.05 and drop[t1 <= t[grown[0]] - 2.0].max() < 1e-9
     assert f["extent"][-1] > 2 * a + 0.01
     # the water is in the crack: what the fracture cells gained vs what was injected
     gained = fl.conn.volume[n:] @ fl.stepper.m[n:, 0] - m_frac0

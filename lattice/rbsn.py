@@ -589,7 +589,7 @@ class RBSN(Component):
         U = self.solver.solve_many(np.column_stack(cols), np.column_stack(bcs))
         return tuple(self.assembler.to_grid(U[:, c]).ravel() for c in range(U.shape[1]))
 
-    def _resolve(self, e, dfac, k0, dq, bca, bcb):
+    def _resolve(self, e, dfac, k0, dq, bca, bcb, unit=False):
         """The end states (and the unit response, if solved for) after element e's
         event, from the Woodbury update's own columns: the right-hand sides changed by
         ``B_eᵀ c`` only (its prestress change ``dq`` (ndof, 2) and its share of the
@@ -600,7 +600,7 @@ class RBSN(Component):
         uD = np.zeros((pos.size, 2))
         uD[held] = np.column_stack([bca, bcb])[pos[held]]
         c = -dq - (dfac * k0[e])[:, None] * (self.B[e] @ uD)
-        if self.solver._bc is not None and self.solver._bc.shape[1] == 3:
+        if unit:                  # the unit-push column solved with the end states
             c = np.column_stack([c, np.zeros(c.shape[0])])
         U = self.solver.resolve(c)
         if U is None:
@@ -736,7 +736,8 @@ class RBSN(Component):
             qa_new, qb_new = (self._prestress(inp_a, k0, eps_a),
                               self._prestress(inp_b, k0, eps_b))
             dq = np.stack([qa_new[e] - qa[e], qb_new[e] - qb[e]], axis=1)
-            U = (self._resolve(e, self._factor()[e] - old, k0, dq, bca, bcb)
+            U = (self._resolve(e, self._factor()[e] - old, k0, dq, bca, bcb,
+                               unit=qu is not None)
                  if self.woodbury else None)
             qa, qb = qa_new, qb_new
             self.events.append((t_a + lam * dt, e, int(self.tooth[e]), *self.path[-1][1:]))

@@ -58,9 +58,11 @@ def fracture_series(ds) -> dict[str, np.ndarray]:
             continue
         out["pressure"][k], out["pressure_min"][k] = np.max(p[k, on]), np.min(p[k, on])
         out["volume"][k] = float(np.sum(area[on] * b[k, on] * S[k, on]))
-        x = xc[on] - xc[on].mean(axis=0)
-        axis = np.linalg.svd(x, full_matrices=False)[2][0] if on.sum() > 1 else x[0] * 0
-        out["extent"][k] = float(np.ptp(x @ axis)) if on.sum() > 1 else 0.0
+        out["extent"][k] = 0.0
+        if on.sum() > 1:
+            x = xc[on] - xc[on].mean(axis=0)
+            axis = np.linalg.svd(x, full_matrices=False)[2][0]   # principal direction
+            out["extent"][k] = float(np.ptp(x @ axis))
     return out
 
 

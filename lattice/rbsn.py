@@ -477,12 +477,14 @@ class RBSN(Component):
         d = self.alpha_s * (self._elem(inp_b["saturation"]) - self._elem(inp_a["saturation"]))
         return eps_a, eps_a + d
 
-    def _prestress(self, inp, k0, eps_s) -> np.ndarray:
-        """Local prestress forces q (m, nd): s = D B u + q, ``eps_s`` the eigenstrain."""
+    def _prestress(self, inp, k0, eps_s, p_ref=None) -> np.ndarray:
+        """Local prestress forces q (m, nd): s = D B u + q, ``eps_s`` the eigenstrain,
+        ``p_ref`` (m,) the reference pore pressure of the elements (computed if None)."""
         g = self.grid
         q = np.zeros((g.n_elements, self.nd))
         fac = self._factor()
-        p_ref = self._elem(self._pore_pressure(self.ref))
+        if p_ref is None:
+            p_ref = self._elem(self._pore_pressure(self.ref))
         dp = self._elem(self._pore_pressure(inp)) - p_ref
         q[:, 0] = fac * (-k0[:, 0] * eps_s * g.length         # Eq. 11: σ'_n = E (ε_n − ε_s)
                          + g.area * (self.sigma0 - self.alpha_p * dp))   # Eqs. 5, 9
@@ -658,7 +660,9 @@ class RBSN(Component):
         broken = 0
         lam = 0.0
         U = None                  # solutions carried through an event (Woodbury)
-        qa, qb = self._prestress(inp_a, k0, eps_a), self._prestress(inp_b, k0, eps_b)
+        p_ref = self._elem(self._pore_pressure(self.ref))   # the same all step
+        qa, qb = (self._prestress(inp_a, k0, eps_a, p_ref),
+                  self._prestress(inp_b, k0, eps_b, p_ref))
         # fluid in the fracture cells keeps its volume through an event: its pressure
         # drops by dp (the same on every wet facet) as the crack widens
         pf = inp_b.get("fracture_liquid_pressure")
@@ -671,7 +675,7 @@ class RBSN(Component):
         # the fluid's push on the faces is not carried by the solid: strength, crack
         # opening and crack volume use the solid force, the total plus that push
         aw = np.where(wet, g.area, 0.0)
-        push_a, push_b = self._fluid_push(inp_a), self._fluid_push(inp_b)
+        push_a, push_b = self._fluid_push(inp_a, p_ref), self._fluid_push(inp_b, p_ref)
 
         def solid(s_a, s_b, lam_, dp_):
             out = s_a + lam_ * (s_b - s_a)
@@ -733,8 +737,8 @@ class RBSN(Component):
             broken += 1
             if qu is not None:
                 v_held = self._crack_volume(u_pre, s_solid, wet & (self._factor() < 1.0))
-            qa_new, qb_new = (self._prestress(inp_a, k0, eps_a),
-                              self._prestress(inp_b, k0, eps_b))
+            qa_new, qb_new = (self._prestress(inp_a, k0, eps_a, p_ref),
+                              self._prestress(inp_b, k0, eps_b, p_ref))
             dq = np.stack([qa_new[e] - qa[e], qb_new[e] - qb[e]], axis=1)
             U = (self._resolve(e, self._factor()[e] - old, k0, dq, bca, bcb,
                                unit=qu is not None)

@@ -414,6 +414,8 @@ class FiniteVolumeFlow(Component):
                          "cell on the facet (NaN where none)", location="element"),
                 Variable("fracture_saturation", "1", "liquid saturation of the fracture "
                          "cell on the facet (NaN where none)", location="element"),
+                Variable("fracture_gas_pressure", "Pa", "gas pressure of the fracture "
+                         "cell on the facet (NaN where none)", location="element"),
                 Variable("fracture_aperture", "m", "hydraulic aperture of the fracture "
                          "cell on the facet (NaN where none)", location="element"))
 
@@ -497,6 +499,8 @@ class FiniteVolumeFlow(Component):
             return self._on_facets(eq.output(p, "liquid_pressure"))
         if name == "fracture_saturation":
             return self._on_facets(eq.output(p, "saturation"))
+        if name == "fracture_gas_pressure":
+            return self._on_facets(eq.output(p, "gas_pressure"))
         if name == "fracture_aperture":
             return self._on_facets(fc.aperture if fc is not None else np.zeros(0))
         simple = {"porosity": lambda: self._matrix_part(eq.porosity.copy()),

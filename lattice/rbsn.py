@@ -168,9 +168,13 @@ class RBSN(Component):
                               choices=("volume", "pressure")),
     }
     variables = FLOW_INPUTS + (
-        Variable("fracture_liquid_pressure", "Pa", "fluid pressure in the fracture cell on "
-                 "the facet (NaN where none): it pushes the two faces apart",
+        Variable("fracture_liquid_pressure", "Pa", "liquid pressure in the fracture cell on "
+                 "the facet (NaN where none): its fluid pushes the two faces apart",
                  location="element"),
+        Variable("fracture_gas_pressure", "Pa", "gas pressure in the fracture cell on the "
+                 "facet (NaN: the cell is saturated, the liquid pushes)", location="element"),
+        Variable("fracture_saturation", "1", "liquid saturation of the fracture cell on "
+                 "the facet (NaN: 1)", location="element"),
         Variable("displacement", "m", "node displacement", components=("dim",)),
         Variable("stress", "Pa", "Voronoi-cell average stress, tension positive",
                  components=("dim", "dim2")),
@@ -187,7 +191,8 @@ class RBSN(Component):
                  "included)", location="global"),
     )
     input_var_names = ("saturation", "gas_pressure", "liquid_pressure",
-                       "fracture_liquid_pressure")
+                       "fracture_liquid_pressure", "fracture_gas_pressure",
+                       "fracture_saturation")
     output_var_names = ("displacement", "stress", "normal_stress", "damage", "crack_opening",
                         "volumetric_strain")
 
@@ -239,7 +244,9 @@ class RBSN(Component):
         self.inputs = {"saturation": np.ones(g.n_nodes),
                        "gas_pressure": np.full(g.n_nodes, 101325.0),
                        "liquid_pressure": np.full(g.n_nodes, 101325.0),
-                       "fracture_liquid_pressure": np.full(m, np.nan)}
+                       "fracture_liquid_pressure": np.full(m, np.nan),
+                       "fracture_gas_pressure": np.full(m, np.nan),
+                       "fracture_saturation": np.full(m, np.nan)}
         self.weak = np.ones(m)               # strength factor (DFN facets)
         dfn = np.asarray(g.fracture) >= 0
         self.weak[dfn] = mat["dfn_strength"]
@@ -493,12 +500,34 @@ class RBSN(Component):
         q[:, 0] -= self._fluid_push(inp, p_ref)
         return q
 
+    def _fracture_pressure(self, inp) -> np.ndarray:
+        """(m,) pressure [Pa] of the fluid in each facet's fracture cell (NaN where none):
+        its phases combined by the rule of the pore pressure (``coupling.pore_pressure``,
+        Eqs. 6–8), so that a cell that an opening crack has not yet filled pushes with its
+        gas, not with the suction of its liquid; with no gas pressure given the cell is
+        saturated and its liquid pushes."""
+        pl = inp.get("fracture_liquid_pressure")
+        if pl is None:
+            return np.full(self.grid.n_elements, np.nan)
+        pg = inp.get("fracture_gas_pressure")
+        S = inp.get("fracture_saturation")
+        if pg is None or S is None:
+            return pl
+        have = np.isfinite(pl) & np.isfinite(pg) & np.isfinite(S)
+        if not have.any():
+            return pl
+        out = pl.copy()
+        phases = {"saturation": S[have], "gas_pressure": pg[have], "liquid_pressure": pl[have]}
+        out[have] = pore_pressure(self.pp_choice, phases, self.chi, self.centre[have],
+                                  self.time)
+        return out
+
     def _fluid_push(self, inp, p_ref=None) -> np.ndarray:
         """(m,) force [N] with which the fluid of the fracture cells pushes the two faces
         of each facet apart, ``A (p_f − p_ref)`` (0 where no fracture cell)."""
         g = self.grid
-        pf = inp.get("fracture_liquid_pressure")
-        if pf is None or not np.isfinite(pf).any():
+        pf = self._fracture_pressure(inp)
+        if not np.isfinite(pf).any():
             return np.zeros(g.n_elements)
         if p_ref is None:
             p_ref = self._elem(self._pore_pressure(self.ref))
@@ -756,7 +785,10 @@ class RBSN(Component):
         self.time = t_b
         self.prev = {k: v.copy() for k, v in self.inputs.items()}
         if dp:          # the step ends at the pressure the fluid was left with
-            self.prev["fracture_liquid_pressure"][wet] += dp
+            for name in ("fracture_liquid_pressure", "fracture_gas_pressure"):
+                v = self.prev.get(name)
+                if v is not None:
+                    v[wet & np.isfinite(v)] += dp
         return StepReport(substeps=1, broken_elements=broken, last_dt=dt)
 
     def _ensure_started(self):

@@ -2,26 +2,33 @@
 # in a 2-D plate, until the slit breaks down and a crack grows from its tips.
 #
 # A 300 x 300 mm plate (1 m thick, plane, nu = 0 for the lattice with beta = 1) on a
-# random Voronoi grid (l_m = 2.5 mm), held along its base. The slit, 2a = 75 mm long
-# at mid-height, is a DFN fracture: open and strengthless from the start
-# (dfn_strength 0), a fracture cell on every facet it crosses (aperture 10 um). The
-# water goes into the slit's middle fracture cell at 3.9e-6 kg/s (per metre of
-# thickness); the matrix (1e-20 m2) takes almost none of it. Every facet whose crack
-# opens past 1 um gets a fracture cell (coupling.crack_flow) and the fluid in it
-# pushes the crack faces apart; each fracture cell stores water as the lattice says
-# its crack widens (coupling.crack_flow.compliance, a fixed-stress split: the explicit
-# coupling of a stiff fluid and a compliant crack diverges without it), and through a
-# fracture event the fluid keeps its volume (mechanics.fracture_fluid: volume).
+# random Voronoi grid, held along its base. The slit, 2a = 75 mm long at mid-height,
+# is a DFN fracture: open and strengthless from the start (dfn_strength 0), a
+# fracture cell on every facet it crosses (aperture 10 um). The water goes into the
+# slit's middle fracture cell at 3.9e-6 kg/s (per metre of thickness); the matrix
+# (1e-20 m2) takes almost none of it. Every facet whose crack opens past 0.2 um (a
+# tenth of w_c) gets a fracture cell (coupling.crack_flow) and the fluid in it pushes
+# the crack faces apart; each fracture cell stores water as the lattice says its crack
+# widens (coupling.crack_flow.compliance, a fixed-stress split: the explicit coupling
+# of a stiff fluid and a compliant crack diverges without it), and through a fracture
+# event the fluid keeps its volume (mechanics.fracture_fluid: volume).
 #
-# Rock: E = 10 GPa, f_t = 2 MPa, G_F = 2 N/m (l_ch = E G_F / f_t^2 = 5 mm).
-# Classical estimate (LEFM, a pressurised centre crack; by superposition the same K as
-# remote tension, with Feddersen's finite-width factor):
-#   p_b = sqrt(E' G_F) / (sqrt(pi a) sqrt(sec(pi a / W))) = 0.396 MPa.
+# Rock: E = 10 GPa, f_t = 2 MPa, G_F = 2 N/m (l_ch = E G_F / f_t^2 = 5 mm), linear
+# softening, w_c = 2 G_F / f_t = 2 um.
+# Nodes: 0.7 mm on the crack's line, 2.5 mm beyond +-25 mm of it (14 379 nodes). The
+# process zone at breakdown is about 3 mm long (the cohesive estimate below): at a
+# uniform 2.5 mm it has one or two elements and the breakdown comes at 1.26 x the
+# estimates, at 1 mm on the line at 1.13 x, at 0.7 mm at 1.06 x.
+# Classical estimates (lattice/analytic.py):
+#   LEFM (Irwin, a pressurised centre crack, by superposition the K of remote
+#   tension, Feddersen's width factor): p_b = sqrt(E' G_F) / (sqrt(pi a)
+#   sqrt(sec(pi a / W))) = 0.396 MPa;
+#   cohesive crack (Hillerborg, the lattice's linear softening, the fluid only where
+#   the crack opened past 0.2 um, the same width factor): 0.395 MPa. The fluid that
+#   does not reach the process zone raises it: 0.430 MPa if it entered past 1 um.
 # Before breakdown the pressure rises as Q t / (rho dV/dp), dV/dp close to Sneddon's
 # 2 pi a^2 / E' (the finite plate adds about 10 %).
-# Measured (scripts/fluid_driven_crack.py): growth from 1.26 x and a peak at 1.32 x the
-# LEFM estimate, then the pressure follows LEFM for the growing crack at about 1.26 x:
-# the lattice's crack-growth resistance is about 1.6-1.7 G_F.
+# Measured (scripts/fluid_driven_crack.py): see README, "Injection into a crack".
 case:
   name: fluid_driven_crack
   description: injection into an open slit breaks it down and drives a crack
@@ -29,7 +36,7 @@ case:
 grid:
   type: voronoi
   sample: {shape: box, size: [0.3, 0.3]}
-  l_m: 0.0025
+  l_m: "0.0025 - 0.0018 * exp(-((y - 0.15) / 0.012)**2)"
   seed: 4
   fractures:
     slit: {type: segment, a: [0.1125, 0.15], b: [0.1875, 0.15]}
@@ -56,7 +63,7 @@ mechanics:
   max_events: 20000
 
 coupling:
-  crack_flow: {opening: 1.0e-6}
+  crack_flow: {opening: 2.0e-7}
 
 probes:
   injection: [0.15, 0.15]

@@ -1,11 +1,14 @@
 """The fluid-driven crack (``cases/fluid_driven_crack.yaml``): ``docs/fluid_driven_crack.png``.
 
 Reads a results file of the case and charts, over time, the injection pressure (the
-highest fracture-cell pressure) against the LEFM breakdown estimate and against the
-pressure rise that Sneddon's crack compliance gives before breakdown; the crack's
-extent; the water the fracture cells hold against the water injected; and the crack
-pattern at the end, each fracture cell's facet coloured by its pressure. Prints the
-breakdown (peak) pressure, the estimate and their ratio.
+highest fracture-cell pressure) against the breakdown estimates (LEFM, and the cohesive
+crack with the lattice's softening and the fluid where the case lets it in) and
+against the pressure rise that Sneddon's crack compliance gives before breakdown; the
+crack's extent; the water the fracture cells hold against the water injected; and the
+crack pattern at the end, each fracture cell's facet coloured by its pressure. Prints
+the breakdown (peak) pressure, the estimates and their ratios. Crack growth is the
+appearance of a traction-free (fully broken, damage 1) facet outside the slit; fracture
+cells appear earlier, on process-zone facets opened past ``coupling.crack_flow.opening``.
 
 Usage: ``.venv/bin/coupler run cases/fluid_driven_crack.yaml -o results/fdc.nc`` (about
 2 min), then ``.venv/bin/python scripts/fluid_driven_crack.py results/fdc.nc [OUT.png]``.
@@ -26,7 +29,8 @@ import yaml  # noqa: E402
 from coupler.post import fracture_series  # noqa: E402
 from coupler.results import open_results  # noqa: E402
 from flow import properties as pr  # noqa: E402
-from lattice.analytic import lefm_breakdown_pressure, sneddon_compliance  # noqa: E402
+from lattice.analytic import (cohesive_breakdown_pressure,  # noqa: E402
+                              lefm_breakdown_pressure, sneddon_compliance)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -38,6 +42,8 @@ def summary(ds) -> dict:
     a, W = 0.5 * abs(xb - xa), case["grid"]["sample"]["size"][0]
     mat = case["mechanics"]["material"]
     E, G_F = float(mat["youngs_modulus"]), float(mat["fracture_energy"])
+    f_t = float(mat["tensile_strength"])
+    fill = float(case["coupling"]["crack_flow"]["opening"])
     p0 = float(case["flow"]["initial"]["liquid_pressure"])
     Q = float(case["flow"]["sources"]["injection"]["rate"])
     rho = float(pr.liquid_density(p0, case["flow"]["material"].get("temperature", 298.15)))
@@ -45,13 +51,18 @@ def summary(ds) -> dict:
     t = ds["time"].values
     p = f["pressure"] - p0
     k = int(np.nanargmax(p))
-    grown = np.flatnonzero(f["cells"] > f["cells"][0])
+    broken = (ds["damage"].values >= 1.0).sum(axis=1)      # the slit's facets and the crack's
+    grown = np.flatnonzero(broken > broken[0])
+    F = np.sqrt(1.0 / np.cos(np.pi * a / W))
+    p_coh = (cohesive_breakdown_pressure(a, E, f_t, G_F, fill_opening=fill, F=F)[0]
+             if mat.get("softening", "linear") == "linear" else np.nan)
     return {"t": t, "p": p, "series": f, "a": a, "W": W, "p0": p0, "E": E, "G_F": G_F,
             "Q": Q, "rho": rho,
             "p_peak": float(p[k]), "t_peak": float(t[k]),
             "t_growth": float(t[grown[0]]) if grown.size else np.nan,
             "p_growth": float(p[grown[0] - 1]) if grown.size else np.nan,
-            "p_lefm": lefm_breakdown_pressure(a, E, G_F, W),
+            "p_lefm": lefm_breakdown_pressure(a, E, G_F, W), "p_cohesive": p_coh,
+            "fill": fill, "broken": broken,
             "compliance": sneddon_compliance(a, E)}
 
 
@@ -67,10 +78,16 @@ def figure(ds, out: Path) -> dict:
     p_c = [lefm_breakdown_pressure(ci, s["E"], s["G_F"], s["W"]) for ci in c]
     a0.plot(t, np.asarray(p_c) / 1e6, color="C3", lw=0.8,
             label="LEFM at the crack's present half-length (extent / 2)")
+    a0.axhline(s["p_cohesive"] / 1e6, color="C2", ls="-.",
+               label=f"cohesive crack {s['p_cohesive'] / 1e6:.3f} MPa (fluid past "
+                     f"{s['fill'] * 1e6:g} µm, same width factor)")
     a0.plot(t, s["Q"] * t / (s["rho"] * s["compliance"]) / 1e6, color="C0", ls=":",
             label="Sneddon: Q t / (ρ 2πa²/E')")
     a0.plot([s["t_peak"]], [s["p_peak"] / 1e6], "o", color="C3",
             label=f"peak {s['p_peak'] / 1e6:.3f} MPa at {s['t_peak']:g} s")
+    if np.isfinite(s["t_growth"]):
+        a0.axvline(s["t_growth"], color="0.5", lw=0.8, ls=":",
+                   label=f"first traction-free facet beyond the slit ({s['t_growth']:g} s)")
     a0.set(xlabel="time [s]", ylabel="pressure above the initial [MPa]",
            ylim=(0, 1.25 * s["p_peak"] / 1e6))
     a0.legend(fontsize=7, loc="lower right")
@@ -112,7 +129,8 @@ def figure(ds, out: Path) -> dict:
     a3.set(aspect="equal", xlabel="x [m]", ylabel="y [m]",
            title=f"fracture cells at t = {t[-1]:g} s ({on.sum()}), coloured by pressure")
     fig.suptitle(f"Fluid-driven crack: {ds.sizes['node']} nodes; peak / LEFM = "
-                 f"{s['p_peak'] / s['p_lefm']:.2f}   ({platform.node()}, "
+                 f"{s['p_peak'] / s['p_lefm']:.2f}, peak / cohesive = "
+                 f"{s['p_peak'] / s['p_cohesive']:.2f}   ({platform.node()}, "
                  f"{platform.processor() or platform.machine()})", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -128,6 +146,8 @@ if __name__ == "__main__":
           f"first crack growth at t = {s['t_growth']:g} s ({s['p_growth'] / 1e6:.4f} MPa)")
     print(f"LEFM estimate {s['p_lefm'] / 1e6:.4f} MPa: peak / LEFM = "
           f"{s['p_peak'] / s['p_lefm']:.3f}, growth / LEFM = {s['p_growth'] / s['p_lefm']:.3f}")
+    print(f"cohesive-crack estimate {s['p_cohesive'] / 1e6:.4f} MPa (fluid past "
+          f"{s['fill'] * 1e6:g} um): peak / cohesive = {s['p_peak'] / s['p_cohesive']:.3f}")
     c_end = max(0.5 * s["series"]["extent"][-1], s["a"])
     p_end = lefm_breakdown_pressure(c_end, s["E"], s["G_F"], s["W"])
     print(f"at the end: half-length {c_end * 1e3:.1f} mm, pressure {s['p'][-1] / 1e6:.4f} MPa "

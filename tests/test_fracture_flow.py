@@ -333,6 +333,33 @@ def test_fluid_push_is_not_a_force_of_the_solid():
                                rtol=1e-12, atol=1e-12 * jump.max())
 
 
+def test_an_unfilled_fracture_cell_pushes_with_its_gas():
+    """A fracture cell that an opening crack has not yet filled (saturation 0.2, liquid
+    suction 1.5 MPa) pushes its faces with the pore-pressure rule of its phases (Eq. 6,
+    the larger of the two): exactly as a cell of liquid at that gas pressure, not with
+    the suction that would pull the crack shut."""
+    s = prepare(load_text(SLIT.format(l_m=0.006)))
+    m, g = s.mechanics, s.grid
+    slit = np.flatnonzero(g.fracture >= 0)
+    m.update(1.0)
+    u0 = m.checkpoint()
+    pf = np.full(g.n_elements, np.nan)
+    pf[slit] = 1.0e5 + 3.0e5
+    m.set_value("fracture_liquid_pressure", pf)
+    m.update(1.0)
+    saturated = m.get_value("crack_opening")[slit]
+    m.restore(u0)
+    pl, pg, S = (np.full(g.n_elements, np.nan) for _ in range(3))
+    pl[slit], pg[slit], S[slit] = 1.0e5 - 1.5e6, 1.0e5 + 3.0e5, 0.2
+    m.set_value("fracture_liquid_pressure", pl)
+    m.set_value("fracture_gas_pressure", pg)
+    m.set_value("fracture_saturation", S)
+    m.update(1.0)
+    assert saturated.max() > 0.0
+    np.testing.assert_allclose(m.get_value("crack_opening")[slit], saturated, rtol=1e-10,
+                               atol=1e-12 * saturated.max())
+
+
 def test_fracture_pressure_reaches_the_lattice_through_the_coupler():
     """Injection into the open slit's fracture cells: after a coupling step the lattice
     holds the flow's fracture pressures on the slit facets, and the slit opens."""
@@ -445,11 +472,13 @@ def test_fluid_keeps_its_volume_through_fracture_events():
 
 
 def test_fluid_driven_crack_case(tmp_path):
-    """cases/fluid_driven_crack.yaml at l_m = 5 mm (about 15 s): before breakdown the
-    injection pressure rises as Q t / (ρ dV/dp) with the slit's compliance within the
-    finite plate's 0–20 % of Sneddon's 2π a²/E', one pressure along the slit; no crack
-    growth before the LEFM breakdown pressure, nor a fall of pressure; then the crack
-    grows, the pressure falls by more than 5 % from its peak, and the fracture cells hold the water injected (mass balance 1e-10)."""
+    """cases/fluid_driven_crack.yaml at a uniform l_m = 5 mm (about 15 s): before
+    breakdown the injection pressure rises as Q t / (ρ dV/dp) with the slit's compliance
+    within the finite plate's 0–15 % of Sneddon's 2π a²/E', one pressure along the slit;
+    no crack growth (a traction-free facet beyond the slit) before the LEFM breakdown
+    pressure, nor a fall of pressure; then the crack grows, the pressure falls by more
+    than 5 % from its peak, and the fracture cells hold the water injected (mass
+    balance 1e-10)."""
     from coupler import run
     from coupler.post import fracture_series
     from coupler.results import open_results
@@ -467,13 +496,14 @@ def test_fluid_driven_crack_case(tmp_path):
     p0, Q, rho = 2.0e5, 3.9e-6, float(pr.liquid_density(2.0e5, 298.15))
     a, E, W = 0.0375, 1.0e10, 0.3
     p = f["pressure"] - p0
+    broken = (ds["damage"].values >= 1.0).sum(axis=1)   # the slit's and the crack's
     before = (t >= 10.0) & (t <= 100.0) & (f["cells"] == f["cells"][0])
     assert before.sum() >= 40
     ratio = Q * t[before] / (rho * p[before]) / sneddon_compliance(a, E)
     assert np.all((ratio > 1.0) & (ratio < 1.15)), ratio
     spread = f["pressure"][before] - f["pressure_min"][before]
     assert spread.max() < 0.01 * p[before].max(), spread.max()      # one pressure
-    grown = np.flatnonzero(f["cells"] > f["cells"][0])
+    grown = np.flatnonzero(broken > broken[0])
     assert grown.size and p[grown[0] - 1] > lefm_breakdown_pressure(a, E, 2.0, W)
     drop = 1.0 - p[1:] / np.maximum.accumulate(p[1:])  # breakdown: the pressure falls
     t1 = t[1:]
@@ -483,3 +513,46 @@ def test_fluid_driven_crack_case(tmp_path):
     gained = fl.conn.volume[n:] @ fl.stepper.m[n:, 0] - m_frac0
     assert 0.98 < gained / (Q * t[-1]) <= 1.0 + 1e-9       # the rest: leak-off
     assert abs(float(ds["mass_balance_error_water"].values[-1])) < 1e-10
+
+
+@pytest.mark.slow
+def test_fluid_driven_crack_breaks_down_at_the_classical_estimates(tmp_path):
+    """The case as it stands (nodes 0.7 mm on the crack's line, about 100 s to 150 s):
+    the breakdown (peak) pressure is within 15 % of the LEFM estimate and of the
+    cohesive-crack one (the lattice's linear softening, the fluid where the crack
+    opened past coupling.crack_flow.opening), and above both; the crack grows (a
+    traction-free facet beyond the slit) only once the pressure has passed them and
+    within 5 % of the peak; the fracture cells carry the injection pressure (one
+    pressure, within 1 %, until process-zone facets get cells; at the peak 95 % of the
+    cells within 2 % of it: the rest are process-zone cells that the fluid has not
+    reached yet)."""
+    from coupler import run
+    from coupler.post import fracture_series
+    from coupler.results import open_results
+    from lattice.analytic import cohesive_breakdown_pressure, lefm_breakdown_pressure
+
+    keep = "[damage, fracture_liquid_pressure, fracture_saturation, fracture_aperture]"
+    case = load_case(CASES / "fluid_driven_crack.yaml",
+                     ["time.end=150.0", f"output.variables={keep}"])
+    out = run(case, tmp_path / "fdc.nc")
+    assert out.status == "completed", out.message
+    ds = open_results(tmp_path / "fdc.nc")
+    f = fracture_series(ds)
+    a, E, W, f_t, G_F = 0.0375, 1.0e10, 0.3, 2.0e6, 2.0
+    p = f["pressure"] - 2.0e5
+    k = int(np.argmax(p))
+    lefm = lefm_breakdown_pressure(a, E, G_F, W)
+    cohesive = cohesive_breakdown_pressure(
+        a, E, f_t, G_F, fill_opening=2.0e-7, F=np.sqrt(1.0 / np.cos(np.pi * a / W)))[0]
+    assert 1.0 < p[k] / lefm < 1.15, p[k] / lefm
+    assert 1.0 < p[k] / cohesive < 1.15, p[k] / cohesive
+    assert k < p.size - 3 and p[-1] < 0.98 * p[k]          # a peak, then the fall
+    broken = (ds["damage"].values >= 1.0).sum(axis=1)
+    first = int(np.flatnonzero(broken > broken[0])[0])
+    assert p[first - 1] > max(lefm, cohesive) and p[first - 1] > 0.95 * p[k]
+    before = slice(5, int(np.flatnonzero(f["cells"] > f["cells"][0])[0]))
+    spread = (f["pressure"] - f["pressure_min"])[before]
+    assert spread.max() < 0.01 * p[before].max()
+    pf = ds["fracture_liquid_pressure"].values[k]
+    pf = pf[np.isfinite(pf)] - 2.0e5
+    assert np.mean(np.abs(pf - p[k]) < 0.02 * p[k]) >= 0.95

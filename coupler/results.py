@@ -79,8 +79,13 @@ class ResultsWriter:
         t = f.create_variable("time", ("time",), dtype="f8")
         t.attrs.update({"units": "s", "long_name": "time", "standard_name": "time"})
         for v in variables:
+            # one chunk per output time; fields (not scalars) deflated: damage, openings
+            # and fracture-cell fields (NaN off the cells) shrink several times over
+            packed = {"compression": "gzip", "compression_opts": 1, "shuffle": True} \
+                if v.dims else {}
             var = f.create_variable(v.name, ("time", *v.dims), dtype="f8",
-                                    chunks=(1, *[max(dims[d] or 1, 1) for d in v.dims]))
+                                    chunks=(1, *[max(dims[d] or 1, 1) for d in v.dims]),
+                                    **packed)
             var.attrs.update({"units": v.units, "long_name": v.long_name})
         coords = "x element_nodes" + (" probe_x" if len(names) else "")
         f.attrs.update({

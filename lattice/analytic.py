@@ -9,13 +9,20 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["sneddon_compliance", "lefm_breakdown_pressure", "cohesive_breakdown_pressure"]
+__all__ = ["sneddon_compliance", "feddersen_factor", "lefm_breakdown_pressure",
+           "cohesive_breakdown_pressure"]
 
 
 def sneddon_compliance(a: float, E: float) -> float:
     """Crack volume per unit pressure and thickness [m² Pa⁻¹] of a pressurised crack of
     half-length ``a`` [m] in an infinite plate (Sneddon): ``dV/dp = 2 π a² / E'``."""
     return 2.0 * np.pi * a * a / E
+
+
+def feddersen_factor(a: float, W: float | None) -> float:
+    """Feddersen's finite-width factor ``F = √sec(π a / W)`` of ``K = p √(π a) F`` for a
+    centre crack of half-length ``a`` [m] in a strip of width ``W`` [m] (``None``: 1)."""
+    return 1.0 if W is None else float(np.sqrt(1.0 / np.cos(np.pi * a / W)))
 
 
 def lefm_breakdown_pressure(a: float, E: float, G_F: float, W: float | None = None) -> float:
@@ -26,8 +33,7 @@ def lefm_breakdown_pressure(a: float, E: float, G_F: float, W: float | None = No
     >>> round(lefm_breakdown_pressure(0.0375, 1e10, 2.0, 0.3) / 1e6, 4)
     0.396
     """
-    F = 1.0 if W is None else np.sqrt(1.0 / np.cos(np.pi * a / W))
-    return float(np.sqrt(E * G_F) / (np.sqrt(np.pi * a) * F))
+    return float(np.sqrt(E * G_F) / (np.sqrt(np.pi * a) * feddersen_factor(a, W)))
 
 
 # ---------------------------------------------------------------- cohesive crack
@@ -63,6 +69,10 @@ def _cohesive_state(L, a, E, f_t, G_F, fill, remote, panels):
     carry p on |s| < a and where wet, and the linear softening traction where the
     opening is below w_c (Hillerborg); the tip at L closes smoothly (K = 0)."""
     wc = 2.0 * G_F / f_t
+    enters = wc if fill is None else fill      # the opening past which the fluid is in
+
+    def wetted(w):
+        return np.ones(panels, bool) if remote else w >= enters
     t = np.linspace(0.0, 1.0, panels + 1)
     edges = a + (L - a) * 0.5 * (1.0 - np.cos(np.pi * t))        # fine at both ends
     x = 0.5 * (edges[1:] + edges[:-1])
@@ -75,8 +85,7 @@ def _cohesive_state(L, a, E, f_t, G_F, fill, remote, panels):
     K_slit = np.arcsin(a / L)
     w = np.zeros(panels)
     for _ in range(100):
-        coh = w < wc
-        wet = np.ones(panels, bool) if remote else (w >= (wc if fill is None else fill))
+        coh, wet = w < wc, wetted(w)
         # w = p (I_slit + I wet) − I coh f_t (1 − w / w_c);  K(L) = 0
         M = np.zeros((panels + 1, panels + 1))
         M[:panels, :panels] = np.eye(panels) - I[:panels] * (coh * f_t / wc)[None]
@@ -86,15 +95,13 @@ def _cohesive_state(L, a, E, f_t, G_F, fill, remote, panels):
         r = np.r_[-I[:panels] @ (coh * f_t), Kw @ (coh * f_t)]
         sol = np.linalg.solve(M, r)
         w_new, p = sol[:panels], sol[panels]
-        same = np.array_equal(w_new < wc, coh) and (
-            remote or np.array_equal(w_new >= (wc if fill is None else fill), wet))
+        same = np.array_equal(w_new < wc, coh) and np.array_equal(wetted(w_new), wet)
         w = w_new
         if same:
             break
     else:                                # the active sets cycle: no state at this L
         return np.nan, np.nan
-    q = p * (np.ones(panels) if remote else (w >= (wc if fill is None else fill))) \
-        - (w < wc) * f_t * (1.0 - w / wc)
+    q = p * wetted(w) - (w < wc) * f_t * (1.0 - w / wc)
     w_a = p * I_slit[-1] + I[-1] @ q
     return p, w_a
 

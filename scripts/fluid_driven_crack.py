@@ -30,7 +30,8 @@ from coupler.post import fracture_series  # noqa: E402
 from coupler.results import open_results  # noqa: E402
 from flow import properties as pr  # noqa: E402
 from lattice.analytic import (cohesive_breakdown_pressure,  # noqa: E402
-                              lefm_breakdown_pressure, sneddon_compliance)
+                              feddersen_factor, lefm_breakdown_pressure,
+                              sneddon_compliance)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -53,8 +54,8 @@ def summary(ds) -> dict:
     k = int(np.nanargmax(p))
     broken = (ds["damage"].values >= 1.0).sum(axis=1)      # the slit's facets and the crack's
     grown = np.flatnonzero(broken > broken[0])
-    F = np.sqrt(1.0 / np.cos(np.pi * a / W))
-    p_coh = (cohesive_breakdown_pressure(a, E, f_t, G_F, fill_opening=fill, F=F)[0]
+    p_coh = (cohesive_breakdown_pressure(a, E, f_t, G_F, fill_opening=fill,
+                                         F=feddersen_factor(a, W))[0]
              if mat.get("softening", "linear") == "linear" else np.nan)
     return {"t": t, "p": p, "series": f, "a": a, "W": W, "p0": p0, "E": E, "G_F": G_F,
             "Q": Q, "rho": rho,

@@ -18,6 +18,8 @@ import sys
 
 import numpy as np
 
+from lattice.analytic import feddersen_factor
+
 E = 1.0e10
 
 
@@ -90,4 +92,4 @@ if __name__ == "__main__":
     F = np.sqrt(E * (Cp - Cm) / (2 * d) / 4.0) / np.sqrt(np.pi * a)
     print(f"W = {W} m, H = {H} m, a = {a} m: C / Sneddon = {C0 / (2 * np.pi * a * a / E):.4f}, "
           f"F = K / (p √(πa)) = {F:.4f} (Feddersen √sec(πa/W) = "
-          f"{1 / np.sqrt(np.cos(np.pi * a / W)):.4f})")
+          f"{feddersen_factor(a, W):.4f})")

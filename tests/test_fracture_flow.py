@@ -529,7 +529,8 @@ def test_fluid_driven_crack_breaks_down_at_the_classical_estimates(tmp_path):
     from coupler import run
     from coupler.post import fracture_series
     from coupler.results import open_results
-    from lattice.analytic import cohesive_breakdown_pressure, lefm_breakdown_pressure
+    from lattice.analytic import (cohesive_breakdown_pressure, feddersen_factor,
+                                  lefm_breakdown_pressure)
 
     keep = "[damage, fracture_liquid_pressure, fracture_saturation, fracture_aperture]"
     case = load_case(CASES / "fluid_driven_crack.yaml",
@@ -543,7 +544,7 @@ def test_fluid_driven_crack_breaks_down_at_the_classical_estimates(tmp_path):
     k = int(np.argmax(p))
     lefm = lefm_breakdown_pressure(a, E, G_F, W)
     cohesive = cohesive_breakdown_pressure(
-        a, E, f_t, G_F, fill_opening=2.0e-7, F=np.sqrt(1.0 / np.cos(np.pi * a / W)))[0]
+        a, E, f_t, G_F, fill_opening=2.0e-7, F=feddersen_factor(a, W))[0]
     assert 1.0 < p[k] / lefm < 1.15, p[k] / lefm
     assert 1.0 < p[k] / cohesive < 1.15, p[k] / cohesive
     assert k < p.size - 3 and p[-1] < 0.98 * p[k]          # a peak, then the fall

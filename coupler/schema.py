@@ -297,9 +297,11 @@ def _validate_value(value, spec: Key, path, ctx):
             _check_range(value, spec, path)
         else:
             try:
-                Expression(value, names=spec.names)
+                expr = Expression(value, names=spec.names)
             except ExpressionError as exc:
                 raise CaseError(path, str(exc)) from None
+            if expr.is_constant:   # "1.0e6" (YAML reads it as a string) is a number too
+                _check_range(float(expr()), spec, path)
     elif t in ("numbers", "integers", "strings"):
         if not isinstance(value, (list, tuple)):
             raise CaseError(path, f"expected a list, got {_describe(value)}")

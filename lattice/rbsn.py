@@ -91,6 +91,16 @@ def _support_item():
                                            "it holds in shear (a grooved plate: the soil "
                                            "cannot slide, it can lift off)",
                                  default="cohesive", choices=("cohesive", "peel")),
+        "interface_stiffness": Key("expression", "stiffness per unit area k_i of a "
+                                                 "compliant layer between these nodes and "
+                                                 "the free ones (any bond), in series with "
+                                                 "the elements from them to free nodes: "
+                                                 "their springs × 1 / (1 + E / (h k_i)), h "
+                                                 "the element length; a thin layer of "
+                                                 "modulus E_i and thickness t has k_i = "
+                                                 "E_i / t; may use S and x, y, z",
+                                   unit="Pa/m", names=("S",), default=None,
+                                   exclusive_minimum=0.0),
     })
 
 
@@ -271,6 +281,23 @@ class RBSN(Component):
             on[nodes] = True
             one = on[g.element_nodes].sum(axis=1) == 1
             self.interface[one & (self.interface < 0)] = k
+        # compliant-layer elements: one node in a support with interface_stiffness; their
+        # facets make a corrugated surface whose plan (projected) area is |Σ A n| (n the
+        # axes, support → free node): k_i is per unit of plan, so each facet's own
+        # stiffness per area is k_i |Σ A n| / Σ A
+        self.layer = np.full(m, -1)
+        self.layer_share = np.ones(m)
+        for k, (_path, nodes, _k_i) in enumerate(self.layers):
+            on = np.zeros(g.n_nodes, bool)
+            on[nodes] = True
+            ends = on[g.element_nodes]
+            sel = (ends.sum(axis=1) == 1) & (self.layer < 0)
+            self.layer[sel] = k
+            i, j = g.element_nodes[sel].T
+            axis = (g.x[j] - g.x[i]) * np.where(ends[sel, 0], 1.0, -1.0)[:, None]
+            axis /= np.linalg.norm(axis, axis=1)[:, None]
+            plan = np.linalg.norm((g.area[sel, None] * axis).sum(axis=0))
+            self.layer_share[sel] = plan / max(g.area[sel].sum(), 1e-300)
         self.teeth = np.full(m, self.sawtooth.teeth)   # teeth to full fracture, per element
         self.peel = np.zeros(m, bool)                   # contacts that fail only in tension
         for k, (*_rest, law, peel) in enumerate(self.interfaces):
@@ -281,6 +308,7 @@ class RBSN(Component):
         self.table_k = np.ones((m, width))
         self.events: list[tuple] = []        # (time, element, tooth after, load u, load F)
         self.initiation = None               # (time, displacement) at the first crack
+        self.initiation_elements = None      # where a crack counts as initiation (None: all)
         self.path: list[tuple] = []          # (time, load displacement, load) at every solve
         self.inputs = {"saturation": np.ones(g.n_nodes),
                        "gas_pressure": np.full(g.n_nodes, 101325.0),
@@ -321,6 +349,7 @@ class RBSN(Component):
         self.support_dofs = {}
         self.bonded = np.zeros(g.n_nodes, bool)   # nodes of unbreakable supports
         self.interfaces = []      # (nodes, τ, slip w_c, saw-tooth, peel) of contact layers
+        self.layers = []          # (path, nodes, k_i) of compliant layers (interface_stiffness)
         for name, sup in config["supports"].items():
             path = f"mechanics.supports.{name}"
             sel = np.ones(g.n_nodes, bool)
@@ -356,6 +385,9 @@ class RBSN(Component):
                    for d in fix]
             exprs.append((per, nodes))
             self.support_dofs[name] = (nodes, np.array(comps))
+            if sup["interface_stiffness"] is not None:
+                self.layers.append((path, nodes, Expression(sup["interface_stiffness"],
+                                                            names=("S",))))
             if sup["bond"] == "unbreakable":
                 self.bonded[nodes] = True
             elif sup["bond"] == "interface":
@@ -525,10 +557,29 @@ class RBSN(Component):
         return self.table_k[np.arange(self.grid.n_elements), self.tooth]
 
     def _springs(self, saturation: np.ndarray) -> np.ndarray:
-        """Undamaged spring constants (Eq. 1) with E at the given node saturations."""
+        """Undamaged spring constants (Eq. 1) with E at the given node saturations; the
+        elements through a compliant layer (``interface_stiffness`` k_i, per unit of the
+        layer's plan area) in series with it: with a the ratio of the plan to the facets'
+        area (1 for a flat layer), an element of facet area A adds the compliance
+        ``1 / (k_i a A)`` to every spring, i.e. they are × ``1 / (1 + E / (h k_i a))``, and a
+        rigid translation δ of the layer's far side costs the traction k_i δ per unit plan,
+        normal or tangential alike (exact for a flat layer)."""
         mat = self.cfg["material"]
-        return el.spring_stiffness(self.grid, self._field(self.E_expr, self._elem(saturation)),
-                                   mat["beta1"], mat["beta2"])
+        S = self._elem(saturation)
+        E = self._field(self.E_expr, S)
+        k = el.spring_stiffness(self.grid, E, mat["beta1"], mat["beta2"])
+        for n, (path, _nodes, expr) in enumerate(self.layers):
+            sel = self.layer == n
+            if sel.any():
+                k_i = np.broadcast_to(expr.on_points(self.centre[sel], self.time, S=S[sel]),
+                                      (int(sel.sum()),))
+                if not np.all(k_i > 0):
+                    raise CaseError(f"{path}.interface_stiffness",
+                                    f"must be positive; it is {k_i.min():g} Pa/m somewhere")
+                E_sel = np.broadcast_to(E, S.shape)[sel]
+                k[sel] /= (1.0 + E_sel / (self.grid.length[sel] * k_i
+                                          * self.layer_share[sel]))[:, None]
+        return k
 
     def _eigenstrain(self, inp) -> np.ndarray:
         """Swelling/shrinkage strain per element since t = 0 (Eq. 10, summed over steps)."""
@@ -827,7 +878,8 @@ class RBSN(Component):
                 self._s = s
                 self.eps = eps_a + lam * (eps_b - eps_a)
                 self.path.append((t_a + lam * dt, *self._load_state(s)))
-            if self.initiation is None and self.interface[e] < 0:   # a crack, not a slip
+            if (self.initiation is None and self.interface[e] < 0   # a crack, not a slip
+                    and (self.initiation_elements is None or self.initiation_elements[e])):
                 self.initiation = (t_a + lam * dt, self.u.copy())
             old = self._factor()[e]
             u_pre = self.u
@@ -982,6 +1034,6 @@ class RBSN(Component):
         self._k_prev = state["k_prev"]
         self._load = state["load"]
         del self.events[state["n_events"]:]
-        if not self.events:
+        if self.initiation is not None and self.initiation[0] > self.time:
             self.initiation = None
         del self.path[state["n_path"]:]

@@ -477,3 +477,92 @@ mechanics:
         prepare(base("bond: interface, interface_strength: 1.0e3"))
     with pytest.raises(Exception, match="only with bond: interface"):
         prepare(base("interface_strength: 1.0e3"))
+    with pytest.raises(Exception, match="interface_stiffness"):
+        prepare(base("interface_stiffness: -1.0e6"))
+    with pytest.raises(Exception, match="interface_stiffness.*positive"):
+        setup = prepare(base("interface_stiffness: '1.0e6 * (S - 2)'"))
+        run(setup.case, _tmp("negative_layer.nc"), setup=setup)
+
+
+def _pressed_block(grid, bottom, k_i=None):
+    """A block held on its bottom layer of nodes and pressed 10 µm by its top plate; with
+    ``k_i`` through a compliant layer (``interface_stiffness``)."""
+    layer = "" if k_i is None else f", interface_stiffness: {k_i}"
+    return load_text(f"""
+grid: {grid}
+time: {{end: 1.0, step: 1.0}}
+flow: {{model: prescribed, fields: {{saturation: 1.0}}}}
+mechanics:
+  model: rbsn
+  material: {{youngs_modulus: 1.0e6}}
+  supports:
+    base: {{nodes: "{bottom}", bond: unbreakable{layer}}}
+    top: {{surface: top, displacement: {{uz: "-1.0e-5 * t"}}}}
+  load_support: top
+""")
+
+
+@pytest.mark.parametrize("grid, bottom", [
+    ("{type: regular, size: [0.02, 0.02, 0.04], cells: [4, 4, 8]}", "z < 0.005"),
+    ("{type: voronoi, sample: {shape: box, size: [0.03, 0.03, 0.02]}, l_m: 0.004, seed: 3}",
+     "z < 0.002"),
+    ("{type: voronoi, sample: {shape: box, size: [0.03, 0.03, 0.02]}, l_m: 0.003, seed: 3}",
+     "z < 0.0015")], ids=["regular", "voronoi-4mm", "voronoi-3mm"])
+def test_compliant_layer_adds_its_compliance(grid, bottom):
+    """A layer of stiffness k_i per unit plan area in series with the block adds the
+    compliance 1 / (k_i A_plan) to it (a spring in series): exact on a regular grid (the
+    contacts are normal to the layer), within 2 % on random grids, where A_plan is the
+    plan of the held cells, |Σ A n| over the contact facets, and the block above the
+    layer is not quite rigid."""
+    k_i = 1.0e7
+    compliance = {}
+    for key in (None, k_i):
+        setup = prepare(_pressed_block(grid, bottom, key))
+        run(setup.case, _tmp("pressed.nc"), setup=setup)
+        compliance[key] = 1.0e-5 / -setup.mechanics.get_value("load")
+    m, g = setup.mechanics, setup.grid
+    contact = m.layer >= 0
+    held = np.zeros(g.n_nodes, bool)
+    held[m.support_dofs["base"][0]] = True
+    np.testing.assert_array_equal(contact, held[g.element_nodes].sum(axis=1) == 1)
+    i, j = g.element_nodes[contact].T
+    axis = (g.x[j] - g.x[i]) * np.where(held[i], 1.0, -1.0)[:, None]
+    axis /= np.linalg.norm(axis, axis=1)[:, None]
+    plan = np.linalg.norm((g.area[contact, None] * axis).sum(axis=0))
+    added = (compliance[k_i] - compliance[None]) * k_i * plan
+    assert added == pytest.approx(1.0, rel=1e-9 if "regular" in grid else 0.02)
+
+
+def test_layer_on_a_compliant_base_follows_the_shear_lag_solution():
+    """A bar 2L long, h thick above its held bottom row of cells, shrinking uniformly
+    (α_s ΔS) on a compliant layer k_i: the one-dimensional shear-lag (membrane on an
+    elastic foundation, ν = 0) gives σ(x) = E α_s ΔS (1 − cosh(x/λ) / cosh(L/λ)),
+    λ = √(E h / k_i); its own shear adds h / (3G) ≪ 1/k_i here. Along the bar, the
+    section-mean stress of the facets normal to x follows it within 2 % of E α_s ΔS
+    up to λ/2 from the free ends (closer to them the stress varies through h)."""
+    k_i, E, alpha_s, dS = 1.0e6, 1.0e6, 0.358, 0.05
+    L, H, nz = 0.2, 0.012, 6
+    dz = H / nz
+    setup = prepare(load_text(f"""
+grid: {{type: regular, size: [{2 * L}, 0.01, {H}], cells: [200, 2, {nz}], origin: [{-L}, 0, 0]}}
+time: {{end: 1.0, step: 1.0}}
+flow: {{model: prescribed, fields: {{saturation: "1 - {dS} * t"}}}}
+mechanics:
+  model: rbsn
+  material: {{youngs_modulus: {E}}}
+  coupling: {{swelling_coefficient: {alpha_s}}}
+  supports:
+    base: {{nodes: "z < {dz}", bond: unbreakable, interface_stiffness: {k_i}}}
+"""))
+    run(setup.case, _tmp("shear_lag.nc"), setup=setup)
+    g = setup.grid
+    sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
+    along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
+    x = g.facet_centroid[along, 0]
+    lam = np.sqrt(E * (H - dz) / k_i)
+    exact = 1 - np.cosh(x / lam) / np.cosh(L / lam)
+    assert lam == pytest.approx(0.1) and exact.min() < 0.1 and exact.max() > 0.7
+    columns = np.round(x / 0.002).astype(int)        # one per column of cells
+    for c in np.unique(columns[np.abs(x) <= L - lam / 2]):
+        sel = columns == c
+        assert sigma[along][sel].mean() == pytest.approx(exact[sel].mean(), abs=0.02)

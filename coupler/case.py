@@ -186,12 +186,15 @@ def case_schema() -> dict:
             "crack_damage": Key("number", "damage at or above which an element is part of "
                                           "the crack pattern", default=0.99,
                                 exclusive_minimum=0.0, maximum=1.0),
-            "crack_surface": Key("string", "boundary surface whose crack traces the "
-                                           "spacing is measured on (top: the drying face, "
-                                           "as a photograph of it shows them: cracks "
-                                           "between two cells of that surface); default: "
+            "crack_surface": Key("string", "boundary surface on which cracks are "
+                                           "observed (top: the drying face, as a "
+                                           "photograph of it shows them: cracks between "
+                                           "two cells of that surface): the spacing is "
+                                           "measured on its crack traces and initiation "
+                                           "is the first fracture event there; default: "
                                            "the projection of every crack through the "
-                                           "thickness", default=None),
+                                           "thickness, initiation at the first event "
+                                           "anywhere", default=None),
             "pixels": Key("integer", "plan-view image size (pixels per side)", default=800,
                           minimum=50),
             "line_spacing": Key("integer", "pixels between the lines of the "

@@ -172,7 +172,9 @@ class CrackMonitor:
 
     Initiation is the first fracture event of the run (the first element whose stress
     reaches its strength, Eqs. 3–4), contact-layer elements (``bond: interface``) left
-    out: their slip is not a crack, and they are left out of the pattern as well. At
+    out: their slip is not a crack, and they are left out of the pattern as well. With
+    ``crack_surface``, it is the first event on that surface (:func:`surface_elements`),
+    the first crack an observer of the face sees, as in a drying test. At
     that moment: the volume-mean saturation of the flow grid (interpolated linearly in time over the coupling step in which it falls),
     and the mean vertical strain (:meth:`vertical_strain`, shrinkage positive). At the
     end: the mean crack spacing of the elements whose damage reached ``crack_damage``, by
@@ -184,6 +186,9 @@ class CrackMonitor:
         self.setup = setup
         self.result: dict[str, float] = {}
         self._sat_a = self._mean_saturation()
+        if cfg["crack_surface"] is not None:
+            setup.mechanics.initiation_elements = surface_elements(setup.grid,
+                                                                   cfg["crack_surface"])
 
     def _mean_saturation(self) -> float:
         flow = self.setup.flow
@@ -242,7 +247,8 @@ class CrackMonitor:
 
 #: units and long names of the scalars a :class:`CrackMonitor` writes
 CRACK_SCALARS = {
-    "crack_initiation_time": ("s", "time of the first fracture event"),
+    "crack_initiation_time": ("s", "time of the first fracture event (on the "
+                                   "crack_surface, when one is given)"),
     "saturation_at_initiation": ("1", "volume-mean saturation at crack initiation"),
     "vertical_strain_at_initiation": ("1", "mean vertical shrinkage strain at crack "
                                            "initiation"),

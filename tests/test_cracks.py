@@ -99,3 +99,40 @@ def test_surface_view_sees_the_cracks_that_reach_the_face():
     assert r["directions"][90.0]["crossings"] < 0.05 * r["directions"][0.0]["crossings"]
     assert face["spacing"] > 1.5 * both["spacing"]
     assert face["segments"] == both["segments"] == int((through | buried).sum())
+
+
+def test_initiation_on_the_observed_surface(tmp_path):
+    """A layer held at its base and shrinking, with a weak patch low in one corner: it
+    first cracks there, out of sight. With ``crack_surface: top`` the initiation is the
+    first fracture event on the top face, later; without it, the first event anywhere."""
+    from coupler import load_text, prepare, run
+    from coupler.cracks import surface_elements
+
+    def layer(surface):
+        return load_text(f"""
+grid: {{type: regular, size: [0.08, 0.08, 0.015], cells: [16, 16, 3]}}
+time: {{end: 6.0, step: 1.0}}
+flow: {{model: prescribed, fields: {{saturation: "1 - 1.0e-3 * t"}}}}
+mechanics:
+  model: rbsn
+  material: {{youngs_modulus: 1.0e6, fracture_energy: 1.0,
+              tensile_strength: "2.0e3 - 1.0e3 * (z < 0.01) * (x < 0.02) * (y < 0.02)"}}
+  coupling: {{swelling_coefficient: 0.358}}
+  supports:
+    base: {{nodes: "z < 0.003", bond: unbreakable}}
+post: {{cracks: true, crack_surface: {surface}}}
+""")
+
+    first = {}
+    for surface in ("null", "top"):
+        setup = prepare(layer(surface))
+        run(setup.case, tmp_path / f"{surface}.nc", setup=setup)
+        m, g = setup.mechanics, setup.grid
+        top = surface_elements(g, "top")
+        times = np.array([e[0] for e in m.events])
+        on_top = top[[e[1] for e in m.events]]
+        assert on_top.any() and not on_top[0]       # the first crack is out of sight
+        first[surface] = m.initiation[0]
+        expected = times[0] if surface == "null" else times[on_top][0]
+        assert first[surface] == pytest.approx(expected, rel=1e-12)
+    assert first["top"] > first["null"] + 1.0

@@ -17,8 +17,8 @@
 #   a silt's retention curve, air entry near 50 kPa;
 # - E(S): a soft silt's suction stiffening, 0.2 MPa at S = 1, 0.35 MPa at S = 0.9 and
 #   3 MPa at S = 0.6, linear in between, then × 2.4 for S ≥ 0.9 (the seed's factor);
-#   the level was calibrated so that the 16 mm disk cracks first near mean saturation
-#   0.924 (measured: see the README's table);
+#   the level was calibrated so that the 16 mm disk's top face cracks first near mean
+#   saturation 0.924 (measured: see the README's table);
 # - tensile strength f_t(S): 12 kPa at S = 1 rising to 40 kPa at S = 0.6 (wet silts
 #   and clays: a few kPa to a few tens of kPa);
 # - fracture energy G_F = 1 J/m2 (wet fine soils: 0.5–5 J/m2), linear softening in
@@ -27,6 +27,15 @@
 # - the bottom layer of nodes is bonded to the base plate by a bond that does not fail
 #   (`bond: unbreakable`): with a breakable bond the disk first peels off the base at
 #   its rim (shear and peel at the restrained free edge) and never cracks inside;
+# - the bond is compliant: a layer of stiffness k_i = 6.4e6 Pa/m per unit plan area
+#   (`interface_stiffness`) in series with the elements from the held nodes, calibrated
+#   on the 16 mm crack spacing (the seed's 99–101 mm). Held rigidly, the layer's stress
+#   is back to its restrained value one thickness from a crack, and the spacing stays
+#   near one thickness whatever the strength curves (15 mm through the thickness, 25 mm
+#   on the top face at 16 mm); the seed's 6 thicknesses need a longer transfer length,
+#   here λ = √(E h / k_i) ≈ 43 mm at 16 mm (E = 0.75 MPa at S = 0.924): the restraint of
+#   a soil layer on a plate through its wet base (Groisman and Kaplan 1994: spacing per
+#   thickness grows as the substrate's hold weakens);
 # - the strength criterion uses the resultant facet stress |F|/A (min_projection 1):
 #   with the seed's projected area (Eq. 4) shear-dominated facets near the restrained
 #   rim reach "strength" at half the in-plane stress and debond first;
@@ -73,10 +82,12 @@ mechanics:
     min_projection: 1.0
   coupling: {swelling_coefficient: 0.358, eigenstrain: incremental}
   supports:
-    base: {surface: bottom, nodes: "z < 0.00125", bond: unbreakable}   # z < l_m / 2
+    base: {surface: bottom, nodes: "z < 0.00125", bond: unbreakable,
+           interface_stiffness: 6.4e6}   # z < l_m / 2
 
 coupling:
   flow_column: {cells: 16}
 
 post:
   cracks: true
+  crack_surface: top    # cracks as seen on the drying face: spacing and initiation

@@ -562,8 +562,8 @@ class RBSN(Component):
         layer's plan area) in series with it: with a the ratio of the plan to the facets'
         area (1 for a flat layer), an element of facet area A adds the compliance
         ``1 / (k_i a A)`` to every spring, i.e. they are × ``1 / (1 + E / (h k_i a))``, and a
-        rigid translation δ of the layer's far side costs the traction k_i δ per unit plan,
-        normal or tangential alike (exact for a flat layer)."""
+        rigid translation δ of the layer's far side costs the traction k_i δ per unit plan
+        along the elements' axes, β1 k_i across them (exact for a flat layer)."""
         mat = self.cfg["material"]
         S = self._elem(saturation)
         E = self._field(self.E_expr, S)

@@ -8,11 +8,11 @@
   101.3 mm at 16 mm, two node densities each);
 - a Markdown table of the measures on standard output (the README's table).
 
-Besides the case's spacing (the projection of every crack through the thickness), the
-script measures the spacing of the cracks seen on the top face, the drying face a
-photograph shows (``post.crack_surface: top``): the results' case is set up again for
-its grid, and the final damage is measured with
-:func:`coupler.cracks.crack_summary`.
+The script measures the final damage both ways, whatever the case's own measure: the
+spacing of the cracks seen on the top face, the drying face a photograph shows
+(``post.crack_surface: top``, the cases' measure), and that of every crack projected
+through the thickness: the results' case is set up again for its grid, and the final
+damage is measured with :func:`coupler.cracks.crack_summary`.
 
 Usage: ``.venv/bin/python scripts/desiccation_figures.py RESULTS.nc ... [--out docs]``
 (each file written by ``coupler run cases/desiccation_*.yaml``).
@@ -47,14 +47,16 @@ def summary(path) -> dict:
     grid = case["grid"]
     out = {"file": str(path), "name": ds.attrs.get("case_name", Path(path).stem),
            "thickness": float(grid["sample"]["height"]), "l_m": float(grid["l_m"]),
-           "nodes": int(ds.sizes["node"]), "status": ds.attrs.get("status", "?")}
+           "nodes": int(ds.sizes["node"]), "status": ds.attrs.get("status", "?"),
+           "surface": case.get("post", {}).get("crack_surface")}
     for m in MEASURES:
         out[m] = float(ds[m].values) if m in ds else np.nan
-    out["top_spacing"] = np.nan
+    out["top_spacing"] = out["through_spacing"] = np.nan
     if "damage" in ds and np.isfinite(out["mean_crack_spacing"]):
         grid = prepare(load_text(ds.attrs["case"])).grid
         broken = ds["damage"].values[-1] >= case.get("post", {}).get("crack_damage", 0.99)
         out["top_spacing"] = crack_summary(grid, broken, surface="top")["spacing"]
+        out["through_spacing"] = crack_summary(grid, broken)["spacing"]
     out["plan"] = ds["crack_plan"].values if "crack_plan" in ds else None
     out["extent"] = ((float(ds.plan_x[0]), float(ds.plan_x[-1]), float(ds.plan_y[0]),
                       float(ds.plan_y[-1])) if "crack_plan" in ds else None)
@@ -76,7 +78,10 @@ def patterns(rows, out: Path) -> None:
         ax.set_xlabel("x [mm]")
         ax.set_aspect("equal")
     axes[0][0].set_ylabel("y [mm]")
-    fig.suptitle("Desiccation crack patterns in plan view (broken facets), drying from the top",
+    seen = {r["surface"] for r in rows}
+    what = (f"broken facets seen on the {seen.pop()} face" if len(seen) == 1 and None not in seen
+            else "broken facets")
+    fig.suptitle(f"Desiccation crack patterns in plan view ({what}), drying from the top",
                  fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=130)
@@ -86,10 +91,11 @@ def patterns(rows, out: Path) -> None:
 def spacing_plot(rows, out: Path) -> None:
     fig, ax = plt.subplots(figsize=(5.2, 4.0))
     H = np.array([1e3 * r["thickness"] for r in rows])
-    s = np.array([1e3 * r["mean_crack_spacing"] for r in rows])
-    ax.plot(H, s, "o", color="C0", label="this project (cracks through the thickness)")
     top = np.array([1e3 * r["top_spacing"] for r in rows])
-    ax.plot(H, top, "^", color="C1", label="this project (cracks on the top face)")
+    ax.plot(H, top, "o", color="C0", label="this project: cracks on the top face")
+    s = np.array([1e3 * r["through_spacing"] for r in rows])
+    ax.plot(H, s, "^", color="C1", mfc="none",
+            label="this project: every crack, projected")
     for h, vals in SEED_SPACING.items():
         ax.plot([1e3 * h] * len(vals), [1e3 * v for v in vals], "s", mfc="none", color="C3",
                 label="seed (two node densities)" if h == 0.008 else None)
@@ -110,16 +116,18 @@ def spacing_plot(rows, out: Path) -> None:
 
 def table(rows) -> str:
     lines = ["| thickness | l_m | nodes | initiation [d] | S at initiation | vertical strain "
-             "| mean spacing [mm] | on the top face [mm] | seed spacing [mm] |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| spacing, top face [mm] | through the thickness [mm] | seed spacing [mm] "
+             "| in one network |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         seed = SEED_SPACING.get(round(r["thickness"], 3))
         lines.append(
             f"| {1e3 * r['thickness']:g} mm | {1e3 * r['l_m']:g} mm | {r['nodes']} "
             f"| {r['crack_initiation_time'] / 86400:.2f} | {r['saturation_at_initiation']:.3f} "
             f"| {100 * r['vertical_strain_at_initiation']:.2f} % "
-            f"| {1e3 * r['mean_crack_spacing']:.1f} | {1e3 * r['top_spacing']:.1f} "
-            f"| {' / '.join(f'{1e3 * v:.1f}' for v in seed) if seed else '–'} |")
+            f"| {1e3 * r['top_spacing']:.1f} | {1e3 * r['through_spacing']:.1f} "
+            f"| {' / '.join(f'{1e3 * v:.1f}' for v in seed) if seed else '–'} "
+            f"| {100 * r['crack_network_fraction']:.0f} % |")
     return "\n".join(lines)
 
 

@@ -1,15 +1,18 @@
-"""Mesh sensitivity of the desiccation crack spacing on a reduced disk.
+"""Mesh sensitivity of the desiccation crack spacing on the full 225 mm disks.
 
-Runs the 8 and 16 mm cases on a 100 mm disk (``grid.sample.radius = 0.05``) at two node
-spacings each (the case's l_m and 0.8 l_m, the held bottom layer kept at z < l_m / 2)
-and prints initiation and Colina–Roux spacing (of the cracks through the thickness, and
-of those seen on the top face, ``crack_summary(..., surface="top")``); writes
-``benchmarks/results/desiccation_mesh.json``. About 5 minutes on 2 cores.
+Runs the 8 and 16 mm cases at two node spacings each (the case's l_m and 0.8 l_m, the
+held bottom layer kept at z < l_m / 2), or reads results files of those runs
+(``--results``, in the order 16 mm at l_m, at 0.8 l_m, 8 mm at l_m, at 0.8 l_m), and
+prints initiation and Colina–Roux spacing: the case's measure (the cracks seen on the
+top face) and that of every crack projected through the thickness
+(``crack_summary(..., surface=None)``); writes ``benchmarks/results/desiccation_mesh.json``.
+About 25 minutes on 2 cores.
 
-Usage: ``.venv/bin/python scripts/desiccation_mesh_study.py``
+Usage: ``.venv/bin/python scripts/desiccation_mesh_study.py [--results A.nc B.nc C.nc D.nc]``
 """
 from __future__ import annotations
 
+import argparse
 import sys
 import tempfile
 from pathlib import Path
@@ -26,34 +29,48 @@ from coupler.results import open_results  # noqa: E402
 RUNS = [("16mm", 0.006), ("16mm", 0.0048), ("8mm", 0.004), ("8mm", 0.0032)]
 
 
-def main():
+def _overrides(l_m: float) -> list[str]:
+    return [f"grid.l_m={l_m}", f"mechanics.supports.base.nodes=z < {l_m / 2}"]
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--results", nargs=len(RUNS), type=Path,
+                   help="results files of the four runs, instead of running them")
+    args = p.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="desiccation_mesh_"))
     rows = []
-    for case, l_m in RUNS:
-        out = tmp / f"{case}_{l_m}.nc"
-        over = ["grid.sample.radius=0.05", f"grid.l_m={l_m}",
-                f"mechanics.supports.base.nodes=z < {l_m / 2}"]
-        setup = prepare(load_case(ROOT / "cases" / f"desiccation_{case}.yaml", over))
-        run(setup.case, out, setup=setup)
+    for k, (case, l_m) in enumerate(RUNS):
+        setup = prepare(load_case(ROOT / "cases" / f"desiccation_{case}.yaml", _overrides(l_m)))
+        if args.results:
+            out = args.results[k]
+        else:
+            out = tmp / f"{case}_{l_m}.nc"
+            run(setup.case, out, setup=setup)
         ds = open_results(out)
-        damage = setup.mechanics.get_value("damage")
-        top = crack_summary(setup.grid, damage >= setup.case.config["post"]["crack_damage"],
-                            surface="top")["spacing"]
+        if int(ds.sizes["node"]) != setup.grid.n_nodes:
+            raise SystemExit(f"{out}: {ds.sizes['node']} nodes, but {case} at l_m = {l_m} "
+                             f"has {setup.grid.n_nodes}: give the runs in the order {RUNS}")
+        broken = ds["damage"].values[-1] >= setup.case.config["post"]["crack_damage"]
+        through = crack_summary(setup.grid, broken)["spacing"]
         r = {"case": case, "l_m": l_m, "nodes": int(ds.sizes["node"]),
              **{k: float(ds[k].values) for k in ("crack_initiation_time",
                                                  "saturation_at_initiation",
+                                                 "vertical_strain_at_initiation",
                                                  "mean_crack_spacing", "fracture_events",
                                                  "crack_network_fraction")},
-             "top_face_spacing": float(top)}
+             "through_thickness_spacing": float(through)}
         rows.append(r)
         print(f"{case} l_m = {1e3 * l_m:.1f} mm, {r['nodes']} nodes: initiation "
               f"{r['crack_initiation_time'] / 86400:.2f} d at S = "
-              f"{r['saturation_at_initiation']:.4f}, spacing "
-              f"{1e3 * r['mean_crack_spacing']:.1f} mm (top face {1e3 * top:.1f} mm), "
-              f"{r['fracture_events']:.0f} events",
-              flush=True)
+              f"{r['saturation_at_initiation']:.4f}, spacing on the top face "
+              f"{1e3 * r['mean_crack_spacing']:.1f} mm (through the thickness "
+              f"{1e3 * through:.1f} mm), {r['fracture_events']:.0f} events", flush=True)
+    for case in ("16mm", "8mm"):
+        a, b = (r["mean_crack_spacing"] for r in rows if r["case"] == case)
+        print(f"{case}: the two densities' spacings {abs(a - b) / (0.5 * (a + b)):.1%} apart")
     write_result(ROOT / "benchmarks" / "results" / "desiccation_mesh.json",
-                 {"disk_radius_m": 0.05, "rows": rows})
+                 {"disk_radius_m": 0.1125, "rows": rows})
 
 
 if __name__ == "__main__":

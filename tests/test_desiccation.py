@@ -7,6 +7,12 @@ thickness; cracking starts where σ(S*) = f_t(S*). With the case files' E(S) and
 that is the root of a quadratic, S* = 0.9213. The drying rate is Eq. 15's
 J_v = D_v C_sat (1 − RH)/δ while the surface stays wet, so initiation comes at
 t* ≈ φ ρ_w H (1 − S*)/J_v.
+
+The cases hold their bottom layer of nodes through a compliant layer (k_i) whose
+transfer length λ = √(E h / k_i) is tens of millimetres: on the reduced 100 mm disk the
+restrained-layer checks run with the base held rigidly (``interface_stiffness: null``),
+and the compliant base with k_i × (112.5 / 50)², so that the reduced disk is as many λ
+across as the full one.
 """
 import numpy as np
 import pytest
@@ -41,9 +47,20 @@ def _run(tmp_path, thickness: str, radius: float, *extra):
     return open_results(out), case
 
 
+RIGID = "mechanics.supports.base.interface_stiffness=null"
+SCALED = f"mechanics.supports.base.interface_stiffness={6.4e6 * (0.1125 / 0.05) ** 2}"
+
+
 @pytest.fixture(scope="module")
 def disk16(tmp_path_factory):
-    return _run(tmp_path_factory.mktemp("d16"), "16mm", 0.05, "time.end=2.0e6")
+    """The 16 mm case on a 100 mm disk, the base held rigidly."""
+    return _run(tmp_path_factory.mktemp("d16"), "16mm", 0.05, "time.end=2.0e6", RIGID)
+
+
+@pytest.fixture(scope="module")
+def disk16_compliant(tmp_path_factory):
+    """The 16 mm case on a 100 mm disk, its compliant base scaled to the disk."""
+    return _run(tmp_path_factory.mktemp("d16c"), "16mm", 0.05, SCALED)
 
 
 def test_initiation_matches_the_restrained_layer_criterion(disk16):
@@ -59,21 +76,35 @@ def test_initiation_matches_the_restrained_layer_criterion(disk16):
     assert 0.75 * free < float(ds.vertical_strain_at_initiation) < 1.0 * free
 
 
-def test_cracks_bound_islands(disk16):
-    ds, _ = disk16
+@pytest.mark.parametrize("which", ["rigid", "compliant"])
+def test_cracks_bound_islands(disk16, disk16_compliant, which):
+    ds, _ = disk16 if which == "rigid" else disk16_compliant
     assert float(ds.crack_network_fraction) >= 0.8
     assert int(ds.crack_triple_junctions) > 0
     assert 0.01 < float(ds.mean_crack_spacing) < 0.1
     assert ds["crack_plan"].values.any()
 
 
+def test_compliant_base_widens_the_islands(disk16, disk16_compliant):
+    """A base that holds the layer less firmly lets the stress build up again over a
+    longer distance from each crack, so the islands are wider (Groisman and Kaplan
+    1994, cited by the seed): clearly wider (1.9× on the reduced disk, here at least
+    1.5×); and as the layer is held less, it cracks later, when drier."""
+    rigid, compliant = disk16[0], disk16_compliant[0]
+    assert float(compliant.mean_crack_spacing) > 1.5 * float(rigid.mean_crack_spacing)
+    assert (float(compliant.saturation_at_initiation)
+            < float(rigid.saturation_at_initiation) - 0.01)
+
+
 @pytest.mark.parametrize("thickness", ["8mm", "4mm"])
 def test_thinner_disks_predict_the_trends(disk16, thickness, tmp_path):
-    """The 8 and 4 mm cases, unchanged but for the disk size: initiation at the same
-    saturation (so its time scales with the thickness: 1.5–2.5× per doubling), the same
-    vertical strain within 15 %, smaller crack spacing."""
+    """The 8 and 4 mm cases, unchanged but for the disk size and, as for the 16 mm
+    reference, the rigidly held base: initiation at the same saturation (so its time
+    scales with the thickness: 1.5–2.5× per doubling), the same vertical strain within
+    15 %, smaller crack spacing. (The full disks on their compliant base: the README's
+    table and benchmarks/results/desiccation.json.)"""
     ref, _ = disk16
-    ds, _ = _run(tmp_path, thickness, 0.05)
+    ds, _ = _run(tmp_path, thickness, 0.05, RIGID)
     ratio = 2.0 if thickness == "8mm" else 4.0
     t16, t = float(ref.crack_initiation_time), float(ds.crack_initiation_time)
     assert 1.5 ** np.log2(ratio) <= t16 / t <= 2.5 ** np.log2(ratio)
@@ -82,11 +113,11 @@ def test_thinner_disks_predict_the_trends(disk16, thickness, tmp_path):
     assert float(ds.mean_crack_spacing) < float(ref.mean_crack_spacing)
 
 
-def test_column_flow_matches_full_flow(disk16, tmp_path):
+def test_column_flow_matches_full_flow(disk16_compliant, tmp_path):
     """Flow on a 1-D column mapped by depth against two-phase flow on the 3-D Voronoi
     grid itself: drying is laterally uniform, so initiation and pattern agree."""
-    col, _ = disk16
-    full, _ = _run(tmp_path, "16mm", 0.05, "time.end=2.0e6", "coupling.flow_column.cells=null")
+    col, _ = disk16_compliant
+    full, _ = _run(tmp_path, "16mm", 0.05, SCALED, "coupling.flow_column.cells=null")
     assert float(full.crack_initiation_time) == pytest.approx(
         float(col.crack_initiation_time), rel=0.02)
     assert float(full.mean_crack_spacing) == pytest.approx(

@@ -1,14 +1,18 @@
 # Accuracy against cost for desiccation cracking: the Colina-Roux mean crack spacing
 # of the 16 mm layer (cases/desiccation_16mm.yaml) on a reduced
 # 100 mm disk against node spacing; the reference is the finest 16 mm run (no exact
-# value exists). The held base layer follows l_m (z < l_m / 2). This chart is where
-# the lattice's mesh sensitivity shows (issue 7: G_F at the brittle limit).
+# value exists). The held base layer follows l_m (z < l_m / 2) and is held rigidly
+# (the case's compliant layer has a transfer length of about 43 mm, too long for a
+# 100 mm disk), the spacing measured through the thickness. This chart is where the
+# rigidly held lattice's mesh sensitivity shows (G_F at the brittle limit); the full
+# disks on their compliant base: scripts/desiccation_mesh_study.py.
 #   coupler study cases/studies/desiccation_spacing.yaml
 study:
   name: desiccation_spacing
   description: desiccation crack spacing (100 mm disk) vs node density
   warm_up: true
-set: [grid.sample.radius=0.05]
+set: [grid.sample.radius=0.05, mechanics.supports.base.interface_stiffness=null,
+      post.crack_surface=null]
 metric: {kind: final_value, variable: mean_crack_spacing, unit: m}
 reference:
   kind: finest

@@ -5,8 +5,9 @@ held bottom layer kept at z < l_m / 2), or reads results files of those runs
 (``--results``, in the order 16 mm at l_m, at 0.8 l_m, 8 mm at l_m, at 0.8 l_m), and
 prints initiation and Colina–Roux spacing: the case's measure (the cracks seen on the
 top face) and that of every crack projected through the thickness
-(``crack_summary(..., surface=None)``); writes ``benchmarks/results/desiccation_mesh.json``.
-About 25 minutes on 2 cores.
+(``crack_summary(..., surface=None)``); writes ``benchmarks/results/desiccation_mesh.json``
+and keeps the runs' results files in ``results/desiccation_mesh/`` (for
+``scripts/desiccation_figures.py``). About 25 minutes on 2 cores.
 
 Usage: ``.venv/bin/python scripts/desiccation_mesh_study.py [--results A.nc B.nc C.nc D.nc]``
 """
@@ -14,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -38,14 +38,15 @@ def main(argv=None):
     p.add_argument("--results", nargs=len(RUNS), type=Path,
                    help="results files of the four runs, instead of running them")
     args = p.parse_args(argv)
-    tmp = Path(tempfile.mkdtemp(prefix="desiccation_mesh_"))
+    keep = ROOT / "results" / "desiccation_mesh"
     rows = []
     for k, (case, l_m) in enumerate(RUNS):
         setup = prepare(load_case(ROOT / "cases" / f"desiccation_{case}.yaml", _overrides(l_m)))
         if args.results:
             out = args.results[k]
         else:
-            out = tmp / f"{case}_{l_m}.nc"
+            keep.mkdir(parents=True, exist_ok=True)
+            out = keep / f"desiccation_{case}_lm{1e3 * l_m:g}mm.nc"
             run(setup.case, out, setup=setup)
         ds = open_results(out)
         if int(ds.sizes["node"]) != setup.grid.n_nodes:

@@ -146,7 +146,7 @@ def _cmd_run(args) -> int:
               f"{setup.grid.n_elements} elements", file=sys.stderr, flush=True)
     out = _output_path(case, args.output)
     progress = {"bar": _BarProgress, "plain": _PlainProgress, "none": SilentProgress}[mode]()
-    with _sigterm_as_interrupt():
+    with _signals_as_interrupt():
         outcome = run(case, out, progress=progress, setup=setup)
     stream = sys.stdout if outcome.status == "completed" else sys.stderr
     print(f"{outcome.status}: {outcome.message}; results: {out}", file=stream)
@@ -225,7 +225,7 @@ def _cmd_study(args) -> int:
         print(f"{args.case}: ok ({len(study.runs)} runs; dataset "
               f"{study.directory / (study.name + '.nc')}, chart {study.chart})")
         return EXIT_OK
-    with _sigterm_as_interrupt():
+    with _signals_as_interrupt():
         try:
             ds = run_study(study, progress=lambda m: print(m, file=sys.stderr, flush=True),
                            resume=args.resume)
@@ -246,20 +246,33 @@ _COMMANDS = {"study": _cmd_study, "run": _cmd_run, "validate": _cmd_validate, "i
 
 # ------------------------------------------------------------------ progress
 @contextlib.contextmanager
-def _sigterm_as_interrupt():
-    """Treat SIGTERM like Ctrl-C, so that a killed run closes its results file."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt
+def _signals_as_interrupt():
+    """Ctrl-C (SIGINT) and SIGTERM stop a run at the end of its coupling step, as an
+    interruption with its results file closed: the signal only asks
+    (:func:`coupler.runner.request_stop`), so that it never lands inside a results
+    write or a progress line. A second signal interrupts at once."""
+    from .runner import clear_stop, request_stop
 
+    asked = []
+
+    def handler(signum, frame):
+        asked.append(signum)
+        if len(asked) > 1:
+            raise KeyboardInterrupt
+        request_stop()
+
+    clear_stop()
     try:
-        previous = signal.signal(signal.SIGTERM, handler)
+        previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     except ValueError:  # not in the main thread
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, h in previous.items():
+            signal.signal(s, h)
+        clear_stop()
 
 
 class _PlainProgress:

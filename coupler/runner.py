@@ -7,6 +7,7 @@ are matched by name: whatever one component outputs and the other accepts is exc
 """
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -230,12 +231,25 @@ def _write_crack_measures(writer, monitor, wall: float) -> None:
                        "plan view of the final crack pattern (1: crack)")
 
 
+_STOP = threading.Event()
+
+
+def request_stop() -> None:
+    """Ask the running :func:`run` to stop at the end of its coupling step (as Ctrl-C)."""
+    _STOP.set()
+
+
+def clear_stop() -> None:
+    _STOP.clear()
+
+
 def run(case: Case, output: Path | str, progress: Progress | None = None,
         setup: Setup | None = None) -> RunOutcome:
     """Run a case to its end time, writing results as it goes.
 
     Bad input raises :class:`~coupler.schema.CaseError` before anything is written. A
-    component failure or Ctrl-C ends the run with the results up to that point kept.
+    component failure, Ctrl-C or :func:`request_stop` (at the end of the coupling step)
+    ends the run with the results up to that point kept.
     """
     progress = progress or SilentProgress()
     setup = setup or prepare(case)
@@ -270,6 +284,8 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
                 writer.write(t, _values(setup, variables))
                 k_out += 1
             progress.step(t, dt, rf, rm, writer.n_times, wrote)
+            if _STOP.is_set():           # asked to stop (request_stop): a safe point
+                raise KeyboardInterrupt
     except KeyboardInterrupt:
         status = "interrupted"
         message = (f"interrupted at t = {t:g} s; {writer.n_times} output time(s) kept in "

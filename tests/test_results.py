@@ -135,10 +135,12 @@ def _check_prefix(out, at_least):
     return ds
 
 
-def test_sigint_keeps_completed_outputs(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_sigint_keeps_completed_outputs(tmp_path, sig):
+    """Ctrl-C or SIGTERM: the run stops at the end of its step, its file closed."""
     proc, out, written = _start_slow_run(tmp_path)
     assert written >= 3, "the run did not report output times"
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "interrupted at t =" in err

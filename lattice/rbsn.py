@@ -91,14 +91,16 @@ def _support_item():
                                            "it holds in shear (a grooved plate: the soil "
                                            "cannot slide, it can lift off)",
                                  default="cohesive", choices=("cohesive", "peel")),
-        "interface_stiffness": Key("expression", "stiffness per unit area k_i of a "
-                                                 "compliant layer between these nodes and "
-                                                 "the free ones (any bond), in series with "
-                                                 "the elements from them to free nodes: "
-                                                 "their springs × 1 / (1 + E / (h k_i)), h "
-                                                 "the element length; a thin layer of "
-                                                 "modulus E_i and thickness t has k_i = "
-                                                 "E_i / t; may use S and x, y, z",
+        "interface_stiffness": Key("expression", "stiffness k_i, per unit of the layer's "
+                                                 "plan area, of a compliant layer between "
+                                                 "these nodes and the free ones (any bond), "
+                                                 "in series with the elements from them to "
+                                                 "free nodes: their springs × 1 / (1 + E / "
+                                                 "(h k_i a)), h the element length, a the "
+                                                 "ratio of plan to facet area of those "
+                                                 "elements; a thin layer of modulus E_i and "
+                                                 "thickness t has k_i = E_i / t; may use S "
+                                                 "and x, y, z",
                                    unit="Pa/m", names=("S",), default=None,
                                    exclusive_minimum=0.0),
     })
@@ -277,9 +279,7 @@ class RBSN(Component):
         # contact-layer elements: one node in an interface support, the other free of it
         self.interface = np.full(m, -1)
         for k, (nodes, *_rest) in enumerate(self.interfaces):
-            on = np.zeros(g.n_nodes, bool)
-            on[nodes] = True
-            one = on[g.element_nodes].sum(axis=1) == 1
+            one = self._ends_in(nodes).sum(axis=1) == 1
             self.interface[one & (self.interface < 0)] = k
         # compliant-layer elements: one node in a support with interface_stiffness; their
         # facets make a corrugated surface whose plan (projected) area is |Σ A n| (n the
@@ -288,9 +288,7 @@ class RBSN(Component):
         self.layer = np.full(m, -1)
         self.layer_share = np.ones(m)
         for k, (_path, nodes, _k_i) in enumerate(self.layers):
-            on = np.zeros(g.n_nodes, bool)
-            on[nodes] = True
-            ends = on[g.element_nodes]
+            ends = self._ends_in(nodes)
             sel = (ends.sum(axis=1) == 1) & (self.layer < 0)
             self.layer[sel] = k
             i, j = g.element_nodes[sel].T
@@ -341,6 +339,12 @@ class RBSN(Component):
         node_held = held.reshape(-1, self.nd).all(axis=1)
         self.inert = (node_held[g.element_nodes].all(axis=1)
                       | self.bonded[g.element_nodes].any(axis=1))
+
+    def _ends_in(self, nodes) -> np.ndarray:
+        """(m, 2) bool: which of each element's two nodes are among ``nodes``."""
+        on = np.zeros(self.grid.n_nodes, bool)
+        on[nodes] = True
+        return on[self.grid.element_nodes]
 
     def _supports(self, config):
         g = self.grid

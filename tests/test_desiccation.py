@@ -48,7 +48,9 @@ def _run(tmp_path, thickness: str, radius: float, *extra):
 
 
 RIGID = "mechanics.supports.base.interface_stiffness=null"
-SCALED = f"mechanics.supports.base.interface_stiffness={6.4e6 * (0.1125 / 0.05) ** 2}"
+_K_I = float(load_case(CASES / "desiccation_16mm.yaml").config["mechanics"]["supports"]
+             ["base"]["interface_stiffness"])
+SCALED = f"mechanics.supports.base.interface_stiffness={_K_I * (0.1125 / 0.05) ** 2}"
 
 
 @pytest.fixture(scope="module")

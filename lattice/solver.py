@@ -173,9 +173,14 @@ class LinearSolver:
         return lu_solve((lu, piv), Y / d[:, None], check_finite=False) / d[:, None]
 
     def set_operator(self, K, rows: np.ndarray, nullspace_vectors=None) -> None:
-        """Constrain a copy of ``K`` (PETSc Mat, unconstrained) at ``rows`` and set it up."""
+        """Constrain a copy of ``K`` (PETSc Mat, unconstrained) at ``rows`` and set it up.
+
+        The solver owns ``K`` from here on: the operator it replaces (and its constrained
+        copy) are destroyed, since PETSc matrices from dolfinx are not freed with their
+        Python objects (some 15 MB per operator on a 6000-node lattice)."""
         from petsc4py import PETSc
 
+        old = [m for m in (self.K, getattr(self, "A", None)) if m is not None and m is not K]
         self.K = K
         self.rows = np.asarray(rows, dtype=PETSc.IntType)
         A = K.copy()
@@ -222,6 +227,7 @@ class LinearSolver:
                                    f"part of it can move as a rigid body; add supports, or "
                                    f"check for elements that fracture has isolated")
         self.A = A
+        _destroy(*old)
         self.factorisations += 1
         self._reset_updates()
 

@@ -96,8 +96,14 @@ def _voronoi(cfg):
         def l_m(p, _e=lm):
             return _e.on_points(p, 0.0)
     fractures = make_fractures(cfg, sample.dim)
-    grid, _ = random_grid(sample, l_m, seed=cfg["seed"], margin=cfg["margin"],
-                          fractures=fractures, thickness=cfg["thickness"])
+    sheets = [(v["surface"], v["offset"]) for v in cfg["sheets"].values()]
+    try:
+        grid, _ = random_grid(sample, l_m, seed=cfg["seed"], margin=cfg["margin"],
+                              fractures=fractures, thickness=cfg["thickness"], sheets=sheets)
+    except ValueError as exc:
+        if not sheets or "sheet" not in str(exc):
+            raise
+        raise CaseError("grid.sheets", str(exc)) from None
     return grid
 
 

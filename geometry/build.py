@@ -8,7 +8,7 @@ import numpy as np
 
 from .dfn import map_fractures
 from .grid import Grid
-from .nodes import NodeSet, saturated_nodes
+from .nodes import NodeSet, saturated_nodes, sheet_nodes
 from .voronoi import TessellationInfo, voronoi_grid
 
 __all__ = ["GridReport", "random_grid"]
@@ -27,7 +27,8 @@ class GridReport:
 
 
 def random_grid(sample, l_m, seed: int = 0, margin: float = 0.3,
-                fractures: Sequence = (), thickness: float = 1.0) -> tuple[Grid, GridReport]:
+                fractures: Sequence = (), thickness: float = 1.0,
+                sheets: Sequence = ()) -> tuple[Grid, GridReport]:
     """A saturated random node set in ``sample``, its clipped Voronoi grid, and the DFN.
 
     Parameters
@@ -43,9 +44,26 @@ def random_grid(sample, l_m, seed: int = 0, margin: float = 0.3,
         Reference fractures to map onto the grid.
     thickness : float
         Out-of-plane thickness of a 2-D grid [m].
+    sheets : sequence of (str, float)
+        Sheets of nodes ``(surface, offset)``: a saturated 2-D node set in the plane
+        ``offset`` [m] inside each named planar face (:func:`geometry.nodes.sheet_nodes`),
+        added to the volume's nodes. The offset must be below half the volume nodes'
+        ``margin * l_m``, so that the sheet's cells are thin slabs along the face.
     """
     nodes = saturated_nodes(sample, l_m, seed=seed, margin=margin)
     lmax = float(np.max(l_m(nodes.x))) if callable(l_m) else float(l_m)
+    if sheets:
+        extra = []
+        for k, (surface, offset) in enumerate(sheets):
+            if not 0.0 < offset <= 0.5 * margin * nodes.l_m:
+                raise ValueError(f"sheet on {surface!r}: offset {offset:g} m must lie in "
+                                 f"(0, margin × l_m / 2 = {0.5 * margin * nodes.l_m:g} m]")
+            try:
+                extra.append(sheet_nodes(sample, surface, offset, l_m,
+                                         seed=seed + 7919 * (k + 1), margin=margin))
+            except ValueError as exc:
+                raise ValueError(f"sheet on {surface!r}: {exc}") from None
+        nodes = replace(nodes, x=np.vstack([nodes.x, *extra]))   # spacing figures: volume
     # a cell reaches at most the covering radius of the whole sample from its node:
     # below (1 + margin) l_m for a saturated set; images within that reach close it
     reach = (1.0 + margin) * lmax * 1.05

@@ -30,7 +30,7 @@ from typing import Callable
 import numba as nb
 import numpy as np
 
-__all__ = ["NodeSet", "saturated_nodes"]
+__all__ = ["NodeSet", "saturated_nodes", "sheet_nodes"]
 _DEBUG = False
 
 
@@ -275,3 +275,68 @@ def _covering_radius(sample, x, lfun, margin, lmin, rng) -> float:
         return 0.0
     d, _ = cKDTree(x).query(test)
     return float(d.max())
+
+
+class _PlaneSlice:
+    """A plane parallel to a planar face at ``offset`` inside, seen as a 2-D sample.
+
+    Points ``(u, v)`` are lifted to ``origin + u e1 + v e2``; their distance to the
+    boundary is that of the lifted point to the sample's other faces.
+    """
+
+    dim = 2
+
+    def __init__(self, sample, face, offset: float):
+        n = np.asarray(face.normal, float)
+        e1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        self.basis = np.stack([e1, np.cross(n, e1)])                 # (2, 3)
+        self.origin = np.asarray(face.point, float) - offset * n
+        self.others = [f for f in sample.faces if f is not face]
+        corners = np.array(np.meshgrid(*sample.bbox.T)).reshape(3, -1).T
+        uv = (corners - self.origin) @ self.basis.T
+        self.bbox = np.stack([uv.min(0), uv.max(0)])
+        self.volume = float(np.prod(self.bbox[1] - self.bbox[0]))   # a bound, for sizing
+
+    def lift(self, uv: np.ndarray) -> np.ndarray:
+        return self.origin + np.atleast_2d(uv) @ self.basis
+
+    def signed_distance(self, uv) -> np.ndarray:
+        p = self.lift(np.asarray(uv, float))
+        return np.min([f.signed_distance(p) for f in self.others], axis=0)
+
+
+def sheet_nodes(sample, surface: str, offset: float, l_m, seed: int = 0,
+                margin: float = 0.3) -> np.ndarray:
+    """A saturated random sheet of nodes ``offset`` inside a planar face (seed §4).
+
+    The nodes lie in the plane parallel to the face ``surface`` at distance ``offset``
+    [m], at least ``l_m`` apart from each other (a 2-D maximal Poisson-disk set) and
+    ``margin * l_m`` from the sample's other faces. The seed's desiccation disks hold
+    such a layer of nodes 0.1 mm above their base.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(k, 3)`` node positions [m].
+    """
+    faces = {f.name: f for f in sample.faces}
+    if sample.dim != 3:
+        raise ValueError("node sheets need a 3-D sample")
+    surface = {"bottom": "zmin", "top": "zmax"}.get(surface, surface) \
+        if surface not in faces else surface          # the grid's default aliases
+    if surface not in faces:
+        raise ValueError(f"no surface {surface!r}: the sample has {sorted(faces)}")
+    face = faces[surface]
+    if face.kind != "plane":
+        raise ValueError(f"surface {surface!r} is {face.kind}: a node sheet needs a plane")
+    if not offset > 0:
+        raise ValueError(f"the sheet's offset must be positive, got {offset:g} m")
+    plane = _PlaneSlice(sample, face, offset)
+    if callable(l_m):
+        def lfun(uv, _f=l_m):
+            return _f(plane.lift(uv))
+    else:
+        lfun = float(l_m)
+    uv = saturated_nodes(plane, lfun, seed=seed, margin=margin).x
+    return plane.lift(uv)

@@ -276,6 +276,9 @@ def test_voronoi_grid_cli(write_case, cli, tmp_path):
      "grid.fractures.f2", "not coplanar"),
     ("grid.fracture_file=none.csv", "grid.fracture_file", "file not found"),
     ("grid.margin=0.9", "grid.margin", "outside [0.05, 0.5]"),
+    ("grid.sheets={s: {surface: bottom, offset: 0.01}}", "grid.sheets", "must lie in"),
+    ("grid.sheets={s: {surface: bottom}}", "grid.sheets.s.offset", "missing required key"),
+    ("grid.sheets={s: {surface: roof, offset: 1.0e-4}}", "grid.sheets", "no surface 'roof'"),
 ])
 def test_voronoi_validation(write_case, cli, override, path, words):
     code, _, err = cli("validate", write_case(VORONOI_CASE), "--set", override)
@@ -301,3 +304,36 @@ def test_pruned_images_give_the_same_grid(sample, l_m):
     np.testing.assert_allclose(b.area, a.area, rtol=1e-12, atol=1e-15 * a.area.max())
     np.testing.assert_allclose(b.volume, a.volume, rtol=1e-12)
     np.testing.assert_array_equal(np.sort(a.boundary_node), np.sort(b.boundary_node))
+
+
+def test_node_sheet_along_the_base():
+    """A sheet of nodes 0.1 mm above a disk's base (the seed's restrained layer): the
+    sheet lies in its plane, l_m apart and saturated in it (every point of the plane at
+    margin × l_m from the side is within l_m of a sheet node), its cells are slabs along
+    the base, on average thinner than l_m / 2 (their volume over the base
+    area), and the grid still tiles the disk."""
+    R, H, l_m, off = 0.03, 0.008, 0.002, 1.0e-4
+    sample = Sample.cylinder(R, H)
+    grid, report = random_grid(sample, l_m, seed=2, sheets=[("bottom", off)])
+    plain, _ = random_grid(sample, l_m, seed=2)
+    x = grid.x
+    sheet = np.flatnonzero(np.abs(x[:, 2] - off) < 1e-12)
+    assert sheet.size == x.shape[0] - plain.x.shape[0]
+    np.testing.assert_array_equal(x[:plain.x.shape[0]], plain.x)   # volume nodes unchanged
+    from scipy.spatial import cKDTree
+    xy = x[sheet, :2]
+    d, _ = cKDTree(xy).query(xy, k=2)
+    assert d[:, 1].min() >= l_m * (1 - 1e-9)
+    rng = np.random.default_rng(0)
+    probe = rng.uniform(-R, R, (20000, 2))
+    probe = probe[np.hypot(*probe.T) <= R - 0.3 * l_m]
+    assert cKDTree(xy).query(probe)[0].max() < l_m
+    assert abs(report.volume_error) < 5e-3
+    height = grid.volume[sheet].sum() / (np.pi * R ** 2)
+    assert off < height < 0.5 * l_m
+    with pytest.raises(ValueError, match="a node sheet needs a plane"):
+        random_grid(sample, l_m, seed=2, sheets=[("side", off)])
+    with pytest.raises(ValueError, match="no surface 'floor'"):
+        random_grid(sample, l_m, seed=2, sheets=[("floor", off)])
+    with pytest.raises(ValueError, match=r"offset .* must lie in"):
+        random_grid(sample, l_m, seed=2, sheets=[("bottom", 0.4 * l_m)])

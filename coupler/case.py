@@ -60,6 +60,17 @@ def _grid_options() -> dict:
                                       default=0.3, minimum=0.05, maximum=0.5),
                         "thickness": Key("number", "out-of-plane thickness of a 2-D grid",
                                          default=1.0, unit="m", exclusive_minimum=0.0),
+                        "sheets": Key("mapping", "named sheets of nodes, each a saturated "
+                                                 "2-D node set in the plane `offset` inside a "
+                                                 "planar face (the seed's restrained layer "
+                                                 "0.1 mm above a base); offset ≤ margin × l_m / 2",
+                                      default={}, item=Section(
+                                          "A sheet of nodes along a planar face.", {
+                                              "surface": Key("string", "the planar face"),
+                                              "offset": Key("number", "distance of the sheet "
+                                                            "inside the face", unit="m",
+                                                            exclusive_minimum=0.0),
+                                          }, optional=False)),
                         "fractures": Key("mapping", "named reference fractures (DFN)",
                                          default={}, item=Variants(
                                              "A reference fracture.", "type",

@@ -44,6 +44,8 @@ __all__ = ["RBSN", "pore_pressure"]
 
 _DOFS = {3: ("ux", "uy", "uz", "rx", "ry", "rz"), 2: ("ux", "uy", "rz")}
 _TOL = 1e-9
+_SLIP_RTOL = 1e-2         # slip caps: stop when no secant factor drops more than this
+_SLIP_ITERATIONS = 12     # … or after this many trial solves of a step
 
 
 def _weakened(ft: np.ndarray, factor: np.ndarray) -> np.ndarray:
@@ -103,6 +105,16 @@ def _support_item():
                                                  "and x, y, z",
                                    unit="Pa/m", names=("S",), default=None,
                                    exclusive_minimum=0.0),
+        "interface_yield": Key("expression", "shear stress τ_y, per unit of the layer's "
+                                             "plan area, at which the soil slides on these "
+                                             "nodes (any bond): the elements from them to "
+                                             "free nodes carry at most τ_y a A across their "
+                                             "axes (a and A as for interface_stiffness); "
+                                             "past it their shear springs soften in "
+                                             "proportion (secant, from the largest slip so "
+                                             "far), checked at the start of each coupling "
+                                             "step; may use S and x, y, z",
+                               unit="Pa", names=("S",), default=None, exclusive_minimum=0.0),
     })
 
 
@@ -285,17 +297,13 @@ class RBSN(Component):
         # facets make a corrugated surface whose plan (projected) area is |Σ A n| (n the
         # axes, support → free node): k_i is per unit of plan, so each facet's own
         # stiffness per area is k_i |Σ A n| / Σ A
-        self.layer = np.full(m, -1)
-        self.layer_share = np.ones(m)
-        for k, (_path, nodes, _k_i) in enumerate(self.layers):
-            ends = self._ends_in(nodes)
-            sel = (ends.sum(axis=1) == 1) & (self.layer < 0)
-            self.layer[sel] = k
-            i, j = g.element_nodes[sel].T
-            axis = (g.x[j] - g.x[i]) * np.where(ends[sel, 0], 1.0, -1.0)[:, None]
-            axis /= np.linalg.norm(axis, axis=1)[:, None]
-            plan = np.linalg.norm((g.area[sel, None] * axis).sum(axis=0))
-            self.layer_share[sel] = plan / max(g.area[sel].sum(), 1e-300)
+        self.layer, self.layer_share, _ = self._layer_elements(self.layers)
+        # slip-limited elements (interface_yield): their translational springs' secant
+        # factor, and each layer's mean normal (support → free nodes)
+        self.slip_layer, self.slip_share, self.slip_normal = self._layer_elements(
+            self.slip_layers)
+        self.slip_factor = np.ones(m)
+        self.slip_solves = 0                 # trial solves of the slip caps, all steps
         self.teeth = np.full(m, self.sawtooth.teeth)   # teeth to full fracture, per element
         self.peel = np.zeros(m, bool)                   # contacts that fail only in tension
         for k, (*_rest, law, peel) in enumerate(self.interfaces):
@@ -340,6 +348,72 @@ class RBSN(Component):
         self.inert = (node_held[g.element_nodes].all(axis=1)
                       | self.bonded[g.element_nodes].any(axis=1))
 
+    def _layer_elements(self, layers) -> tuple[np.ndarray, np.ndarray, list]:
+        """Which layer each element belongs to (-1: none), its plan-area factor a, and
+        each layer's mean unit normal.
+
+        A layer's elements have one node in its support; their facets make a corrugated
+        surface whose plan (projected) area is |Σ A n| (n the axes, support → free node),
+        so a stiffness or stress per unit plan is ``a = |Σ A n| / Σ A`` per unit facet;
+        the plan's normal is Σ A n / |Σ A n|.
+        """
+        g = self.grid
+        which = np.full(g.n_elements, -1)
+        share = np.ones(g.n_elements)
+        normals = []
+        for k, (_path, nodes, _expr) in enumerate(layers):
+            ends = self._ends_in(nodes)
+            sel = (ends.sum(axis=1) == 1) & (which < 0)
+            which[sel] = k
+            i, j = g.element_nodes[sel].T
+            axis = (g.x[j] - g.x[i]) * np.where(ends[sel, 0], 1.0, -1.0)[:, None]
+            axis /= np.linalg.norm(axis, axis=1)[:, None]
+            total = (g.area[sel, None] * axis).sum(axis=0)
+            plan = np.linalg.norm(total)
+            share[sel] = plan / max(g.area[sel].sum(), 1e-300)
+            normals.append(total / plan if plan > 0 else total)
+        return which, share, normals
+
+    def _slip(self, k_raw: np.ndarray, S_elem=None, u=None) -> np.ndarray:
+        """Springs with the slip caps: ``k_raw`` with the secant factors on the normal and
+        shear springs of the slip-limited elements (rotational springs as they are).
+
+        Given the displacements ``u``, the factors are updated first: the slip is the
+        part in the layer's plan of the relative displacement of an element's two bodies
+        at its facet; where the force |F| that the undamaged springs carry for that slip
+        exceeds the cap ``τ_y a A``, the element's factor drops to cap / |F|; it never
+        rises again. The layer's own shrinkage (eigenstrain) and its settling normal to
+        the plan are not slip: a layer held where it is carries no slip force however
+        it shrinks. ``update`` solves the step's end state and caps again until no
+        factor drops by more than ``_SLIP_RTOL`` (at most ``_SLIP_ITERATIONS`` solves).
+        """
+        g = self.grid
+        dim = g.dim
+        if u is not None:
+            for n, (path, _nodes, expr) in enumerate(self.slip_layers):
+                sel = np.flatnonzero(self.slip_layer == n)
+                if sel.size == 0:
+                    continue
+                tau = np.broadcast_to(expr.on_points(self.centre[sel], self.time,
+                                                     S=S_elem[sel]), (sel.size,))
+                if not np.all(tau > 0):
+                    raise CaseError(f"{path}.interface_yield",
+                                    f"must be positive; it is {tau.min():g} Pa somewhere")
+                R = self.R[sel]
+                d = np.einsum("mab,ma->mb", R, np.einsum("mai,mi->ma", self.B[sel, :dim],
+                                                         u[self.edofs[sel]]))
+                nrm = self.slip_normal[n]
+                d -= np.outer(d @ nrm, nrm)                     # in the plan only
+                force = np.linalg.norm(k_raw[sel, :dim] * np.einsum("mab,mb->ma", R, d),
+                                       axis=1)
+                cap = tau * self.slip_share[sel] * g.area[sel]
+                with np.errstate(divide="ignore"):
+                    self.slip_factor[sel] = np.minimum(self.slip_factor[sel],
+                                                       np.where(force > cap, cap / force, 1.0))
+        k = k_raw.copy()
+        k[:, :dim] *= self.slip_factor[:, None]
+        return k
+
     def _ends_in(self, nodes) -> np.ndarray:
         """(m, 2) bool: which of each element's two nodes are among ``nodes``."""
         on = np.zeros(self.grid.n_nodes, bool)
@@ -354,6 +428,7 @@ class RBSN(Component):
         self.bonded = np.zeros(g.n_nodes, bool)   # nodes of unbreakable supports
         self.interfaces = []      # (nodes, τ, slip w_c, saw-tooth, peel) of contact layers
         self.layers = []          # (path, nodes, k_i) of compliant layers (interface_stiffness)
+        self.slip_layers = []     # (path, nodes, τ_y) of slip-limited layers (interface_yield)
         for name, sup in config["supports"].items():
             path = f"mechanics.supports.{name}"
             sel = np.ones(g.n_nodes, bool)
@@ -392,6 +467,9 @@ class RBSN(Component):
             if sup["interface_stiffness"] is not None:
                 self.layers.append((path, nodes, Expression(sup["interface_stiffness"],
                                                             names=("S",))))
+            if sup["interface_yield"] is not None:
+                self.slip_layers.append((path, nodes, Expression(sup["interface_yield"],
+                                                                 names=("S",))))
             if sup["bond"] == "unbreakable":
                 self.bonded[nodes] = True
             elif sup["bond"] == "interface":
@@ -801,6 +879,9 @@ class RBSN(Component):
         # stiffness and strength from the saturation at the end of the step (staggered)
         S_b = self._elem(inp_b["saturation"])
         self._k0 = k0 = self._springs(inp_b["saturation"])
+        if self.slip_layers:
+            k_raw = k0
+            self._k0 = k0 = self._slip(k_raw)
         ft = self._field(self.ft_expr, S_b) if self.ft_expr else np.full(g.n_elements, np.inf)
         ft = np.where(self.inert, np.inf, _weakened(ft, self.weak))
         eps_a, eps_b = self._step_eigenstrains(inp_a, inp_b, k0)
@@ -816,6 +897,17 @@ class RBSN(Component):
         p_ref = self._elem(self._pore_pressure(self.ref))   # the same all step
         qa, qb = (self._prestress(inp_a, k0, eps_a, p_ref),
                   self._prestress(inp_b, k0, eps_b, p_ref))
+        if self.slip_layers:      # the slip caps at the end of the step (secant iteration)
+            for _ in range(_SLIP_ITERATIONS):
+                before = self.slip_factor.copy()
+                ub_trial = self._solve(K, qa, qb, bca, bcb, fa, fb)[1]
+                self.slip_solves += 1
+                self._k0 = k0 = self._slip(k_raw, S_b, ub_trial)
+                if np.all(self.slip_factor >= before * (1.0 - _SLIP_RTOL)):
+                    break
+                K = self._assemble(k0)
+                qa, qb = (self._prestress(inp_a, k0, eps_a, p_ref),
+                          self._prestress(inp_b, k0, eps_b, p_ref))
         # fluid in the fracture cells keeps its volume through an event: its pressure
         # drops by dp (the same on every wet facet) as the crack widens
         pf = inp_b.get("fracture_liquid_pressure")
@@ -1023,6 +1115,7 @@ class RBSN(Component):
                 "prev": None if self.prev is None else {k: v.copy() for k, v in self.prev.items()},
                 "s": self._s.copy(), "eps": self.eps.copy(), "k_prev": self._k_prev,
                 "load": self._load, "n_events": len(self.events),
+                "slip_factor": self.slip_factor.copy(),
                 "n_path": len(self.path)}
 
     def restore(self, state: dict) -> None:
@@ -1037,6 +1130,7 @@ class RBSN(Component):
         self.eps = state["eps"].copy()
         self._k_prev = state["k_prev"]
         self._load = state["load"]
+        self.slip_factor = state["slip_factor"].copy()
         del self.events[state["n_events"]:]
         if self.initiation is not None and self.initiation[0] > self.time:
             self.initiation = None

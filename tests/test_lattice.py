@@ -566,3 +566,53 @@ mechanics:
     for c in np.unique(columns[np.abs(x) <= L - lam / 2]):
         sel = columns == c
         assert sigma[along][sel].mean() == pytest.approx(exact[sel].mean(), abs=0.02)
+
+
+def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag():
+    """A bar 2L long shrinking (α_s ΔS) on a base that it slides on under the shear
+    stress τ_y (``interface_yield``): force balance over the slipping end zones,
+    h dσ/dx = τ_y, gives σ = τ_y d / h at a distance d from a free end, up to the
+    restrained value E α_s ΔS past the slip length L_s = E α_s ΔS h / τ_y (here L/2);
+    held rigidly elsewhere. The section-mean stress follows it within 3 % of E α_s ΔS
+    from h to L_s − 3h from the ends, and within 1 % of the restrained value past
+    L_s + 5h (the elastic transfer through the bar's thickness rounds the corner
+    over about 2h, as it does at the free end of the bar held rigidly: restrained
+    within 2 % past 4h of its ends). The drying comes in 20 steps and two more hold
+    it; the caps are iterated on each step's end state."""
+    E, alpha_s, dS = 1.0e6, 0.358, 0.05
+    L, H, nz = 0.2, 0.012, 6
+    dz = H / nz
+    h = H - dz
+    L_s = L / 2
+    tau = E * alpha_s * dS * h / L_s
+
+    def bar(extra):
+        setup = prepare(load_text(f"""
+grid: {{type: regular, size: [{2 * L}, 0.01, {H}], cells: [200, 2, {nz}], origin: [{-L}, 0, 0]}}
+time: {{end: 1.1, step: 0.05}}
+flow: {{model: prescribed, fields: {{saturation: "1 - {dS} * min(t, 1.0)"}}}}
+mechanics:
+  model: rbsn
+  material: {{youngs_modulus: {E}}}
+  coupling: {{swelling_coefficient: {alpha_s}}}
+  supports:
+    base: {{nodes: "z < {dz}", bond: unbreakable{extra}}}
+"""))
+        run(setup.case, _tmp("slip_bar.nc"), setup=setup)
+        g = setup.grid
+        sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
+        along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
+        x = g.facet_centroid[along, 0]
+        columns = np.round(x / 0.002).astype(int)
+        d = np.array([L - abs(x[columns == c].mean()) for c in np.unique(columns)])
+        s = np.array([sigma[along][columns == c].mean() for c in np.unique(columns)])
+        return d, s, setup.mechanics
+
+    d, s, _ = bar(f", interface_yield: {tau}")
+    exact = np.minimum(d / L_s, 1.0)
+    zone = (d > h) & (d < L_s - 3 * h)
+    assert zone.sum() > 20
+    np.testing.assert_allclose(s[zone], exact[zone], atol=0.03)
+    assert s[d > L_s + 5 * h].min() == pytest.approx(1.0, abs=0.01)
+    d0, s0, _ = bar("")
+    assert s0[d0 > 4 * h].min() == pytest.approx(1.0, abs=0.02)

@@ -124,3 +124,48 @@ def test_column_flow_matches_full_flow(disk16_compliant, tmp_path):
         float(col.crack_initiation_time), rel=0.02)
     assert float(full.mean_crack_spacing) == pytest.approx(
         float(col.mean_crack_spacing), rel=0.05)
+
+
+# The 16 mm disk held as the seed states it (a sheet of nodes 0.1 mm above the base), on
+# which the soil slides above τ_y: from a free edge or a crack its stress builds back
+# over L_s = σ h / τ_y. On the reduced disk τ_y × 112.5 / 50 keeps as many L_s across.
+_TAU = float(load_case(CASES / "desiccation_16mm_sliding.yaml").config["mechanics"]
+             ["supports"]["base"]["interface_yield"])
+
+
+@pytest.fixture(scope="module")
+def sheet16(tmp_path_factory):
+    """The sliding case on a 100 mm disk, its sheet held rigidly (no sliding)."""
+    return _run(tmp_path_factory.mktemp("s16"), "16mm_sliding", 0.05, "time.end=2.0e6",
+                "mechanics.supports.base.interface_yield=null")
+
+
+@pytest.fixture(scope="module")
+def sliding16(tmp_path_factory):
+    """The sliding case on a 100 mm disk, τ_y scaled to the disk."""
+    return _run(tmp_path_factory.mktemp("l16"), "16mm_sliding", 0.05,
+                f"mechanics.supports.base.interface_yield={_TAU * 0.1125 / 0.05}")
+
+
+def test_sheet_held_rigidly_meets_the_criterion(sheet16):
+    """Held by its sheet 0.1 mm up, the layer is restrained all through its thickness:
+    it cracks at S* (within 0.003) and shrinks vertically by nearly the free α_s (1 − S)
+    (0.9–1.0 of it)."""
+    ds, _ = sheet16
+    assert abs(float(ds.saturation_at_initiation) - _s_star()) < 0.003
+    free = ALPHA_S * (1 - float(ds.saturation_at_initiation))
+    assert 0.9 * free < float(ds.vertical_strain_at_initiation) < 1.0 * free
+
+
+def test_sliding_base_holds_the_centre(sheet16, sliding16):
+    """Sliding above τ_y, the layer builds its stress from the rim over L_s (about
+    24 mm at f_t here, with τ_y scaled to the reduced disk), less than the radius: the
+    centre is held as firmly as on the rigid sheet, so the disk cracks at the same
+    saturation (within 0.005), into islands. (That sliding widens the islands shows
+    on the full disks: 81 mm against 34 mm; the reduced disk is two islands across
+    either way: README, desiccation section.)"""
+    rigid, sliding = sheet16[0], sliding16[0]
+    assert float(sliding.saturation_at_initiation) == pytest.approx(
+        float(rigid.saturation_at_initiation), abs=0.005)
+    assert float(sliding.crack_network_fraction) >= 0.8
+    assert int(sliding.crack_triple_junctions) > 0

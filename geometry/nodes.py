@@ -30,6 +30,8 @@ from typing import Callable
 import numba as nb
 import numpy as np
 
+from .grid import _DEFAULT_ALIASES_3D
+
 __all__ = ["NodeSet", "saturated_nodes", "sheet_nodes"]
 _DEBUG = False
 
@@ -323,8 +325,9 @@ def sheet_nodes(sample, surface: str, offset: float, l_m, seed: int = 0,
     faces = {f.name: f for f in sample.faces}
     if sample.dim != 3:
         raise ValueError("node sheets need a 3-D sample")
-    surface = {"bottom": "zmin", "top": "zmax"}.get(surface, surface) \
-        if surface not in faces else surface          # the grid's default aliases
+    alias = _DEFAULT_ALIASES_3D.get(surface, ())
+    if surface not in faces and len(alias) == 1:       # the grid's aliases bottom, top
+        surface = alias[0]
     if surface not in faces:
         raise ValueError(f"no surface {surface!r}: the sample has {sorted(faces)}")
     face = faces[surface]

@@ -108,12 +108,14 @@ def _support_item():
         "interface_yield": Key("expression", "shear stress τ_y, per unit of the layer's "
                                              "plan area, at which the soil slides on these "
                                              "nodes (any bond): the elements from them to "
-                                             "free nodes carry at most τ_y a A across their "
-                                             "axes (a and A as for interface_stiffness); "
-                                             "past it their shear springs soften in "
-                                             "proportion (secant, from the largest slip so "
-                                             "far), checked at the start of each coupling "
-                                             "step; may use S and x, y, z",
+                                             "free nodes carry at most τ_y a A for their "
+                                             "slip, the in-plan part of the relative "
+                                             "displacement at their facet (a and A as for "
+                                             "interface_stiffness); past it their "
+                                             "translational springs soften in proportion "
+                                             "(secant, irreversible), iterated on each "
+                                             "coupling step's end state; may use S and "
+                                             "x, y, z",
                                unit="Pa", names=("S",), default=None, exclusive_minimum=0.0),
     })
 
@@ -897,6 +899,7 @@ class RBSN(Component):
         p_ref = self._elem(self._pore_pressure(self.ref))   # the same all step
         qa, qb = (self._prestress(inp_a, k0, eps_a, p_ref),
                   self._prestress(inp_b, k0, eps_b, p_ref))
+        factored = False          # is K factorised already (by the slip iteration)?
         if self.slip_layers:      # the slip caps at the end of the step (secant iteration)
             for _ in range(_SLIP_ITERATIONS):
                 before = self.slip_factor.copy()
@@ -904,6 +907,7 @@ class RBSN(Component):
                 self.slip_solves += 1
                 self._k0 = k0 = self._slip(k_raw, S_b, ub_trial)
                 if np.all(self.slip_factor >= before * (1.0 - _SLIP_RTOL)):
+                    factored = np.array_equal(self.slip_factor, before)   # K is k0's
                     break
                 K = self._assemble(k0)
                 qa, qb = (self._prestress(inp_a, k0, eps_a, p_ref),
@@ -932,7 +936,8 @@ class RBSN(Component):
             if U is None:
                 # woodbury: factorise once per step, fracture events update the factors
                 U = self._solve(K, qa, qb, bca, bcb, fa, fb,
-                                factorise=broken == 0 or not self.woodbury, qu=qu)
+                                factorise=(broken == 0 and not factored) or not self.woodbury,
+                                qu=qu)
             ua, ub = U[0], U[1]
             sa, sb = self._forces(ua, qa, k), self._forces(ub, qb, k)
             if qu is not None:

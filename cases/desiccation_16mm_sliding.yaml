@@ -31,7 +31,8 @@
 #   at the restrained free edge) and never cracks inside;
 # - the soil slides on the plate above a shear stress τ_y = 5 kPa (`interface_yield`,
 #   per unit plan area), calibrated on the 16 mm disk (the seed's spacing 99–101 mm;
-#   at 2 and 3 kPa the disk slides without cracking, at 5 kPa the spacing is 81 mm):
+#   at 2 and 3 kPa the disk slides without cracking, at 5 kPa the spacing is 108 mm;
+#   with the caps held through each step's fracture events, as first built, 81 mm):
 #   held rigidly, the layer's stress is back to its restrained value one thickness from
 #   a crack and the spacing stays near one thickness whatever the strength curves
 #   (15 mm through the thickness, 25 mm on the top face at 16 mm); sliding, a slab of

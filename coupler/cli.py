@@ -276,12 +276,23 @@ def _signals_as_interrupt():
 
 
 class _PlainProgress:
-    """One line per output time on stderr (for logs and pipes)."""
+    """One line per output time on stderr (for logs and pipes), and a component's status
+    line at most every ``note_interval`` seconds of wall time in between (a coupling step
+    with thousands of fracture events can take many minutes)."""
+
+    note_interval = 30.0
 
     def start(self, end):
         self.end = end
-        self.t0 = _time.perf_counter()
+        self.t0 = self._last = _time.perf_counter()
         self.newton = self.broken = self.cuts = 0
+
+    def note(self, t, text):
+        now = _time.perf_counter()
+        if now - self._last >= self.note_interval:
+            self._last = now
+            print(f"t = {t:.6g} s of {self.end:.6g} s ({100 * t / self.end:5.1f} %), {text}, "
+                  f"{now - self.t0:.1f} s wall", file=sys.stderr, flush=True)
 
     def step(self, t, dt, flow, mech, n_outputs, wrote):
         self.newton += flow.newton_iterations + mech.newton_iterations
@@ -292,6 +303,7 @@ class _PlainProgress:
                   f"dt = {dt:.3g} s, newton = {self.newton}, cuts = {self.cuts}, "
                   f"broken = {self.broken}, output {n_outputs - 1} written, "
                   f"{_time.perf_counter() - self.t0:.1f} s wall", file=sys.stderr, flush=True)
+            self._last = _time.perf_counter()
 
     def finish(self, outcome):
         pass
@@ -317,6 +329,9 @@ class _BarProgress(_PlainProgress):
         self._bar.update(self._task, completed=t,
                          info=f"dt {dt:.3g} s · newton {self.newton} · cuts {self.cuts} · "
                               f"broken {self.broken} · outputs {n_outputs}")
+
+    def note(self, t, text):
+        self._bar.update(self._task, completed=t, info=text)
 
     def finish(self, outcome):
         self._bar.stop()

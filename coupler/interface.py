@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import Any, ClassVar, Mapping
+from typing import Any, Callable, ClassVar, Mapping
 
 import numpy as np
 
@@ -107,6 +107,10 @@ class Component(abc.ABC):
     input_var_names: ClassVar[tuple[str, ...]] = ()
     #: names offered by ``get_value``
     output_var_names: ClassVar[tuple[str, ...]] = ()
+    #: set by the runner while a run goes on: a long ``update`` may call it with the
+    #: simulated time it has reached [s] and a short status line; the progress display
+    #: decides what to show and returns at once
+    heartbeat: Callable[[float, str], None] | None = None
 
     def __init__(self):
         self.grid = None

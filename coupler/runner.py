@@ -67,6 +67,8 @@ class Progress(Protocol):
     def step(self, t: float, dt: float, flow: StepReport, mech: StepReport,
              n_outputs: int, wrote: bool) -> None: ...
     def finish(self, outcome: RunOutcome) -> None: ...
+    def note(self, t: float, text: str) -> None:
+        """A component's status inside a long coupling step (simulated time ``t``)."""
 
 
 class SilentProgress:
@@ -76,6 +78,9 @@ class SilentProgress:
         pass
 
     def step(self, *args, **kwargs):
+        pass
+
+    def note(self, t, text):
         pass
 
     def finish(self, outcome):
@@ -266,6 +271,8 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
     t = 0.0
     writer.write(t, _values(setup, variables))
     progress.start(end)
+    for comp in setup.components:        # status lines from inside long steps
+        comp.heartbeat = getattr(progress, "note", None)
     wall0 = time.perf_counter()
     k_out = 0
     status, message = "completed", f"reached t = {end:g} s"
@@ -301,6 +308,7 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
             _write_crack_measures(writer, monitor, time.perf_counter() - wall0)
         writer.close(status if status != "failed" else f"failed: {message}")
         for comp in setup.components:
+            comp.heartbeat = None
             comp.finalize()
     outcome = RunOutcome(status, message, writer.n_times, t, writer.path)
     progress.finish(outcome)

@@ -46,6 +46,9 @@ _DOFS = {3: ("ux", "uy", "uz", "rx", "ry", "rz"), 2: ("ux", "uy", "rz")}
 _TOL = 1e-9
 _SLIP_RTOL = 1e-2         # slip caps: stop when no secant factor drops more than this
 _SLIP_ITERATIONS = 12     # … or after this many trial solves of a step
+_SLIP_EVENT_RTOL = 5e-2   # after a fracture event: lower the caps that drop more than this
+_SLIP_EVENT_ITERATIONS = 1  # … in this many updates (the next event checks them again)
+_BEAT_EVERY = 25          # fracture events between two heartbeats of a step
 
 
 def _weakened(ft: np.ndarray, factor: np.ndarray) -> np.ndarray:
@@ -114,7 +117,8 @@ def _support_item():
                                              "interface_stiffness); past it their "
                                              "translational springs soften in proportion "
                                              "(secant, irreversible), iterated on each "
-                                             "coupling step's end state; may use S and "
+                                             "coupling step's end state and checked again "
+                                             "after each fracture event; may use S and "
                                              "x, y, z",
                                unit="Pa", names=("S",), default=None, exclusive_minimum=0.0),
     })
@@ -305,7 +309,7 @@ class RBSN(Component):
         self.slip_layer, self.slip_share, self.slip_normal = self._layer_elements(
             self.slip_layers)
         self.slip_factor = np.ones(m)
-        self.slip_solves = 0                 # trial solves of the slip caps, all steps
+        self.slip_updates = 0                # slip caps lowered (each: one Woodbury update)
         self.teeth = np.full(m, self.sawtooth.teeth)   # teeth to full fracture, per element
         self.peel = np.zeros(m, bool)                   # contacts that fail only in tension
         for k, (*_rest, law, peel) in enumerate(self.interfaces):
@@ -376,45 +380,89 @@ class RBSN(Component):
             normals.append(total / plan if plan > 0 else total)
         return which, share, normals
 
-    def _slip(self, k_raw: np.ndarray, S_elem=None, u=None) -> np.ndarray:
+    def _slip(self, k_raw: np.ndarray) -> np.ndarray:
         """Springs with the slip caps: ``k_raw`` with the secant factors on the normal and
         shear springs of the slip-limited elements (rotational springs as they are).
 
-        Given the displacements ``u``, the factors are updated first: the slip is the
-        part in the layer's plan of the relative displacement of an element's two bodies
-        at its facet; where the force |F| that the undamaged springs carry for that slip
-        exceeds the cap ``τ_y a A``, the element's factor drops to cap / |F|; it never
-        rises again. The layer's own shrinkage (eigenstrain) and its settling normal to
-        the plan are not slip: a layer held where it is carries no slip force however
-        it shrinks. ``update`` solves the step's end state and caps again until no
-        factor drops by more than ``_SLIP_RTOL`` (at most ``_SLIP_ITERATIONS`` solves).
+        ``update`` solves the step's end state and lowers the caps until none drops by
+        more than ``_SLIP_RTOL`` (at most ``_SLIP_ITERATIONS`` updates); after each
+        fracture event it checks them again on the end state, with ``_SLIP_EVENT_RTOL``
+        (:meth:`_lower_slip_caps`).
+        """
+        k = k_raw.copy()
+        k[:, :self.grid.dim] *= self.slip_factor[:, None]
+        return k
+
+    def _slip_factors(self, k_raw: np.ndarray, S_elem: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The slip factors (m,) that displacements ``u`` call for.
+
+        The slip is the part in the layer's plan of the relative displacement of an
+        element's two bodies at its facet; where the force |F| that the undamaged springs
+        carry for that slip exceeds the cap ``τ_y a A``, the element's factor drops to
+        cap / |F|; it never rises again. The layer's own shrinkage (eigenstrain) and its
+        settling normal to the plan are not slip: a layer held where it is carries no
+        slip force however it shrinks.
         """
         g = self.grid
         dim = g.dim
-        if u is not None:
-            for n, (path, _nodes, expr) in enumerate(self.slip_layers):
-                sel = np.flatnonzero(self.slip_layer == n)
-                if sel.size == 0:
-                    continue
-                tau = np.broadcast_to(expr.on_points(self.centre[sel], self.time,
-                                                     S=S_elem[sel]), (sel.size,))
-                if not np.all(tau > 0):
-                    raise CaseError(f"{path}.interface_yield",
-                                    f"must be positive; it is {tau.min():g} Pa somewhere")
-                R = self.R[sel]
-                d = np.einsum("mab,ma->mb", R, np.einsum("mai,mi->ma", self.B[sel, :dim],
-                                                         u[self.edofs[sel]]))
-                nrm = self.slip_normal[n]
-                d -= np.outer(d @ nrm, nrm)                     # in the plan only
-                force = np.linalg.norm(k_raw[sel, :dim] * np.einsum("mab,mb->ma", R, d),
-                                       axis=1)
-                cap = tau * self.slip_share[sel] * g.area[sel]
-                with np.errstate(divide="ignore"):
-                    self.slip_factor[sel] = np.minimum(self.slip_factor[sel],
-                                                       np.where(force > cap, cap / force, 1.0))
-        k = k_raw.copy()
-        k[:, :dim] *= self.slip_factor[:, None]
-        return k
+        out = self.slip_factor.copy()
+        for n, (path, _nodes, expr) in enumerate(self.slip_layers):
+            sel = np.flatnonzero(self.slip_layer == n)
+            if sel.size == 0:
+                continue
+            tau = np.broadcast_to(expr.on_points(self.centre[sel], self.time,
+                                                 S=S_elem[sel]), (sel.size,))
+            if not np.all(tau > 0):
+                raise CaseError(f"{path}.interface_yield",
+                                f"must be positive; it is {tau.min():g} Pa somewhere")
+            R = self.R[sel]
+            d = np.einsum("mab,ma->mb", R, np.einsum("mai,mi->ma", self.B[sel, :dim],
+                                                     u[self.edofs[sel]]))
+            nrm = self.slip_normal[n]
+            d -= np.outer(d @ nrm, nrm)                     # in the plan only
+            force = np.linalg.norm(k_raw[sel, :dim] * np.einsum("mab,mb->ma", R, d),
+                                   axis=1)
+            cap = tau * self.slip_share[sel] * g.area[sel]
+            with np.errstate(divide="ignore"):
+                out[sel] = np.minimum(out[sel], np.where(force > cap, cap / force, 1.0))
+        return out
+
+    def _lower_slip_caps(self, k_raw, S_b, ub, K, rtol):
+        """Check the slip caps on the end state ``ub`` (at the start of a step, and after
+        each fracture event: a crack unloads the layer next to it, which then slides on
+        the base, and the next event must see that). The elements whose factor drops by
+        more than ``rtol`` take their new factor: ``K`` in place, the solver's factors
+        by one Woodbury update for all of them. Returns those elements and their spring
+        changes (k, ndof)."""
+        from petsc4py import PETSc
+
+        new = self._slip_factors(k_raw, S_b, ub)
+        e = np.flatnonzero(new < self.slip_factor * (1.0 - rtol))
+        if e.size == 0:
+            return e, None
+        dim = self.grid.dim
+        dk = np.zeros((e.size, self.nd))
+        dk[:, :dim] = ((new[e] - self.slip_factor[e]) * self._factor()[e])[:, None] \
+            * k_raw[e, :dim]
+        self.slip_factor[e] = new[e]
+        self._k0 = self._slip(k_raw)
+        perm = self.assembler.perm
+        dofs = [perm[self.edofs[i]].astype(PETSc.IntType) for i in e]
+        for i, rows, dki in zip(e, dofs, dk):
+            dK = el.element_stiffness(self.B[[i]], dki[None, :])[0]
+            K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
+        K.assemble()
+        if self.woodbury:
+            # one update for all: the union of their DOFs, each element's columns
+            rows = np.concatenate(dofs)
+            uniq, inv = np.unique(rows, return_inverse=True)
+            nd = self.nd
+            Bt = np.zeros((uniq.size, e.size * nd))
+            for c, i in enumerate(e):
+                np.add.at(Bt, (inv[c * 2 * nd:(c + 1) * 2 * nd], slice(c * nd, (c + 1) * nd)),
+                          self.B[i].T)
+            self.solver.add_update(uniq.astype(PETSc.IntType), Bt, dk.ravel())
+        return e, dk
 
     def _ends_in(self, nodes) -> np.ndarray:
         """(m, 2) bool: which of each element's two nodes are among ``nodes``."""
@@ -822,17 +870,19 @@ class RBSN(Component):
         U = self.solver.solve_many(np.column_stack(cols), np.column_stack(bcs))
         return tuple(self.assembler.to_grid(U[:, c]).ravel() for c in range(U.shape[1]))
 
-    def _resolve(self, e, dfac, k0, dq, bca, bcb, unit=False):
-        """The end states (and the unit response, if solved for) after element e's
-        event, from the Woodbury update's own columns: the right-hand sides changed by
-        ``B_eᵀ c`` only (its prestress change ``dq`` (ndof, 2) and its share of the
-        prescribed displacements; nothing for the unit response, whose prestress does
-        not depend on damage), so no new solve is needed."""
-        pos = self.bc_pos[self.edofs[e]]            # element DOFs among the held ones
+    def _resolve(self, e, dk, dq, bca, bcb, unit=False):
+        """The end states (and the unit response, if solved for) after the springs of
+        elements ``e`` (k,) changed by ``dk`` (k, ndof), from the Woodbury update's own
+        columns: the right-hand sides changed by ``B_eᵀ c`` only (their prestress change
+        ``dq`` (k, ndof, 2) and their share of the prescribed displacements; nothing for
+        the unit response, whose prestress does not depend on damage), so no new solve
+        is needed."""
+        pos = self.bc_pos[self.edofs[e]]            # (k, 2 ndof) DOFs among the held ones
         held = pos >= 0
-        uD = np.zeros((pos.size, 2))
+        uD = np.zeros(pos.shape + (2,))
         uD[held] = np.column_stack([bca, bcb])[pos[held]]
-        c = -dq - (dfac * k0[e])[:, None] * (self.B[e] @ uD)
+        c = (-dq - dk[:, :, None] * np.einsum("kai,kic->kac", self.B[e], uD)
+             ).reshape(-1, 2)
         if unit:                  # the unit-push column solved with the end states
             c = np.column_stack([c, np.zeros(c.shape[0])])
         U = self.solver.resolve(c)
@@ -899,19 +949,6 @@ class RBSN(Component):
         p_ref = self._elem(self._pore_pressure(self.ref))   # the same all step
         qa, qb = (self._prestress(inp_a, k0, eps_a, p_ref),
                   self._prestress(inp_b, k0, eps_b, p_ref))
-        factored = False          # is K factorised already (by the slip iteration)?
-        if self.slip_layers:      # the slip caps at the end of the step (secant iteration)
-            for _ in range(_SLIP_ITERATIONS):
-                before = self.slip_factor.copy()
-                ub_trial = self._solve(K, qa, qb, bca, bcb, fa, fb)[1]
-                self.slip_solves += 1
-                self._k0 = k0 = self._slip(k_raw, S_b, ub_trial)
-                if np.all(self.slip_factor >= before * (1.0 - _SLIP_RTOL)):
-                    factored = np.array_equal(self.slip_factor, before)   # K is k0's
-                    break
-                K = self._assemble(k0)
-                qa, qb = (self._prestress(inp_a, k0, eps_a, p_ref),
-                          self._prestress(inp_b, k0, eps_b, p_ref))
         # fluid in the fracture cells keeps its volume through an event: its pressure
         # drops by dp (the same on every wet facet) as the crack widens
         pf = inp_b.get("fracture_liquid_pressure")
@@ -920,6 +957,35 @@ class RBSN(Component):
         if self.cfg["fracture_fluid"] == "volume" and wet.any():
             qu = np.zeros((g.n_elements, self.nd))
             qu[wet, 0] = -g.area[wet]                # a unit rise on the wet facets
+
+        def settle(U, qa, qb, rtol, iterations, what):
+            """The slip caps on the end state (secant iteration): the elements whose cap
+            drops by more than ``rtol`` take it (K in place, the factors by Woodbury),
+            and the end states are solved again, until none does (or ``iterations``)."""
+            k0 = self._k0
+            for it in range(iterations):
+                if U is None:
+                    U = self._solve(K, qa, qb, bca, bcb, fa, fb,
+                                    factorise=not self.woodbury, qu=qu)
+                slid, dk = self._lower_slip_caps(k_raw, S_b, U[1], K, rtol)
+                if slid.size == 0:
+                    break
+                self.slip_updates += 1
+                if self.heartbeat is not None:
+                    self.heartbeat(t_a, f"slip caps {what}: update {it + 1}, "
+                                        f"{slid.size} elements")
+                k0 = self._k0
+                qa_new, qb_new = (self._prestress(inp_a, k0, eps_a, p_ref),
+                                  self._prestress(inp_b, k0, eps_b, p_ref))
+                dq = np.stack([qa_new[slid] - qa[slid], qb_new[slid] - qb[slid]], axis=2)
+                U = (self._resolve(slid, dk, dq, bca, bcb, unit=qu is not None)
+                     if self.woodbury else None)
+                qa, qb = qa_new, qb_new
+            return U, qa, qb, k0
+
+        if self.slip_layers:      # the slip caps at the end of the step
+            U = self._solve(K, qa, qb, bca, bcb, fa, fb, qu=qu)
+            U, qa, qb, k0 = settle(U, qa, qb, _SLIP_RTOL, _SLIP_ITERATIONS, "of the step")
         dp, v_held = 0.0, None
         # the fluid's push on the faces is not carried by the solid: strength, crack
         # opening and crack volume use the solid force, the total plus that push
@@ -936,8 +1002,8 @@ class RBSN(Component):
             if U is None:
                 # woodbury: factorise once per step, fracture events update the factors
                 U = self._solve(K, qa, qb, bca, bcb, fa, fb,
-                                factorise=(broken == 0 and not factored) or not self.woodbury,
-                                qu=qu)
+                                factorise=(broken == 0 and not self.slip_layers)
+                                or not self.woodbury, qu=qu)
             ua, ub = U[0], U[1]
             sa, sb = self._forces(ua, qa, k), self._forces(ub, qb, k)
             if qu is not None:
@@ -986,16 +1052,21 @@ class RBSN(Component):
             u_pre = self.u
             K = self._break(e, s_solid, k0, ft, gf, K)
             broken += 1
+            if self.heartbeat is not None and broken % _BEAT_EVERY == 0:
+                self.heartbeat(t_a + lam * dt, f"{broken} fracture events in this step")
             if qu is not None:
                 v_held = self._crack_volume(u_pre, s_solid, wet & (self._factor() < 1.0))
             qa_new, qb_new = (self._prestress(inp_a, k0, eps_a, p_ref),
                               self._prestress(inp_b, k0, eps_b, p_ref))
             dq = np.stack([qa_new[e] - qa[e], qb_new[e] - qb[e]], axis=1)
-            U = (self._resolve(e, self._factor()[e] - old, k0, dq, bca, bcb,
-                               unit=qu is not None)
+            U = (self._resolve(np.array([e]), ((self._factor()[e] - old) * k0[e])[None],
+                               dq[None], bca, bcb, unit=qu is not None)
                  if self.woodbury else None)
             qa, qb = qa_new, qb_new
             self.events.append((t_a + lam * dt, e, int(self.tooth[e]), *self.path[-1][1:]))
+            if self.slip_layers:  # the crack unloads the layer next to it, which slides
+                U, qa, qb, k0 = settle(U, qa, qb, _SLIP_EVENT_RTOL, _SLIP_EVENT_ITERATIONS,
+                                       f"after fracture event {broken} of the step")
             if broken > self.cfg["max_events"]:
                 raise RuntimeError(f"more than {self.cfg['max_events']} fracture events in one "
                                    f"step at t = {t_a:g} s: shorten the coupling step")

@@ -50,14 +50,21 @@ class LinearSolver:
     kind : {"direct", "cg"}
     rtol : float
         Relative tolerance of CG.
+    max_rank : int
+        Columns of the low-rank (Woodbury) correction before the matrix is factorised
+        again.
+    max_update : int
+        Columns one update may bring; a larger one factorises again.
     """
 
-    def __init__(self, kind: str = "direct", rtol: float = 1e-10, max_rank: int = 600):
+    def __init__(self, kind: str = "direct", rtol: float = 1e-10, max_rank: int = 600,
+                 max_update: int = 60):
         if kind not in ("direct", "cg"):
             raise ValueError(f"unknown solver {kind!r}; use direct or cg")
         self.kind = kind
         self.rtol = rtol
         self.max_rank = max_rank
+        self.max_update = max_update
         self.ksp = None
         self.K = None                                # the operator, once set
         self.factorisations = 0
@@ -90,7 +97,9 @@ class LinearSolver:
         ``A⁻¹ = A₀⁻¹ − W S⁻¹ Ûᵀ A₀⁻¹`` with ``Û`` the update's columns (zero on
         constrained rows), ``W = A₀⁻¹ Û`` and ``S = diag(dD)⁻¹ + Ûᵀ W``. ``K`` itself must
         be changed by the caller as well (it lifts prescribed displacements). When the
-        rank passes ``max_rank``, or ``S`` becomes singular (the change frees part of the
+        rank passes ``max_rank``, one update brings more than ``max_update`` columns (its
+        solve would cost about as much as a factorisation: some 60 columns on the
+        desiccation disks), or ``S`` becomes singular (the change frees part of the
         lattice), the matrix is factorised again.
         """
         dofs = np.asarray(dofs)
@@ -102,7 +111,8 @@ class LinearSolver:
         if dD.size == 0:
             self._last = (self.rank, self.rank, nz)
             return
-        if self.kind != "direct" or self.rank + dD.size > self.max_rank:
+        if (self.kind != "direct" or self.rank + dD.size > self.max_rank
+                or dD.size > self.max_update):
             self.set_operator(self.K, self.rows)
             return
         from scipy.linalg import lapack, lu_factor

@@ -162,7 +162,7 @@ def test_sliding_base_holds_the_centre(sheet16, sliding16):
     24 mm at f_t here, with τ_y scaled to the reduced disk), less than the radius: the
     centre is held as firmly as on the rigid sheet, so the disk cracks at the same
     saturation (within 0.005), into islands. (That sliding widens the islands shows
-    on the full disks: 81 mm against 34 mm; the reduced disk is two islands across
+    on the full disks: 108 mm against 34 mm; the reduced disk is two islands across
     either way: README, desiccation section.)"""
     rigid, sliding = sheet16[0], sliding16[0]
     assert float(sliding.saturation_at_initiation) == pytest.approx(

@@ -276,6 +276,27 @@ def test_crack_plot_and_export(tmp_path, cli):
         assert r.returncode == 0, r.stdout
 
 
+
+def test_progress_reports_the_fracture_events_inside_a_step(cli, monkeypatch, tmp_path):
+    """A step with many fracture events reports them as it goes (``--progress plain``):
+    with a heartbeat every event and no rate limit, one status line per event, as many
+    as the run's total of broken elements, at simulated times that never go back."""
+    import coupler.cli
+    import lattice.rbsn
+
+    monkeypatch.setattr(lattice.rbsn, "_BEAT_EVERY", 1)
+    monkeypatch.setattr(coupler.cli._PlainProgress, "note_interval", 0.0)
+    code, _, err = cli("run", CASES / "uniaxial_tension_3d.yaml", "-o", tmp_path / "t.nc",
+                       "--progress", "plain", "--set", "grid.l_m=0.009",
+                       "--set", "time.output_interval=30")
+    assert code == 0, err
+    notes = [ln for ln in err.splitlines() if "fracture events in this step" in ln]
+    total = int(err.split("broken = ")[-1].split(",")[0])
+    assert total > 0 and len(notes) == total
+    times = [float(ln.split()[2]) for ln in notes]
+    assert times == sorted(times)
+
+
 MECH_CASE = """
 grid: {type: regular, size: [0.02, 0.02, 0.04], cells: [2, 2, 4]}
 time: {end: 2, step: 1}
@@ -533,6 +554,25 @@ def test_compliant_layer_adds_its_compliance(grid, bottom):
     assert added == pytest.approx(1.0, rel=1e-9 if "regular" in grid else 0.02)
 
 
+def _bar_on_a_base(L, width, H, nz, E, alpha_s, dS, end, step, base, material="",
+                   solver=""):
+    """A bar 2L long (x), ``width`` wide, H high in ``nz`` cells (2 mm cells along x),
+    its bottom row of nodes held by ``base`` (extra support keys), drying uniformly by
+    dS up to t = 1 s, then held."""
+    return prepare(load_text(f"""
+grid: {{type: regular, size: [{2 * L}, {width}, {H}], cells: [200, 2, {nz}], origin: [{-L}, 0, 0]}}
+time: {{end: {end}, step: {step}}}
+flow: {{model: prescribed, fields: {{saturation: "1 - {dS} * min(t, 1.0)"}}}}
+mechanics:
+  model: rbsn
+  material: {{youngs_modulus: {E}{material}}}
+  coupling: {{swelling_coefficient: {alpha_s}}}
+  supports:
+    base: {{nodes: "z < {H / nz}", bond: unbreakable{base}}}
+  {solver}
+"""))
+
+
 def test_layer_on_a_compliant_base_follows_the_shear_lag_solution():
     """A bar 2L long, h thick above its held bottom row of cells, shrinking uniformly
     (α_s ΔS) on a compliant layer k_i: the one-dimensional shear-lag (membrane on an
@@ -543,17 +583,8 @@ def test_layer_on_a_compliant_base_follows_the_shear_lag_solution():
     k_i, E, alpha_s, dS = 1.0e6, 1.0e6, 0.358, 0.05
     L, H, nz = 0.2, 0.012, 6
     dz = H / nz
-    setup = prepare(load_text(f"""
-grid: {{type: regular, size: [{2 * L}, 0.01, {H}], cells: [200, 2, {nz}], origin: [{-L}, 0, 0]}}
-time: {{end: 1.0, step: 1.0}}
-flow: {{model: prescribed, fields: {{saturation: "1 - {dS} * t"}}}}
-mechanics:
-  model: rbsn
-  material: {{youngs_modulus: {E}}}
-  coupling: {{swelling_coefficient: {alpha_s}}}
-  supports:
-    base: {{nodes: "z < {dz}", bond: unbreakable, interface_stiffness: {k_i}}}
-"""))
+    setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.0, 1.0,
+                           f", interface_stiffness: {k_i}")
     run(setup.case, _tmp("shear_lag.nc"), setup=setup)
     g = setup.grid
     sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
@@ -587,17 +618,7 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag():
     tau = E * alpha_s * dS * h / L_s
 
     def bar(extra):
-        setup = prepare(load_text(f"""
-grid: {{type: regular, size: [{2 * L}, 0.01, {H}], cells: [200, 2, {nz}], origin: [{-L}, 0, 0]}}
-time: {{end: 1.1, step: 0.05}}
-flow: {{model: prescribed, fields: {{saturation: "1 - {dS} * min(t, 1.0)"}}}}
-mechanics:
-  model: rbsn
-  material: {{youngs_modulus: {E}}}
-  coupling: {{swelling_coefficient: {alpha_s}}}
-  supports:
-    base: {{nodes: "z < {dz}", bond: unbreakable{extra}}}
-"""))
+        setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.1, 0.05, extra)
         run(setup.case, _tmp("slip_bar.nc"), setup=setup)
         g = setup.grid
         sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
@@ -616,3 +637,36 @@ mechanics:
     assert s[d > L_s + 5 * h].min() == pytest.approx(1.0, abs=0.01)
     d0, s0, _ = bar("")
     assert s0[d0 > 4 * h].min() == pytest.approx(1.0, abs=0.02)
+
+
+@pytest.mark.parametrize("updates", ["woodbury", "refactor"])
+def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_long(updates):
+    """A brittle bar (f_t = E α_s ΔS / 2) shrinking on a base it slides on above τ_y:
+    next to a crack or a free end the stress builds back as τ_y d / h, so it reaches
+    f_t only L_s = f_t h / τ_y away (here 40 mm) and no crack forms nearer; a segment
+    longer than 2 L_s has f_t at its middle and cracks again. So the bar ends in
+    segments L_s to 2 L_s long (the frictional shear-lag bound; Hu and Evans 1989 for
+    films on substrates). The cracks come in one step, one section after another, and
+    each must see the slip that the cracks before it caused: the caps are checked
+    again after every event (held where they were through the step, the segments came
+    out 0.55 L_s). Woodbury updates and refactorisation give the same cracks."""
+    E, alpha_s, dS = 1.0e6, 0.358, 0.05
+    L, H, nz = 0.2, 0.006, 3
+    dz = H / nz
+    h = H - dz
+    ft, L_s = 0.5 * E * alpha_s * dS, 0.04
+    setup = _bar_on_a_base(L, 0.004, H, nz, E, alpha_s, dS, 1.1, 0.05,
+                           f", interface_yield: {ft * h / L_s}",
+                           f", tensile_strength: {ft}, fracture_energy: 1.0e-3, teeth: 1",
+                           f"solver: {{fracture_updates: {updates}}}")
+    run(setup.case, _tmp(f"slip_cracks_{updates}.nc"), setup=setup)
+    g, m = setup.grid, setup.mechanics
+    along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
+    x = g.facet_centroid[along, 0]
+    broken = m.get_value("damage")[along] > 0.999
+    sections = np.unique(np.round(x, 6))
+    cracks = [c for c in sections if broken[np.isclose(x, c)].all()]
+    assert not broken[~np.isin(np.round(x, 6), cracks)].any()    # whole sections only
+    segments = np.diff(np.concatenate([[-L], cracks, [L]])) / L_s
+    assert segments.size >= 5
+    assert segments.min() >= 1.0 and segments.max() <= 2.0

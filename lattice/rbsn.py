@@ -452,7 +452,9 @@ class RBSN(Component):
             dK = el.element_stiffness(self.B[[i]], dki[None, :])[0]
             K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
         K.assemble()
-        if self.woodbury:
+        if self.woodbury and not self.solver.takes_update(int(np.count_nonzero(dk))):
+            self.solver.set_operator(K, self.solver.rows)   # many: factorise again
+        elif self.woodbury:
             # one update for all: the union of their DOFs, each element's columns
             rows = np.concatenate(dofs)
             uniq, inv = np.unique(rows, return_inverse=True)

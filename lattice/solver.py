@@ -103,18 +103,17 @@ class LinearSolver:
         lattice), the matrix is factorised again.
         """
         dofs = np.asarray(dofs)
-        keep = ~np.isin(dofs, self.rows)
-        Bt = np.where(keep[:, None], np.asarray(Bt, dtype=float), 0.0)
         nz = np.abs(dD) > 0
-        Bt, dD = Bt[:, nz], np.asarray(dD, dtype=float)[nz]
         self._last = None
-        if dD.size == 0:
+        if not nz.any():
             self._last = (self.rank, self.rank, nz)
             return
-        if (self.kind != "direct" or self.rank + dD.size > self.max_rank
-                or dD.size > self.max_update):
+        if not self.takes_update(int(nz.sum())):
             self.set_operator(self.K, self.rows)
             return
+        keep = ~np.isin(dofs, self.rows)
+        Bt = np.where(keep[:, None], np.asarray(Bt, dtype=float), 0.0)
+        Bt, dD = Bt[:, nz], np.asarray(dD, dtype=float)[nz]
         from scipy.linalg import lapack, lu_factor
 
         n = self.K.getSize()[0]
@@ -151,6 +150,12 @@ class LinearSolver:
             return
         self._S_lu = (lu, piv, d)
         self._last = (r0, r1, nz)
+
+    def takes_update(self, columns: int) -> bool:
+        """Whether an update of that many columns is applied by Woodbury (else
+        :meth:`add_update` factorises again)."""
+        return (self.kind == "direct" and self.rank + columns <= self.max_rank
+                and columns <= self.max_update)
 
     def _apply_Ut(self, X):
         """``Ûᵀ X`` (rank, columns of X) for the updates recorded so far."""

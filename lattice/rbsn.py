@@ -45,7 +45,7 @@ __all__ = ["RBSN", "pore_pressure"]
 _DOFS = {3: ("ux", "uy", "uz", "rx", "ry", "rz"), 2: ("ux", "uy", "rz")}
 _TOL = 1e-9
 _SLIP_RTOL = 1e-2         # slip caps: stop when no secant factor drops more than this
-_SLIP_ITERATIONS = 12     # … or after this many trial solves of a step
+_SLIP_ITERATIONS = 12     # … or after this many cap updates at a step's start
 _SLIP_EVENT_RTOL = 5e-2   # after a fracture event: lower the caps that drop more than this
 _SLIP_EVENT_ITERATIONS = 1  # … in this many updates (the next event checks them again)
 _BEAT_EVERY = 25          # fracture events between two heartbeats of a step
@@ -309,7 +309,8 @@ class RBSN(Component):
         self.slip_layer, self.slip_share, self.slip_normal = self._layer_elements(
             self.slip_layers)
         self.slip_factor = np.ones(m)
-        self.slip_updates = 0                # slip caps lowered (each: one Woodbury update)
+        self.slip_updates = 0                # slip caps lowered (each: one Woodbury update
+        #                                      or, for many elements, a factorisation)
         self.teeth = np.full(m, self.sawtooth.teeth)   # teeth to full fracture, per element
         self.peel = np.zeros(m, bool)                   # contacts that fail only in tension
         for k, (*_rest, law, peel) in enumerate(self.interfaces):

@@ -46,7 +46,7 @@ _DOFS = {3: ("ux", "uy", "uz", "rx", "ry", "rz"), 2: ("ux", "uy", "rz")}
 _TOL = 1e-9
 _SLIP_RTOL = 1e-2         # slip caps: stop when no secant factor drops more than this
 _SLIP_ITERATIONS = 12     # … or after this many cap updates at a step's start
-_SLIP_EVENT_RTOL = 5e-2   # after a fracture event: lower the caps that drop more than this
+_SLIP_EVENT_RTOL = 5e-2   # after an element's fracture: lower the caps that drop more than this
 _SLIP_EVENT_ITERATIONS = 1  # … in this many updates (the next event checks them again)
 _BEAT_EVERY = 25          # fracture events between two heartbeats of a step
 
@@ -118,7 +118,8 @@ def _support_item():
                                              "translational springs soften in proportion "
                                              "(secant, irreversible), iterated on each "
                                              "coupling step's end state and checked again "
-                                             "after each fracture event; may use S and "
+                                             "after each element that breaks (through "
+                                             "its saw-teeth); may use S and "
                                              "x, y, z",
                                unit="Pa", names=("S",), default=None, exclusive_minimum=0.0),
     })
@@ -386,9 +387,9 @@ class RBSN(Component):
         shear springs of the slip-limited elements (rotational springs as they are).
 
         ``update`` solves the step's end state and lowers the caps until none drops by
-        more than ``_SLIP_RTOL`` (at most ``_SLIP_ITERATIONS`` updates); after each
-        fracture event it checks them again on the end state, with ``_SLIP_EVENT_RTOL``
-        (:meth:`_lower_slip_caps`).
+        more than ``_SLIP_RTOL`` (at most ``_SLIP_ITERATIONS`` updates); once an element
+        that broke is through its teeth (the next event is elsewhere) it checks them
+        again on the end state, with ``_SLIP_EVENT_RTOL`` (:meth:`_lower_slip_caps`).
         """
         k = k_raw.copy()
         k[:, :self.grid.dim] *= self.slip_factor[:, None]
@@ -430,13 +431,11 @@ class RBSN(Component):
 
     def _lower_slip_caps(self, k_raw, S_b, ub, K, rtol):
         """Check the slip caps on the end state ``ub`` (at the start of a step, and after
-        each fracture event: a crack unloads the layer next to it, which then slides on
-        the base, and the next event must see that). The elements whose factor drops by
-        more than ``rtol`` take their new factor: ``K`` in place, the solver's factors
-        by one Woodbury update for all of them. Returns those elements and their spring
-        changes (k, ndof)."""
-        from petsc4py import PETSc
-
+        each element that breaks is through its teeth: a crack unloads the layer next to
+        it, which then slides on the base, and the next event must see that). The
+        elements whose factor drops by more than ``rtol`` take their new factor
+        (:meth:`_change_springs`). Returns those elements and their spring changes
+        (k, ndof)."""
         new = self._slip_factors(k_raw, S_b, ub)
         e = np.flatnonzero(new < self.slip_factor * (1.0 - rtol))
         if e.size == 0:
@@ -447,24 +446,7 @@ class RBSN(Component):
             * k_raw[e, :dim]
         self.slip_factor[e] = new[e]
         self._k0 = self._slip(k_raw)
-        perm = self.assembler.perm
-        dofs = [perm[self.edofs[i]].astype(PETSc.IntType) for i in e]
-        for i, rows, dki in zip(e, dofs, dk):
-            dK = el.element_stiffness(self.B[[i]], dki[None, :])[0]
-            K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
-        K.assemble()
-        if self.woodbury and not self.solver.takes_update(int(np.count_nonzero(dk))):
-            self.solver.set_operator(K, self.solver.rows)   # many: factorise again
-        elif self.woodbury:
-            # one update for all: the union of their DOFs, each element's columns
-            rows = np.concatenate(dofs)
-            uniq, inv = np.unique(rows, return_inverse=True)
-            nd = self.nd
-            Bt = np.zeros((uniq.size, e.size * nd))
-            for c, i in enumerate(e):
-                np.add.at(Bt, (inv[c * 2 * nd:(c + 1) * 2 * nd], slice(c * nd, (c + 1) * nd)),
-                          self.B[i].T)
-            self.solver.add_update(uniq.astype(PETSc.IntType), Bt, dk.ravel())
+        self._change_springs(e, dk, K)
         return e, dk
 
     def _ends_in(self, nodes) -> np.ndarray:
@@ -1000,6 +982,7 @@ class RBSN(Component):
             out[:, 0] += push_a + lam_ * (push_b - push_a) + dp_ * aw
             return out
 
+        unsettled = -1            # an element broken since the slip caps were checked
         while True:
             k = k0 * self._factor()[:, None]
             if U is None:
@@ -1036,11 +1019,21 @@ class RBSN(Component):
             s_solid = solid(sa, sb, lam, dp)
             rho = self._stress_measure(s_solid) / strength
             e = int(np.argmax(rho))
-            if rho[e] < 1.0 - _TOL:
+            advance = rho[e] < 1.0 - _TOL       # no element at its strength yet
+            if advance:
                 lam_next, e = self._next_critical(solid(sa, sb, 0.0, dp),
                                                   solid(sa, sb, 1.0, dp), strength, lam)
-                if e < 0:
-                    break
+            if unsettled >= 0 and e != unsettled:
+                # the crack unloads the layer next to it, which slides: the caps are
+                # checked once the element that broke is through its teeth (the next
+                # event is elsewhere, or there is none), before that next event
+                U, qa, qb, k0 = settle(U, qa, qb, _SLIP_EVENT_RTOL, _SLIP_EVENT_ITERATIONS,
+                                       f"after fracture event {broken} of the step")
+                unsettled = -1
+                continue
+            if e < 0:
+                break
+            if advance:
                 lam = lam_next
                 self.u = ua + lam * (ub - ua)
                 s = sa + lam * (sb - sa)
@@ -1067,9 +1060,8 @@ class RBSN(Component):
                  if self.woodbury else None)
             qa, qb = qa_new, qb_new
             self.events.append((t_a + lam * dt, e, int(self.tooth[e]), *self.path[-1][1:]))
-            if self.slip_layers:  # the crack unloads the layer next to it, which slides
-                U, qa, qb, k0 = settle(U, qa, qb, _SLIP_EVENT_RTOL, _SLIP_EVENT_ITERATIONS,
-                                       f"after fracture event {broken} of the step")
+            if self.slip_layers:  # its slip caps: at the loop's top, once e is through
+                unsettled = e
             if broken > self.cfg["max_events"]:
                 raise RuntimeError(f"more than {self.cfg['max_events']} fracture events in one "
                                    f"step at t = {t_a:g} s: shorten the coupling step")
@@ -1160,8 +1152,6 @@ class RBSN(Component):
 
     def _break(self, e, s, k0, ft, gf, K):
         """Move element e to its next tooth; update K in place (rank ≤ 2·ndof change)."""
-        from petsc4py import PETSc
-
         g = self.grid
         old = self._factor()[e]
         if self.tooth[e] == 0:
@@ -1176,14 +1166,37 @@ class RBSN(Component):
             self.table_f[e, :n], self.table_k[e, :n] = f_tab[0], k_tab[0]
             self.table_k[e, n:] = 0.0
         self.tooth[e] += 1
-        new = self._factor()[e]
-        dK = (new - old) * el.element_stiffness(self.B[[e]], k0[[e]])[0]
-        rows = self.assembler.perm[self.edofs[e]].astype(PETSc.IntType)
-        K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
-        K.assemble()
-        if self.woodbury:
-            self.solver.add_update(rows, self.B[e].T, (new - old) * k0[e])
+        self._change_springs(np.array([e]), ((self._factor()[e] - old) * k0[e])[None], K)
         return K
+
+    def _change_springs(self, e, dk, K):
+        """Change the springs of elements ``e`` (k,) by ``dk`` (k, ndof): ``K`` in place
+        and the solver's factors with it, by one Woodbury update for all of them (their
+        DOFs in order of first appearance, each element's own columns), or by a
+        factorisation where the solver does not take that many columns."""
+        from petsc4py import PETSc
+
+        perm = self.assembler.perm
+        dofs = perm[self.edofs[e]].astype(PETSc.IntType)          # (k, 2 ndof)
+        for rows, dK in zip(dofs, el.element_stiffness(self.B[e], dk)):
+            K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
+        K.assemble()
+        if not self.woodbury:
+            return
+        if not self.solver.takes_update(int(np.count_nonzero(dk))):
+            self.solver.set_operator(K, self.solver.rows)          # many: factorise again
+            return
+        flat = dofs.ravel()
+        uniq, first, inv = np.unique(flat, return_index=True, return_inverse=True)
+        order = np.argsort(first)                  # the DOFs as they first appear
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.size)
+        inv = rank[inv].reshape(dofs.shape)
+        nd = self.nd
+        Bt = np.zeros((uniq.size, e.size * nd))
+        for c, i in enumerate(e):
+            np.add.at(Bt, (inv[c], slice(c * nd, (c + 1) * nd)), self.B[i].T)
+        self.solver.add_update(uniq[order], Bt, dk.ravel())
 
     # ------------------------------------------------------------ state
     def checkpoint(self) -> dict:

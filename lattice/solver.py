@@ -54,11 +54,13 @@ class LinearSolver:
         Columns of the low-rank (Woodbury) correction before the matrix is factorised
         again.
     max_update : int
-        Columns one update may bring; a larger one factorises again.
+        Columns one update may bring; a larger one factorises again (their solve would
+        cost about as much: on the 16 mm desiccation disk, 17 862 DOFs, a factorisation
+        takes as long as some 160 columns).
     """
 
     def __init__(self, kind: str = "direct", rtol: float = 1e-10, max_rank: int = 600,
-                 max_update: int = 60):
+                 max_update: int = 150):
         if kind not in ("direct", "cg"):
             raise ValueError(f"unknown solver {kind!r}; use direct or cg")
         self.kind = kind
@@ -98,8 +100,7 @@ class LinearSolver:
         constrained rows), ``W = A₀⁻¹ Û`` and ``S = diag(dD)⁻¹ + Ûᵀ W``. ``K`` itself must
         be changed by the caller as well (it lifts prescribed displacements). When the
         rank passes ``max_rank``, one update brings more than ``max_update`` columns (its
-        solve would cost about as much as a factorisation: some 60 columns on the
-        desiccation disks), or ``S`` becomes singular (the change frees part of the
+        solve would cost about as much as a factorisation), or ``S`` becomes singular (the change frees part of the
         lattice), the matrix is factorised again.
         """
         dofs = np.asarray(dofs)

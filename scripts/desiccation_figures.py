@@ -14,8 +14,9 @@ spacing of the cracks seen on the top face, the drying face a photograph shows
 through the thickness: the results' case is set up again for its grid, and the final
 damage is measured with :func:`coupler.cracks.crack_summary`.
 
-Usage: ``.venv/bin/python scripts/desiccation_figures.py RESULTS.nc ... [--out docs]``
-(each file written by ``coupler run cases/desiccation_*.yaml``).
+Usage: ``.venv/bin/python scripts/desiccation_figures.py RESULTS.nc ... [--out docs]
+[--name desiccation]`` (each file written by ``coupler run cases/desiccation_*.yaml``;
+``--name`` prefixes the figures' file names: ``NAME_patterns.png``, ``NAME_spacing.png``).
 """
 from __future__ import annotations
 
@@ -135,11 +136,12 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("results", nargs="+", type=Path)
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs")
+    p.add_argument("--name", default="desiccation", help="prefix of the figures' file names")
     args = p.parse_args(argv)
     rows = sorted((summary(f) for f in args.results), key=lambda r: (r["thickness"], -r["l_m"]))
     args.out.mkdir(parents=True, exist_ok=True)
-    patterns(rows, args.out / "desiccation_patterns.png")
-    spacing_plot(rows, args.out / "desiccation_spacing.png")
+    patterns(rows, args.out / f"{args.name}_patterns.png")
+    spacing_plot(rows, args.out / f"{args.name}_spacing.png")
     print(table(rows))
 
 

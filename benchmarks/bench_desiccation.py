@@ -6,8 +6,9 @@ time of the run loop, events per second, and the crack measures (initiation time
 saturation and vertical strain at initiation, mean crack spacing, network fraction,
 triple junctions). Writes ``benchmarks/results/desiccation.json``.
 
-Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--results D16.nc D8.nc D4.nc]``
-(a full run takes tens of minutes on 2 cores).
+Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--results D16.nc D8.nc D4.nc]
+[--name desiccation]`` (a full run takes tens of minutes on 2 cores; ``--name`` names
+the JSON file, e.g. ``desiccation_sliding`` for the sliding-sheet runs of the README).
 """
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
+import yaml
 from _common import write_result
 
 from coupler import load_case, run
@@ -27,7 +29,9 @@ CASES = [ROOT / "cases" / f"desiccation_{h}.yaml" for h in ("16mm", "8mm", "4mm"
 
 def row(path) -> dict:
     ds = open_results(path)
+    grid = yaml.safe_load(ds.attrs["case"])["grid"]          # as run, overrides included
     out = {"case": ds.attrs.get("case_name"), "status": ds.attrs.get("status"),
+           "thickness": float(grid["sample"]["height"]), "l_m": float(grid["l_m"]),
            "nodes": int(ds.sizes["node"]), "elements": int(ds.sizes["element"])}
     for name in CRACK_SCALARS:
         if name in ds:
@@ -41,6 +45,8 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--results", nargs="+", type=Path,
                    help="results files of the full cases, instead of running them")
+    p.add_argument("--name", default="desiccation",
+                   help="benchmarks/results/NAME.json is written")
     args = p.parse_args(argv)
     files = args.results
     if not files:
@@ -61,7 +67,7 @@ def main(argv=None):
               f"{r.get('saturation_at_initiation', float('nan')):7.4f} "
               f"{100 * r.get('vertical_strain_at_initiation', float('nan')):7.2f} "
               f"{1e3 * r.get('mean_crack_spacing', float('nan')):10.1f}")
-    write_result(ROOT / "benchmarks" / "results" / "desiccation.json", {"rows": rows})
+    write_result(ROOT / "benchmarks" / "results" / f"{args.name}.json", {"rows": rows})
 
 
 if __name__ == "__main__":

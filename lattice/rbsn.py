@@ -47,7 +47,7 @@ _TOL = 1e-9
 _SLIP_RTOL = 1e-2         # slip caps: stop when no secant factor drops more than this
 _SLIP_ITERATIONS = 12     # … or after this many cap updates at a step's start
 _SLIP_EVENT_RTOL = 5e-2   # after an element's fracture: lower the caps that drop more than this
-_SLIP_EVENT_ITERATIONS = 1  # … in this many updates (the next event checks them again)
+_SLIP_EVENT_ITERATIONS = 1  # … in this many updates (the next element to break checks again)
 _BEAT_EVERY = 25          # fracture events between two heartbeats of a step
 
 
@@ -943,6 +943,18 @@ class RBSN(Component):
             qu = np.zeros((g.n_elements, self.nd))
             qu[wet, 0] = -g.area[wet]                # a unit rise on the wet facets
 
+        def respring(e, dk, k0, qa, qb):
+            """The prestress and end states after the springs of elements ``e`` (k,)
+            changed by ``dk`` (k, ndof) (springs ``k0`` now): only their prestress
+            changes, and the Woodbury update's own columns give the end states without a
+            solve (None without Woodbury: solve afresh)."""
+            qa_new, qb_new = (self._prestress(inp_a, k0, eps_a, p_ref),
+                              self._prestress(inp_b, k0, eps_b, p_ref))
+            dq = np.stack([qa_new[e] - qa[e], qb_new[e] - qb[e]], axis=2)
+            U = (self._resolve(e, dk, dq, bca, bcb, unit=qu is not None)
+                 if self.woodbury else None)
+            return U, qa_new, qb_new
+
         def settle(U, qa, qb, rtol, iterations, what):
             """The slip caps on the end state (secant iteration): the elements whose cap
             drops by more than ``rtol`` take it (K in place, the factors by Woodbury),
@@ -960,12 +972,7 @@ class RBSN(Component):
                     self.heartbeat(t_a, f"slip caps {what}: update {it + 1}, "
                                         f"{slid.size} elements")
                 k0 = self._k0
-                qa_new, qb_new = (self._prestress(inp_a, k0, eps_a, p_ref),
-                                  self._prestress(inp_b, k0, eps_b, p_ref))
-                dq = np.stack([qa_new[slid] - qa[slid], qb_new[slid] - qb[slid]], axis=2)
-                U = (self._resolve(slid, dk, dq, bca, bcb, unit=qu is not None)
-                     if self.woodbury else None)
-                qa, qb = qa_new, qb_new
+                U, qa, qb = respring(slid, dk, k0, qa, qb)
             return U, qa, qb, k0
 
         if self.slip_layers:      # the slip caps at the end of the step
@@ -1044,21 +1051,14 @@ class RBSN(Component):
             if (self.initiation is None and self.interface[e] < 0   # a crack, not a slip
                     and (self.initiation_elements is None or self.initiation_elements[e])):
                 self.initiation = (t_a + lam * dt, self.u.copy())
-            old = self._factor()[e]
             u_pre = self.u
-            K = self._break(e, s_solid, k0, ft, gf, K)
+            dk = self._break(e, s_solid, k0, ft, gf, K)
             broken += 1
             if self.heartbeat is not None and broken % _BEAT_EVERY == 0:
                 self.heartbeat(t_a + lam * dt, f"{broken} fracture events in this step")
             if qu is not None:
                 v_held = self._crack_volume(u_pre, s_solid, wet & (self._factor() < 1.0))
-            qa_new, qb_new = (self._prestress(inp_a, k0, eps_a, p_ref),
-                              self._prestress(inp_b, k0, eps_b, p_ref))
-            dq = np.stack([qa_new[e] - qa[e], qb_new[e] - qb[e]], axis=1)
-            U = (self._resolve(np.array([e]), ((self._factor()[e] - old) * k0[e])[None],
-                               dq[None], bca, bcb, unit=qu is not None)
-                 if self.woodbury else None)
-            qa, qb = qa_new, qb_new
+            U, qa, qb = respring(np.array([e]), dk, k0, qa, qb)
             self.events.append((t_a + lam * dt, e, int(self.tooth[e]), *self.path[-1][1:]))
             if self.slip_layers:  # its slip caps: at the loop's top, once e is through
                 unsettled = e
@@ -1151,7 +1151,8 @@ class RBSN(Component):
         return min(best, 1.0), who
 
     def _break(self, e, s, k0, ft, gf, K):
-        """Move element e to its next tooth; update K in place (rank ≤ 2·ndof change)."""
+        """Move element e to its next tooth; update K in place (rank ≤ 2·ndof change).
+        Returns the change of its springs (1, ndof)."""
         g = self.grid
         old = self._factor()[e]
         if self.tooth[e] == 0:
@@ -1166,8 +1167,9 @@ class RBSN(Component):
             self.table_f[e, :n], self.table_k[e, :n] = f_tab[0], k_tab[0]
             self.table_k[e, n:] = 0.0
         self.tooth[e] += 1
-        self._change_springs(np.array([e]), ((self._factor()[e] - old) * k0[e])[None], K)
-        return K
+        dk = ((self._factor()[e] - old) * k0[e])[None]
+        self._change_springs(np.array([e]), dk, K)
+        return dk
 
     def _change_springs(self, e, dk, K):
         """Change the springs of elements ``e`` (k,) by ``dk`` (k, ndof): ``K`` in place

@@ -100,8 +100,8 @@ class LinearSolver:
         constrained rows), ``W = A₀⁻¹ Û`` and ``S = diag(dD)⁻¹ + Ûᵀ W``. ``K`` itself must
         be changed by the caller as well (it lifts prescribed displacements). When the
         rank passes ``max_rank``, one update brings more than ``max_update`` columns (its
-        solve would cost about as much as a factorisation), or ``S`` becomes singular (the change frees part of the
-        lattice), the matrix is factorised again.
+        solve would cost about as much as a factorisation), or ``S`` becomes singular
+        (the change frees part of the lattice), the matrix is factorised again.
         """
         dofs = np.asarray(dofs)
         nz = np.abs(dD) > 0

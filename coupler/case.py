@@ -206,6 +206,15 @@ def case_schema() -> dict:
                                            "the projection of every crack through the "
                                            "thickness, initiation at the first event "
                                            "anywhere", default=None),
+            "stop_at_initiation": Key("bool", "end the run at crack initiation: the "
+                                              "coupling step in which the first crack "
+                                              "forms stops at that moment (the fracture "
+                                              "events after it are not run) and writes "
+                                              "it as the last output (flow at the step's "
+                                              "end, the lattice at the first crack); for "
+                                              "calibration, and for the initiation "
+                                              "measures without the crack pattern's cost",
+                                      default=False),
             "pixels": Key("integer", "plan-view image size (pixels per side)", default=800,
                           minimum=50),
             "line_spacing": Key("integer", "pixels between the lines of the "

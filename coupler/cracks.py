@@ -186,6 +186,8 @@ class CrackMonitor:
         self.setup = setup
         self.result: dict[str, float] = {}
         self._sat_a = self._mean_saturation()
+        if cfg.get("stop_at_initiation"):
+            setup.mechanics.stop_at_initiation = True
         if cfg["crack_surface"] is not None:
             setup.mechanics.initiation_elements = surface_elements(setup.grid,
                                                                    cfg["crack_surface"])
@@ -226,6 +228,12 @@ class CrackMonitor:
                 "saturation_at_initiation": self._sat_a + lam * (sat_b - self._sat_a),
                 "vertical_strain_at_initiation": self.vertical_strain(u_e)})
         self._sat_a = sat_b
+
+    @property
+    def stopped(self) -> bool:
+        """Whether the run ends here (``stop_at_initiation`` and the first crack seen)."""
+        return bool(self.cfg.get("stop_at_initiation")) and \
+            "crack_initiation_time" in self.result
 
     def finish(self) -> tuple[dict, dict]:
         """The scalars, and the :func:`crack_summary` of the final pattern."""

@@ -214,6 +214,9 @@ def _output_variables(setup: Setup, selected) -> list:
 def _crack_monitor(cfg, setup):
     post = cfg["post"]
     if not post["cracks"]:
+        if post["stop_at_initiation"]:
+            raise CaseError("post.stop_at_initiation", "needs post.cracks: true (the crack "
+                                                       "measures find the initiation)")
         return None
     if setup.mechanics is None or "damage" not in setup.mechanics.output_var_names:
         raise CaseError("post.cracks", "needs a mechanics model with fracture (rbsn)")
@@ -250,7 +253,8 @@ def clear_stop() -> None:
 
 def run(case: Case, output: Path | str, progress: Progress | None = None,
         setup: Setup | None = None) -> RunOutcome:
-    """Run a case to its end time, writing results as it goes.
+    """Run a case to its end time (or to its first crack, ``post.stop_at_initiation``),
+    writing results as it goes.
 
     Bad input raises :class:`~coupler.schema.CaseError` before anything is written. A
     component failure, Ctrl-C or :func:`request_stop` (at the end of the coupling step)
@@ -290,6 +294,14 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
             if wrote:
                 writer.write(t, _values(setup, variables))
                 k_out += 1
+            if monitor is not None and monitor.stopped:   # post.stop_at_initiation
+                if not wrote:
+                    writer.write(t, _values(setup, variables))
+                progress.step(t, dt, rf, rm, writer.n_times, True)
+                message = (f"stopped at crack initiation, t = "
+                           f"{monitor.result['crack_initiation_time']:g} s "
+                           f"(post.stop_at_initiation)")
+                break
             progress.step(t, dt, rf, rm, writer.n_times, wrote)
             if _STOP.is_set():           # asked to stop (request_stop): a safe point
                 raise KeyboardInterrupt

@@ -323,6 +323,7 @@ class RBSN(Component):
         self.events: list[tuple] = []        # (time, element, tooth after, load u, load F)
         self.initiation = None               # (time, displacement) at the first crack
         self.initiation_elements = None      # where a crack counts as initiation (None: all)
+        self.stop_at_initiation = False      # end the step at the first crack (its state)
         self.path: list[tuple] = []          # (time, load displacement, load) at every solve
         self.inputs = {"saturation": np.ones(g.n_nodes),
                        "gas_pressure": np.full(g.n_nodes, 101325.0),
@@ -990,6 +991,7 @@ class RBSN(Component):
             return out
 
         unsettled = -1            # an element broken since the slip caps were checked
+        stopped = False           # at the first crack (stop_at_initiation)
         while True:
             k = k0 * self._factor()[:, None]
             if U is None:
@@ -1051,6 +1053,9 @@ class RBSN(Component):
             if (self.initiation is None and self.interface[e] < 0   # a crack, not a slip
                     and (self.initiation_elements is None or self.initiation_elements[e])):
                 self.initiation = (t_a + lam * dt, self.u.copy())
+                if self.stop_at_initiation:   # the state at the first crack ends the step
+                    stopped = True
+                    break
             u_pre = self.u
             dk = self._break(e, s_solid, k0, ft, gf, K)
             broken += 1
@@ -1065,11 +1070,12 @@ class RBSN(Component):
             if broken > self.cfg["max_events"]:
                 raise RuntimeError(f"more than {self.cfg['max_events']} fracture events in one "
                                    f"step at t = {t_a:g} s: shorten the coupling step")
-        self.u = ub
-        self._s = sb
-        self.eps = eps_b
+        if not stopped:
+            self.u = ub
+            self._s = sb
+            self.eps = eps_b
         self._k_prev = k0
-        self._load = self._load_state(sb)
+        self._load = self._load_state(self._s)
         self.time = t_b
         self.prev = {k: v.copy() for k, v in self.inputs.items()}
         if dp:          # the step ends at the pressure the fluid was left with

@@ -101,15 +101,12 @@ def test_surface_view_sees_the_cracks_that_reach_the_face():
     assert face["segments"] == both["segments"] == int((through | buried).sum())
 
 
-def test_initiation_on_the_observed_surface(tmp_path):
-    """A layer held at its base and shrinking, with a weak patch low in one corner: it
-    first cracks there, out of sight. With ``crack_surface: top`` the initiation is the
-    first fracture event on the top face, later; without it, the first event anywhere."""
-    from coupler import load_text, prepare, run
-    from coupler.cracks import surface_elements
+def _weak_corner_layer(surface, post="", overrides=()):
+    """A layer held at its base and shrinking, with a weak patch low in one corner;
+    ``post`` more keys of its post section."""
+    from coupler import load_text
 
-    def layer(surface):
-        return load_text(f"""
+    return load_text(f"""
 grid: {{type: regular, size: [0.08, 0.08, 0.015], cells: [16, 16, 3]}}
 time: {{end: 6.0, step: 1.0}}
 flow: {{model: prescribed, fields: {{saturation: "1 - 1.0e-3 * t"}}}}
@@ -120,12 +117,20 @@ mechanics:
   coupling: {{swelling_coefficient: 0.358}}
   supports:
     base: {{nodes: "z < 0.003", bond: unbreakable}}
-post: {{cracks: true, crack_surface: {surface}}}
-""")
+post: {{cracks: true, crack_surface: {surface}{post}}}
+""", overrides)
+
+
+def test_initiation_on_the_observed_surface(tmp_path):
+    """A layer held at its base and shrinking, with a weak patch low in one corner: it
+    first cracks there, out of sight. With ``crack_surface: top`` the initiation is the
+    first fracture event on the top face, later; without it, the first event anywhere."""
+    from coupler import prepare, run
+    from coupler.cracks import surface_elements
 
     first = {}
     for surface in ("null", "top"):
-        setup = prepare(layer(surface))
+        setup = prepare(_weak_corner_layer(surface))
         run(setup.case, tmp_path / f"{surface}.nc", setup=setup)
         m, g = setup.mechanics, setup.grid
         top = surface_elements(g, "top")
@@ -136,3 +141,41 @@ post: {{cracks: true, crack_surface: {surface}}}
         expected = times[0] if surface == "null" else times[on_top][0]
         assert first[surface] == pytest.approx(expected, rel=1e-12)
     assert first["top"] > first["null"] + 1.0
+
+
+def test_stop_at_initiation_ends_the_run_at_the_first_crack(tmp_path):
+    """``post.stop_at_initiation``: the run is the full run up to the first crack on the
+    top face (the same events before it, the same initiation time, saturation and
+    strain), then ends: the step it falls in stops there, and its last output holds the
+    lattice at that moment."""
+    from coupler import prepare, run
+    from coupler.results import open_results
+
+    longer = ["time.end=8.0"]                    # the top face cracks in the sixth step
+    full = prepare(_weak_corner_layer("top", overrides=longer))
+    run(full.case, tmp_path / "full.nc", setup=full)
+    short = prepare(_weak_corner_layer("top", ", stop_at_initiation: true", longer))
+    outcome = run(short.case, tmp_path / "short.nc", setup=short)
+    assert outcome.status == "completed" and "stopped at crack initiation" in outcome.message
+    t0, u0 = full.mechanics.initiation
+    assert short.mechanics.initiation[0] == pytest.approx(t0, rel=1e-12)
+    n = len(short.mechanics.events)              # the events before the first crack …
+    assert [e[:3] for e in short.mechanics.events] == [e[:3] for e in full.mechanics.events[:n]]
+    assert full.mechanics.events[n][0] == pytest.approx(t0, rel=1e-12)   # … and it next
+    a, b = open_results(tmp_path / "full.nc"), open_results(tmp_path / "short.nc")
+    for name in ("crack_initiation_time", "saturation_at_initiation",
+                 "vertical_strain_at_initiation"):
+        assert float(b[name]) == pytest.approx(float(a[name]), rel=1e-10)
+    assert float(b.time[-1]) == np.ceil(t0) < float(a.time[-1])
+    last = b.displacement.isel(time=-1).values.ravel()
+    assert np.allclose(last, u0.reshape(-1, 6)[:, :3].ravel(), rtol=0, atol=1e-15)
+    assert int(b.fracture_events) < int(a.fracture_events)
+
+
+def test_stop_at_initiation_needs_the_crack_measures(tmp_path):
+    from coupler import run
+    from coupler.schema import CaseError
+
+    with pytest.raises(CaseError, match="post.stop_at_initiation"):
+        run(_weak_corner_layer("top", ", stop_at_initiation: true", ["post.cracks=false"]),
+            tmp_path / "x.nc")

@@ -169,3 +169,29 @@ def test_sliding_base_holds_the_centre(sheet16, sliding16):
         float(rigid.saturation_at_initiation), abs=0.005)
     assert float(sliding.crack_network_fraction) >= 0.8
     assert int(sliding.crack_triple_junctions) > 0
+
+
+@pytest.mark.parametrize("thickness", ["8mm", "4mm"])
+def test_thinner_sliding_disks_predict_the_trends(sliding16, thickness, tmp_path):
+    """The 8 and 4 mm disks on the sliding base (``desiccation_8mm_sliding``,
+    ``_4mm_sliding``: the 16 mm file but for thickness, node spacing and times), on the
+    reduced disk with τ_y scaled as for the 16 mm reference: the centre is held firmly,
+    so each cracks at the restrained-layer criterion S* (within 0.005), its time
+    scales with the thickness (1.5–2.5× per doubling) and its vertical strain is the
+    16 mm disk's within 15 %. The 8 mm disk runs through its cracking: narrower islands
+    than the 16 mm disk's, one network; the 4 mm one stops at its first crack
+    (``post.stop_at_initiation``: its cascade is the long part)."""
+    ref, _ = sliding16
+    stop = ["post.stop_at_initiation=true"] if thickness == "4mm" else []
+    ds, _ = _run(tmp_path, f"{thickness}_sliding", 0.05,
+                 f"mechanics.supports.base.interface_yield={_TAU * 0.1125 / 0.05}", *stop)
+    assert abs(float(ds.saturation_at_initiation) - _s_star()) < 0.005
+    ratio = 2.0 if thickness == "8mm" else 4.0
+    t16, t = float(ref.crack_initiation_time), float(ds.crack_initiation_time)
+    assert 1.5 ** np.log2(ratio) <= t16 / t <= 2.5 ** np.log2(ratio)
+    assert float(ds.vertical_strain_at_initiation) == pytest.approx(
+        float(ref.vertical_strain_at_initiation), rel=0.15)
+    if not stop:
+        assert float(ds.mean_crack_spacing) < 0.75 * float(ref.mean_crack_spacing)
+        assert float(ds.crack_network_fraction) >= 0.8
+        assert int(ds.crack_triple_junctions) > 0

@@ -48,6 +48,8 @@ def summary(path) -> dict:
     grid = case["grid"]
     out = {"file": str(path), "name": ds.attrs.get("case_name", Path(path).stem),
            "thickness": float(grid["sample"]["height"]), "l_m": float(grid["l_m"]),
+           "diameter": 2.0 * float(grid["sample"]["radius"]),
+           "stopped": bool(case.get("post", {}).get("stop_at_initiation", False)),
            "nodes": int(ds.sizes["node"]), "status": ds.attrs.get("status", "?"),
            "surface": case.get("post", {}).get("crack_surface")}
     for m in MEASURES:
@@ -65,7 +67,7 @@ def summary(path) -> dict:
 
 
 def patterns(rows, out: Path) -> None:
-    rows = [r for r in rows if r["plan"] is not None]
+    rows = [r for r in rows if r["plan"] is not None and not r["stopped"]]
     fig, axes = plt.subplots(1, len(rows), figsize=(4.2 * len(rows), 4.6), squeeze=False)
     for ax, r in zip(axes[0], rows):
         x0, x1, y0, y1 = (1e3 * v for v in r["extent"])
@@ -73,8 +75,9 @@ def patterns(rows, out: Path) -> None:
                   interpolation="nearest")
         ax.add_patch(plt.Circle((0.5 * (x0 + x1), 0.5 * (y0 + y1)), 0.5 * (x1 - x0),
                                 fill=False, lw=0.8, color="0.5"))
-        ax.set_title(f"{1e3 * r['thickness']:g} mm, $l_m$ = {1e3 * r['l_m']:g} mm "
-                     f"({r['nodes']} nodes)\ninitiation {r['crack_initiation_time'] / 86400:.1f} d, "
+        ax.set_title(f"{1e3 * r['thickness']:g} mm, $l_m$ = {1e3 * r['l_m']:g} mm"
+                     f"{_disk(r)} ({r['nodes']} nodes)\n"
+                     f"initiation {r['crack_initiation_time'] / 86400:.1f} d, "
                      f"spacing {1e3 * r['mean_crack_spacing']:.0f} mm", fontsize=9)
         ax.set_xlabel("x [mm]")
         ax.set_aspect("equal")
@@ -90,6 +93,7 @@ def patterns(rows, out: Path) -> None:
 
 
 def spacing_plot(rows, out: Path) -> None:
+    rows = [r for r in rows if np.isfinite(r["top_spacing"])]
     fig, ax = plt.subplots(figsize=(5.2, 4.0))
     H = np.array([1e3 * r["thickness"] for r in rows])
     top = np.array([1e3 * r["top_spacing"] for r in rows])
@@ -115,20 +119,31 @@ def spacing_plot(rows, out: Path) -> None:
     print(f"wrote {out}")
 
 
+def _mm(v) -> str:
+    return f"{1e3 * v:.1f}" if np.isfinite(v) else "–"
+
+
+def _disk(r) -> str:
+    """The disk's diameter in a title, where it is not the seed's 225 mm."""
+    return "" if abs(r["diameter"] - 0.225) < 1e-9 else f", disk {1e3 * r['diameter']:.0f} mm"
+
+
 def table(rows) -> str:
-    lines = ["| thickness | l_m | nodes | initiation [d] | S at initiation | vertical strain "
-             "| spacing, top face [mm] | through the thickness [mm] | seed spacing [mm] "
-             "| in one network |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = ["| thickness | disk | l_m | nodes | initiation [d] | S at initiation "
+             "| vertical strain | spacing, top face [mm] | through the thickness [mm] "
+             "| seed spacing [mm] | in one network |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         seed = SEED_SPACING.get(round(r["thickness"], 3))
         lines.append(
-            f"| {1e3 * r['thickness']:g} mm | {1e3 * r['l_m']:g} mm | {r['nodes']} "
+            f"| {1e3 * r['thickness']:g} mm | {1e3 * r['diameter']:.0f} mm "
+            f"| {1e3 * r['l_m']:g} mm | {r['nodes']} "
             f"| {r['crack_initiation_time'] / 86400:.2f} | {r['saturation_at_initiation']:.3f} "
             f"| {100 * r['vertical_strain_at_initiation']:.2f} % "
-            f"| {1e3 * r['top_spacing']:.1f} | {1e3 * r['through_spacing']:.1f} "
+            f"| {_mm(r['top_spacing'])} | {_mm(r['through_spacing'])} "
             f"| {' / '.join(f'{1e3 * v:.1f}' for v in seed) if seed else '–'} "
-            f"| {100 * r['crack_network_fraction']:.0f} % |")
+            + ("| stopped at initiation |" if r["stopped"]
+               else f"| {100 * r['crack_network_fraction']:.0f} % |"))
     return "\n".join(lines)
 
 

@@ -2,9 +2,9 @@
 # held as the seed states it, by a sheet of nodes 0.1 mm above the base, on which the
 # soil slides above a shear stress τ_y (instead of the volume nodes below l_m / 2 held
 # through a compliant layer). A variant of the calibration case, run at full size in
-# the README's desiccation section, with the 8 mm disk on this base as a prediction
-# (`--set grid.sample.height=0.008 --set grid.l_m=0.004` and the 8 mm case's times:
-# 36.4 mm against the seed's 47–52 mm); the 4 mm disk is not run on it yet.
+# the README's desiccation section, with the 8 and 4 mm disks on this base as
+# predictions (cases/desiccation_8mm_sliding.yaml, _4mm_sliding: this file but for the
+# thickness, node spacing and times).
 #
 # From the seed: disk 225 mm across; initially saturated; drying from the top at 22 °C
 # through a vapour-diffusion resistance δ = 0.37 m (Eq. 15, D_v = 2.83e-5 m2/s) to

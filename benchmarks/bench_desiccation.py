@@ -1,14 +1,17 @@
 """Benchmark: the three desiccation cases at their default node density.
 
-Runs ``cases/desiccation_{16,8,4}mm.yaml`` in full (or, with ``--results``, reads results
-files those runs wrote) and records per case the nodes, elements, fracture events, wall
+Runs ``cases/desiccation_{16,8,4}mm.yaml`` (with ``--base sliding``, the
+``desiccation_{16,8,4}mm_sliding.yaml`` files) in full (or, with ``--results``, reads
+results files those runs wrote) and records per case the nodes, elements, fracture events, wall
 time of the run loop, events per second, and the crack measures (initiation time,
 saturation and vertical strain at initiation, mean crack spacing, network fraction,
 triple junctions). Writes ``benchmarks/results/desiccation.json``.
 
-Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--results D16.nc D8.nc D4.nc]
-[--name desiccation]`` (a full run takes tens of minutes on 2 cores; ``--name`` names
-the JSON file, e.g. ``desiccation_sliding`` for the sliding-sheet runs of the README).
+Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--base compliant|sliding]
+[--results D16.nc D8.nc D4.nc] [--name NAME]`` (the compliant cases take minutes to tens
+of minutes on 2 cores, the sliding ones up to hours; ``--name`` names the JSON file,
+by default ``desiccation`` or ``desiccation_sliding``). Each row says the disk's
+diameter and whether the run stopped at its first crack (``post.stop_at_initiation``).
 """
 from __future__ import annotations
 
@@ -24,14 +27,21 @@ from coupler.cracks import CRACK_SCALARS
 from coupler.results import open_results
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = [ROOT / "cases" / f"desiccation_{h}.yaml" for h in ("16mm", "8mm", "4mm")]
+BASES = {"compliant": "", "sliding": "_sliding"}
+
+
+def cases(base: str) -> list[Path]:
+    return [ROOT / "cases" / f"desiccation_{h}{BASES[base]}.yaml" for h in ("16mm", "8mm", "4mm")]
 
 
 def row(path) -> dict:
     ds = open_results(path)
-    grid = yaml.safe_load(ds.attrs["case"])["grid"]          # as run, overrides included
+    case = yaml.safe_load(ds.attrs["case"])                  # as run, overrides included
+    grid = case["grid"]
     out = {"case": ds.attrs.get("case_name"), "status": ds.attrs.get("status"),
+           "stopped_at_initiation": bool(case.get("post", {}).get("stop_at_initiation")),
            "thickness": float(grid["sample"]["height"]), "l_m": float(grid["l_m"]),
+           "diameter": 2.0 * float(grid["sample"]["radius"]),
            "nodes": int(ds.sizes["node"]), "elements": int(ds.sizes["element"])}
     for name in CRACK_SCALARS:
         if name in ds:
@@ -45,14 +55,17 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--results", nargs="+", type=Path,
                    help="results files of the full cases, instead of running them")
-    p.add_argument("--name", default="desiccation",
-                   help="benchmarks/results/NAME.json is written")
+    p.add_argument("--base", choices=sorted(BASES), default="compliant",
+                   help="which family of case files to run")
+    p.add_argument("--name", default=None,
+                   help="benchmarks/results/NAME.json is written (default: desiccation, "
+                        "or desiccation_sliding with --base sliding)")
     args = p.parse_args(argv)
     files = args.results
     if not files:
         tmp = Path(tempfile.mkdtemp(prefix="desiccation_"))
         files = []
-        for case in CASES:
+        for case in cases(args.base):
             out = tmp / f"{case.stem}.nc"
             print(f"running {case.name} …", flush=True)
             run(load_case(case), out)
@@ -67,7 +80,8 @@ def main(argv=None):
               f"{r.get('saturation_at_initiation', float('nan')):7.4f} "
               f"{100 * r.get('vertical_strain_at_initiation', float('nan')):7.2f} "
               f"{1e3 * r.get('mean_crack_spacing', float('nan')):10.1f}")
-    write_result(ROOT / "benchmarks" / "results" / f"{args.name}.json", {"rows": rows})
+    name = args.name or f"desiccation{BASES[args.base]}"
+    write_result(ROOT / "benchmarks" / "results" / f"{name}.json", {"rows": rows})
 
 
 if __name__ == "__main__":

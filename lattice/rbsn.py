@@ -216,6 +216,14 @@ class RBSN(Component):
                                     default="woodbury", choices=("woodbury", "refactor")),
             "max_rank": Key("integer", "woodbury: refactorise when the correction has this "
                                        "many columns", default=600, minimum=1),
+            "slip_check_every": Key("integer", "sliding bases (interface_yield): check the "
+                                               "slip caps again after every N-th element "
+                                               "that breaks (once through its teeth) and "
+                                               "when a step's events end; 1: after each "
+                                               "(the cases); 2 halves the checks, their "
+                                               "factorisations the main cost of a cracking "
+                                               "step (README, desiccation section)",
+                                    default=1, minimum=1),
         }),
         "max_events": Key("integer", "most fracture events in one coupling step",
                           default=100000, minimum=1),
@@ -342,6 +350,7 @@ class RBSN(Component):
         self.assembler = LatticeAssembler(g)
         self.solver = LinearSolver(config["solver"]["type"], config["solver"]["rtol"],
                                    config["solver"]["max_rank"])
+        self.slip_every = int(config["solver"]["slip_check_every"])
         self.woodbury = (config["solver"]["fracture_updates"] == "woodbury"
                          and config["solver"]["type"] == "direct")
         self._s = np.zeros((m, self.nd))
@@ -991,6 +1000,7 @@ class RBSN(Component):
             return out
 
         unsettled = -1            # an element broken since the slip caps were checked
+        through = 0               # elements through their teeth since then
         stopped = False           # at the first crack (stop_at_initiation)
         while True:
             k = k0 * self._factor()[:, None]
@@ -1035,11 +1045,16 @@ class RBSN(Component):
             if unsettled >= 0 and e != unsettled:
                 # the crack unloads the layer next to it, which slides: the caps are
                 # checked once the element that broke is through its teeth (the next
-                # event is elsewhere, or there is none), before that next event
-                U, qa, qb, k0 = settle(U, qa, qb, _SLIP_EVENT_RTOL, _SLIP_EVENT_ITERATIONS,
-                                       f"after fracture event {broken} of the step")
+                # event is elsewhere, or there is none), before that next event (with
+                # slip_check_every N, once N elements are through, or none is left)
                 unsettled = -1
-                continue
+                through += 1
+                if through >= self.slip_every or e < 0:
+                    through = 0
+                    U, qa, qb, k0 = settle(U, qa, qb, _SLIP_EVENT_RTOL,
+                                           _SLIP_EVENT_ITERATIONS,
+                                           f"after fracture event {broken} of the step")
+                    continue
             if e < 0:
                 break
             if advance:

@@ -639,9 +639,11 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag():
     assert s0[d0 > 4 * h].min() == pytest.approx(1.0, abs=0.02)
 
 
-@pytest.mark.parametrize("updates, teeth", [("woodbury", 1), ("refactor", 1), ("woodbury", 2)])
+@pytest.mark.parametrize("updates, teeth, every", [("woodbury", 1, 1), ("refactor", 1, 1),
+                                                   ("woodbury", 2, 1), ("woodbury", 2, 2)])
 def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_long(updates,
-                                                                                    teeth):
+                                                                                    teeth,
+                                                                                    every):
     """A brittle bar (f_t = E α_s ΔS / 2) shrinking on a base it slides on above τ_y:
     next to a crack or a free end the stress builds back as τ_y d / h, so it reaches
     f_t only L_s = f_t h / τ_y away (here 40 mm) and no crack forms nearer; a segment
@@ -651,8 +653,9 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
     each must see the slip that the cracks before it caused: the caps are checked
     again after every element that breaks (held where they were through the step, the
     segments came out 0.55 L_s); with two saw-teeth, once the element is through both
-    (the second follows the first at once). Woodbury updates and refactorisation give
-    the same cracks."""
+    (the second follows the first at once), or after every second such element
+    (``slip_check_every: 2``). Woodbury updates and refactorisation give the same
+    cracks."""
     E, alpha_s, dS = 1.0e6, 0.358, 0.05
     L, H, nz = 0.2, 0.006, 3
     dz = H / nz
@@ -661,8 +664,9 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
     setup = _bar_on_a_base(L, 0.004, H, nz, E, alpha_s, dS, 1.1, 0.05,
                            f", interface_yield: {ft * h / L_s}",
                            f", tensile_strength: {ft}, fracture_energy: 1.0e-3, teeth: {teeth}",
-                           f"solver: {{fracture_updates: {updates}}}")
-    run(setup.case, _tmp(f"slip_cracks_{updates}_{teeth}.nc"), setup=setup)
+                           f"solver: {{fracture_updates: {updates}, "
+                           f"slip_check_every: {every}}}")
+    run(setup.case, _tmp(f"slip_cracks_{updates}_{teeth}_{every}.nc"), setup=setup)
     g, m = setup.grid, setup.mechanics
     along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
     x = g.facet_centroid[along, 0]

@@ -101,6 +101,10 @@ def spacing_plot(rows, out: Path) -> None:
     s = np.array([1e3 * r["through_spacing"] for r in rows])
     ax.plot(H, s, "^", color="C1", mfc="none",
             label="this project: every crack, projected")
+    for r, x, y in zip(rows, H, top):
+        if _disk(r):                 # a smaller disk than the seed's: say so at its point
+            ax.annotate(_disk(r)[2:], (x, y), xytext=(4, -10), textcoords="offset points",
+                        fontsize=7, color="0.3")
     for h, vals in SEED_SPACING.items():
         ax.plot([1e3 * h] * len(vals), [1e3 * v for v in vals], "s", mfc="none", color="C3",
                 label="seed (two node densities)" if h == 0.008 else None)

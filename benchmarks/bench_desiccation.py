@@ -11,7 +11,8 @@ Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--base compliant|slid
 [--results D16.nc D8.nc D4.nc] [--name NAME]`` (the compliant cases take minutes to tens
 of minutes on 2 cores, the sliding ones up to hours; ``--name`` names the JSON file,
 by default ``desiccation`` or ``desiccation_sliding``). Each row says the disk's
-diameter and whether the run stopped at its first crack (``post.stop_at_initiation``).
+diameter, whether the run stopped at its first crack (``post.stop_at_initiation``) and
+its ``mechanics.solver.slip_check_every``.
 """
 from __future__ import annotations
 
@@ -42,6 +43,8 @@ def row(path) -> dict:
            "stopped_at_initiation": bool(case.get("post", {}).get("stop_at_initiation")),
            "thickness": float(grid["sample"]["height"]), "l_m": float(grid["l_m"]),
            "diameter": 2.0 * float(grid["sample"]["radius"]),
+           "slip_check_every": int((case.get("mechanics", {}).get("solver") or {})
+                                   .get("slip_check_every", 1)),
            "nodes": int(ds.sizes["node"]), "elements": int(ds.sizes["element"])}
     for name in CRACK_SCALARS:
         if name in ds:

@@ -398,8 +398,9 @@ class RBSN(Component):
 
         ``update`` solves the step's end state and lowers the caps until none drops by
         more than ``_SLIP_RTOL`` (at most ``_SLIP_ITERATIONS`` updates); once an element
-        that broke is through its teeth (the next event is elsewhere) it checks them
-        again on the end state, with ``_SLIP_EVENT_RTOL`` (:meth:`_lower_slip_caps`).
+        that broke is through its teeth (the next event is elsewhere; with
+        ``solver.slip_check_every`` N, every N-th such element) it checks them again on
+        the end state, with ``_SLIP_EVENT_RTOL`` (:meth:`_lower_slip_caps`).
         """
         k = k_raw.copy()
         k[:, :self.grid.dim] *= self.slip_factor[:, None]

@@ -290,19 +290,17 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
             if monitor is not None:
                 monitor.after_step(t, dt)
             t = target if abs(target - (t + dt)) <= 1e-9 * step else t + dt
-            wrote = t >= target
+            stopped = monitor is not None and monitor.stopped   # post.stop_at_initiation
+            wrote = t >= target or stopped       # the first crack is the last output
             if wrote:
                 writer.write(t, _values(setup, variables))
                 k_out += 1
-            if monitor is not None and monitor.stopped:   # post.stop_at_initiation
-                if not wrote:
-                    writer.write(t, _values(setup, variables))
-                progress.step(t, dt, rf, rm, writer.n_times, True)
+            progress.step(t, dt, rf, rm, writer.n_times, wrote)
+            if stopped:
                 message = (f"stopped at crack initiation, t = "
                            f"{monitor.result['crack_initiation_time']:g} s "
                            f"(post.stop_at_initiation)")
                 break
-            progress.step(t, dt, rf, rm, writer.n_times, wrote)
             if _STOP.is_set():           # asked to stop (request_stop): a safe point
                 raise KeyboardInterrupt
     except KeyboardInterrupt:

@@ -119,7 +119,8 @@ def _support_item():
                                              "(secant, irreversible), iterated on each "
                                              "coupling step's end state and checked again "
                                              "after each element that breaks (through "
-                                             "its saw-teeth); may use S and "
+                                             "its saw-teeth; every N-th with "
+                                             "solver.slip_check_every); may use S and "
                                              "x, y, z",
                                unit="Pa", names=("S",), default=None, exclusive_minimum=0.0),
     })

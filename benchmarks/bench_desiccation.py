@@ -1,16 +1,17 @@
 """Benchmark: the three desiccation cases at their default node density.
 
-Runs ``cases/desiccation_{16,8,4}mm.yaml`` (with ``--base sliding``, the
-``desiccation_{16,8,4}mm_sliding.yaml`` files) in full (or, with ``--results``, reads
+Runs ``cases/desiccation_{16,8,4}mm.yaml`` (with ``--base compliant``, the
+``desiccation_{16,8,4}mm_compliant.yaml`` variant) in full (or, with ``--results``, reads
 results files those runs wrote) and records per case the nodes, elements, fracture events, wall
 time of the run loop, events per second, and the crack measures (initiation time,
 saturation and vertical strain at initiation, mean crack spacing, network fraction,
-triple junctions). Writes ``benchmarks/results/desiccation.json``.
+triple junctions). Writes ``benchmarks/results/desiccation.json``
+(``desiccation_compliant.json``).
 
-Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--base compliant|sliding]
-[--results D16.nc D8.nc D4.nc] [--name NAME]`` (the compliant cases take minutes to tens
-of minutes on 2 cores, the sliding ones up to hours; ``--name`` names the JSON file,
-by default ``desiccation`` or ``desiccation_sliding``). Each row says the disk's
+Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--base sliding|compliant]
+[--results D16.nc D8.nc D4.nc] [--name NAME]`` (the cases, on their sliding sheet, take
+up to hours on 2 cores, the compliant variant minutes to tens of minutes; ``--name``
+names the JSON file, by default ``desiccation`` or ``desiccation_compliant``). Each row says the disk's
 diameter, whether the run stopped at its first crack (``post.stop_at_initiation``) and
 its ``mechanics.solver.slip_check_every``.
 """
@@ -20,15 +21,14 @@ import argparse
 import tempfile
 from pathlib import Path
 
-import yaml
 from _common import write_result
 
 from coupler import load_case, run
-from coupler.cracks import CRACK_SCALARS
+from coupler.cracks import CRACK_SCALARS, run_settings
 from coupler.results import open_results
 
 ROOT = Path(__file__).resolve().parents[1]
-BASES = {"compliant": "", "sliding": "_sliding"}
+BASES = {"sliding": "", "compliant": "_compliant"}
 
 
 def cases(base: str) -> list[Path]:
@@ -37,15 +37,8 @@ def cases(base: str) -> list[Path]:
 
 def row(path) -> dict:
     ds = open_results(path)
-    case = yaml.safe_load(ds.attrs["case"])                  # as run, overrides included
-    grid = case["grid"]
-    out = {"case": ds.attrs.get("case_name"), "status": ds.attrs.get("status"),
-           "stopped_at_initiation": bool(case.get("post", {}).get("stop_at_initiation")),
-           "thickness": float(grid["sample"]["height"]), "l_m": float(grid["l_m"]),
-           "diameter": 2.0 * float(grid["sample"]["radius"]),
-           "slip_check_every": int((case.get("mechanics", {}).get("solver") or {})
-                                   .get("slip_check_every", 1)),
-           "nodes": int(ds.sizes["node"]), "elements": int(ds.sizes["element"])}
+    out = run_settings(ds)
+    del out["crack_surface"], out["crack_damage"]
     for name in CRACK_SCALARS:
         if name in ds:
             out[name] = float(ds[name].values)
@@ -58,11 +51,12 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--results", nargs="+", type=Path,
                    help="results files of the full cases, instead of running them")
-    p.add_argument("--base", choices=sorted(BASES), default="compliant",
-                   help="which family of case files to run")
+    p.add_argument("--base", choices=sorted(BASES), default="sliding",
+                   help="which family of case files to run: the cases (sliding sheet) "
+                        "or their compliant-base variant")
     p.add_argument("--name", default=None,
                    help="benchmarks/results/NAME.json is written (default: desiccation, "
-                        "or desiccation_sliding with --base sliding)")
+                        "or desiccation_compliant with --base compliant)")
     args = p.parse_args(argv)
     files = args.results
     if not files:

@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.path import Path as _Path
 
 __all__ = ["plan_view", "mean_crack_spacing", "crack_network", "surface_elements",
-           "crack_summary", "CrackMonitor", "CRACK_SCALARS"]
+           "crack_summary", "run_settings", "CrackMonitor", "CRACK_SCALARS"]
 
 
 def plan_view(grid, broken: np.ndarray, pixels: int = 800):
@@ -165,6 +165,29 @@ def crack_summary(grid, broken: np.ndarray, pixels: int = 800, line_spacing: int
     return {"crack": crack, "inside": inside, "extent": extent, "spacing": cs["spacing"],
             "crossings": cs["crossings"], "line_length": cs["length"],
             **crack_network(grid, broken)}
+
+
+def run_settings(ds) -> dict:
+    """What a cracking run of a sample was: from a results dataset's case text (as run,
+    overrides included) its ``case`` name, ``status``, the sample's ``thickness``
+    (height) and ``diameter`` (2 × radius, NaN for a sample without one) [m], the node
+    spacing ``l_m`` [m], ``stopped_at_initiation`` (``post.stop_at_initiation``),
+    ``crack_surface`` and ``crack_damage`` (``post``), ``slip_check_every``
+    (``mechanics.solver``), and the grid's ``nodes`` and ``elements``."""
+    import yaml
+
+    case = yaml.safe_load(ds.attrs["case"])
+    sample, post = case["grid"].get("sample") or {}, case.get("post") or {}
+    solver = (case.get("mechanics") or {}).get("solver") or {}
+    return {"case": ds.attrs.get("case_name"), "status": ds.attrs.get("status"),
+            "thickness": float(sample.get("height", np.nan)),
+            "diameter": 2.0 * float(sample.get("radius", np.nan)),
+            "l_m": float(case["grid"].get("l_m", np.nan)),
+            "stopped_at_initiation": bool(post.get("stop_at_initiation", False)),
+            "crack_surface": post.get("crack_surface"),
+            "crack_damage": float(post.get("crack_damage", 0.99)),
+            "slip_check_every": int(solver.get("slip_check_every", 1)),
+            "nodes": int(ds.sizes["node"]), "elements": int(ds.sizes["element"])}
 
 
 class CrackMonitor:

@@ -30,10 +30,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import yaml  # noqa: E402
 
 from coupler import load_text, prepare  # noqa: E402
-from coupler.cracks import crack_summary  # noqa: E402
+from coupler.cracks import crack_summary, run_settings  # noqa: E402
 from coupler.results import open_results  # noqa: E402
 
 SEED_SPACING = {0.008: (47.2e-3, 51.9e-3), 0.016: (98.8e-3, 101.3e-3)}
@@ -44,20 +43,17 @@ MEASURES = ("crack_initiation_time", "saturation_at_initiation",
 
 def summary(path) -> dict:
     ds = open_results(path)
-    case = yaml.safe_load(ds.attrs["case"])
-    grid = case["grid"]
-    out = {"file": str(path), "name": ds.attrs.get("case_name", Path(path).stem),
-           "thickness": float(grid["sample"]["height"]), "l_m": float(grid["l_m"]),
-           "diameter": 2.0 * float(grid["sample"]["radius"]),
-           "stopped": bool(case.get("post", {}).get("stop_at_initiation", False)),
-           "nodes": int(ds.sizes["node"]), "status": ds.attrs.get("status", "?"),
-           "surface": case.get("post", {}).get("crack_surface")}
+    s = run_settings(ds)
+    out = {"file": str(path), "name": s["case"] or Path(path).stem,
+           "thickness": s["thickness"], "l_m": s["l_m"], "diameter": s["diameter"],
+           "stopped": s["stopped_at_initiation"], "nodes": s["nodes"],
+           "status": s["status"] or "?", "surface": s["crack_surface"]}
     for m in MEASURES:
         out[m] = float(ds[m].values) if m in ds else np.nan
     out["top_spacing"] = out["through_spacing"] = np.nan
     if "damage" in ds and np.isfinite(out["mean_crack_spacing"]):
         grid = prepare(load_text(ds.attrs["case"])).grid
-        broken = ds["damage"].values[-1] >= case.get("post", {}).get("crack_damage", 0.99)
+        broken = ds["damage"].values[-1] >= s["crack_damage"]
         out["top_spacing"] = crack_summary(grid, broken, surface="top")["spacing"]
         out["through_spacing"] = crack_summary(grid, broken)["spacing"]
     out["plan"] = ds["crack_plan"].values if "crack_plan" in ds else None

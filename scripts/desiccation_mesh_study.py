@@ -1,13 +1,15 @@
-"""Mesh sensitivity of the desiccation crack spacing on the full 225 mm disks.
+"""Mesh sensitivity of the desiccation crack spacing on the full 225 mm disks of the
+compliant-base variant (``cases/desiccation_{16,8}mm_compliant.yaml``).
 
-Runs the 8 and 16 mm cases at two node spacings each (the case's l_m and 0.8 l_m, the
-held bottom layer kept at z < l_m / 2), or reads results files of those runs
+Runs the 8 and 16 mm compliant-base files at two node spacings each (the file's l_m and
+0.8 l_m, the held bottom layer kept at z < l_m / 2), or reads results files of those runs
 (``--results``, in the order 16 mm at l_m, at 0.8 l_m, 8 mm at l_m, at 0.8 l_m), and
 prints initiation and Colina–Roux spacing: the case's measure (the cracks seen on the
 top face) and that of every crack projected through the thickness
-(``crack_summary(..., surface=None)``); writes ``benchmarks/results/desiccation_mesh.json``
-and keeps the runs' results files in ``results/desiccation_mesh/`` (for
-``scripts/desiccation_figures.py``). About 25 minutes on 2 cores.
+(``crack_summary(..., surface=None)``); writes
+``benchmarks/results/desiccation_compliant_mesh.json`` and keeps the runs' results files
+in ``results/desiccation_compliant_mesh/`` (for ``scripts/desiccation_figures.py``).
+About 25 minutes on 2 cores.
 
 Usage: ``.venv/bin/python scripts/desiccation_mesh_study.py [--results A.nc B.nc C.nc D.nc]``
 """
@@ -38,15 +40,16 @@ def main(argv=None):
     p.add_argument("--results", nargs=len(RUNS), type=Path,
                    help="results files of the four runs, instead of running them")
     args = p.parse_args(argv)
-    keep = ROOT / "results" / "desiccation_mesh"
+    keep = ROOT / "results" / "desiccation_compliant_mesh"
     rows = []
     for k, (case, l_m) in enumerate(RUNS):
-        setup = prepare(load_case(ROOT / "cases" / f"desiccation_{case}.yaml", _overrides(l_m)))
+        setup = prepare(load_case(ROOT / "cases" / f"desiccation_{case}_compliant.yaml",
+                                     _overrides(l_m)))
         if args.results:
             out = args.results[k]
         else:
             keep.mkdir(parents=True, exist_ok=True)
-            out = keep / f"desiccation_{case}_lm{1e3 * l_m:g}mm.nc"
+            out = keep / f"desiccation_{case}_compliant_lm{1e3 * l_m:g}mm.nc"
             run(setup.case, out, setup=setup)
         ds = open_results(out)
         if int(ds.sizes["node"]) != setup.grid.n_nodes:
@@ -70,7 +73,7 @@ def main(argv=None):
     for case in ("16mm", "8mm"):
         a, b = (r["mean_crack_spacing"] for r in rows if r["case"] == case)
         print(f"{case}: the two densities' spacings {abs(a - b) / (0.5 * (a + b)):.1%} apart")
-    write_result(ROOT / "benchmarks" / "results" / "desiccation_mesh.json",
+    write_result(ROOT / "benchmarks" / "results" / "desiccation_compliant_mesh.json",
                  {"disk_radius_m": 0.1125, "rows": rows})
 
 

@@ -1,4 +1,5 @@
-"""Desiccation cracking (seed §4): the three disk cases at a reduced size.
+"""Desiccation cracking (seed §4): the three disk cases at a reduced size, and their
+compliant-base variant.
 
 A laterally restrained layer with ν = 0 (the RBSN with β1 = β2 = 1 is a ν = 0 continuum
 under uniform strain) carries the in-plane stress σ(S) = α_s ∫_S^1 E(s) ds of the
@@ -8,11 +9,14 @@ that is the root of a quadratic, S* = 0.9213. The drying rate is Eq. 15's
 J_v = D_v C_sat (1 − RH)/δ while the surface stays wet, so initiation comes at
 t* ≈ φ ρ_w H (1 − S*)/J_v.
 
-The cases hold their bottom layer of nodes through a compliant layer (k_i) whose
-transfer length λ = √(E h / k_i) is tens of millimetres: on the reduced 100 mm disk the
-restrained-layer checks run with the base held rigidly (``interface_stiffness: null``),
-and the compliant base with k_i × (112.5 / 50)², so that the reduced disk is as many λ
-across as the full one.
+The cases (``desiccation_{16,8,4}mm``) hold a sheet of nodes 0.1 mm above the base, on
+which the soil slides above τ_y: from a free edge or a crack its stress builds back over
+L_s = σ h / τ_y, and on the reduced 100 mm disk τ_y × 112.5 / 50 keeps as many L_s
+across as on the full one. The variant ``desiccation_{16,8,4}mm_compliant`` holds the
+volume nodes below l_m / 2 through a compliant layer (k_i) whose transfer length
+λ = √(E h / k_i) is tens of millimetres: on the reduced disk its restrained-layer checks
+run with the base held rigidly (``interface_stiffness: null``), and the compliant base
+with k_i × (112.5 / 50)².
 """
 import numpy as np
 import pytest
@@ -48,21 +52,22 @@ def _run(tmp_path, thickness: str, radius: float, *extra):
 
 
 RIGID = "mechanics.supports.base.interface_stiffness=null"
-_K_I = float(load_case(CASES / "desiccation_16mm.yaml").config["mechanics"]["supports"]
-             ["base"]["interface_stiffness"])
+_K_I = float(load_case(CASES / "desiccation_16mm_compliant.yaml").config["mechanics"]
+             ["supports"]["base"]["interface_stiffness"])
 SCALED = f"mechanics.supports.base.interface_stiffness={_K_I * (0.1125 / 0.05) ** 2}"
 
 
 @pytest.fixture(scope="module")
 def disk16(tmp_path_factory):
-    """The 16 mm case on a 100 mm disk, the base held rigidly."""
-    return _run(tmp_path_factory.mktemp("d16"), "16mm", 0.05, "time.end=2.0e6", RIGID)
+    """The 16 mm compliant-base variant on a 100 mm disk, the base held rigidly."""
+    return _run(tmp_path_factory.mktemp("d16"), "16mm_compliant", 0.05, "time.end=2.0e6",
+                RIGID)
 
 
 @pytest.fixture(scope="module")
 def disk16_compliant(tmp_path_factory):
-    """The 16 mm case on a 100 mm disk, its compliant base scaled to the disk."""
-    return _run(tmp_path_factory.mktemp("d16c"), "16mm", 0.05, SCALED)
+    """The 16 mm compliant-base variant on a 100 mm disk, its base scaled to the disk."""
+    return _run(tmp_path_factory.mktemp("d16c"), "16mm_compliant", 0.05, SCALED)
 
 
 def test_initiation_matches_the_restrained_layer_criterion(disk16):
@@ -99,14 +104,14 @@ def test_compliant_base_widens_the_islands(disk16, disk16_compliant):
 
 
 @pytest.mark.parametrize("thickness", ["8mm", "4mm"])
-def test_thinner_disks_predict_the_trends(disk16, thickness, tmp_path):
-    """The 8 and 4 mm cases, unchanged but for the disk size and, as for the 16 mm
-    reference, the rigidly held base: initiation at the same saturation (so its time
+def test_thinner_compliant_disks_predict_the_trends(disk16, thickness, tmp_path):
+    """The 8 and 4 mm compliant-base variants, unchanged but for the disk size and, as
+    for the 16 mm reference, the rigidly held base: initiation at the same saturation (so its time
     scales with the thickness: 1.5–2.5× per doubling), the same vertical strain within
     15 %, smaller crack spacing. (The full disks on their compliant base: the README's
-    table and benchmarks/results/desiccation.json.)"""
+    table and benchmarks/results/desiccation_compliant.json.)"""
     ref, _ = disk16
-    ds, _ = _run(tmp_path, thickness, 0.05, RIGID)
+    ds, _ = _run(tmp_path, f"{thickness}_compliant", 0.05, RIGID)
     ratio = 2.0 if thickness == "8mm" else 4.0
     t16, t = float(ref.crack_initiation_time), float(ds.crack_initiation_time)
     assert 1.5 ** np.log2(ratio) <= t16 / t <= 2.5 ** np.log2(ratio)
@@ -115,36 +120,39 @@ def test_thinner_disks_predict_the_trends(disk16, thickness, tmp_path):
     assert float(ds.mean_crack_spacing) < float(ref.mean_crack_spacing)
 
 
-def test_column_flow_matches_full_flow(disk16_compliant, tmp_path):
+def test_compliant_column_flow_matches_full_flow(disk16_compliant, tmp_path):
     """Flow on a 1-D column mapped by depth against two-phase flow on the 3-D Voronoi
-    grid itself: drying is laterally uniform, so initiation and pattern agree."""
+    grid itself: drying is laterally uniform, so initiation and pattern agree (the
+    compliant-base variant; the cases: ``test_column_flow_matches_full_flow``)."""
     col, _ = disk16_compliant
-    full, _ = _run(tmp_path, "16mm", 0.05, SCALED, "coupling.flow_column.cells=null")
+    full, _ = _run(tmp_path, "16mm_compliant", 0.05, SCALED,
+                   "coupling.flow_column.cells=null")
     assert float(full.crack_initiation_time) == pytest.approx(
         float(col.crack_initiation_time), rel=0.02)
     assert float(full.mean_crack_spacing) == pytest.approx(
         float(col.mean_crack_spacing), rel=0.05)
 
 
-# The 16 mm disk held as the seed states it (a sheet of nodes 0.1 mm above the base), on
-# which the soil slides above τ_y: from a free edge or a crack its stress builds back
-# over L_s = σ h / τ_y. On the reduced disk τ_y × 112.5 / 50 keeps as many L_s across.
-_TAU = float(load_case(CASES / "desiccation_16mm_sliding.yaml").config["mechanics"]
+# The cases: the disk held as the seed states it (a sheet of nodes 0.1 mm above the
+# base), on which the soil slides above τ_y: from a free edge or a crack its stress
+# builds back over L_s = σ h / τ_y. On the reduced disk τ_y × 112.5 / 50 keeps as many
+# L_s across.
+_TAU = float(load_case(CASES / "desiccation_16mm.yaml").config["mechanics"]
              ["supports"]["base"]["interface_yield"])
+SLIDING = f"mechanics.supports.base.interface_yield={_TAU * 0.1125 / 0.05}"
 
 
 @pytest.fixture(scope="module")
 def sheet16(tmp_path_factory):
-    """The sliding case on a 100 mm disk, its sheet held rigidly (no sliding)."""
-    return _run(tmp_path_factory.mktemp("s16"), "16mm_sliding", 0.05, "time.end=2.0e6",
+    """The 16 mm case on a 100 mm disk, its sheet held rigidly (no sliding)."""
+    return _run(tmp_path_factory.mktemp("s16"), "16mm", 0.05, "time.end=2.0e6",
                 "mechanics.supports.base.interface_yield=null")
 
 
 @pytest.fixture(scope="module")
 def sliding16(tmp_path_factory):
-    """The sliding case on a 100 mm disk, τ_y scaled to the disk."""
-    return _run(tmp_path_factory.mktemp("l16"), "16mm_sliding", 0.05,
-                f"mechanics.supports.base.interface_yield={_TAU * 0.1125 / 0.05}")
+    """The 16 mm case on a 100 mm disk, τ_y scaled to the disk."""
+    return _run(tmp_path_factory.mktemp("l16"), "16mm", 0.05, SLIDING)
 
 
 def test_sheet_held_rigidly_meets_the_criterion(sheet16):
@@ -172,9 +180,9 @@ def test_sliding_base_holds_the_centre(sheet16, sliding16):
 
 
 @pytest.mark.parametrize("thickness", ["8mm", "4mm"])
-def test_thinner_sliding_disks_predict_the_trends(sliding16, thickness, tmp_path):
-    """The 8 and 4 mm disks on the sliding base (``desiccation_8mm_sliding``,
-    ``_4mm_sliding``: the 16 mm file but for thickness, node spacing and times), on the
+def test_thinner_disks_predict_the_trends(sliding16, thickness, tmp_path):
+    """The 8 and 4 mm cases (``desiccation_8mm``, ``_4mm``: the 16 mm file but for
+    thickness, node spacing and times), on the
     reduced disk with τ_y scaled as for the 16 mm reference: the centre is held firmly,
     so each cracks at the restrained-layer criterion S* (within 0.005), its time
     scales with the thickness (1.5–2.5× per doubling) and its vertical strain is the
@@ -183,8 +191,7 @@ def test_thinner_sliding_disks_predict_the_trends(sliding16, thickness, tmp_path
     (``post.stop_at_initiation``: its cascade is the long part)."""
     ref, _ = sliding16
     stop = ["post.stop_at_initiation=true"] if thickness == "4mm" else []
-    ds, _ = _run(tmp_path, f"{thickness}_sliding", 0.05,
-                 f"mechanics.supports.base.interface_yield={_TAU * 0.1125 / 0.05}", *stop)
+    ds, _ = _run(tmp_path, thickness, 0.05, SLIDING, *stop)
     assert abs(float(ds.saturation_at_initiation) - _s_star()) < 0.005
     ratio = 2.0 if thickness == "8mm" else 4.0
     t16, t = float(ref.crack_initiation_time), float(ds.crack_initiation_time)
@@ -195,3 +202,14 @@ def test_thinner_sliding_disks_predict_the_trends(sliding16, thickness, tmp_path
         assert float(ds.mean_crack_spacing) < 0.75 * float(ref.mean_crack_spacing)
         assert float(ds.crack_network_fraction) >= 0.8
         assert int(ds.crack_triple_junctions) > 0
+
+
+def test_column_flow_matches_full_flow(sliding16, tmp_path):
+    """The cases' 1-D flow column against two-phase flow on the 3-D Voronoi grid itself,
+    on the reduced sliding disk: initiation within 2 %, spacing within 5 %."""
+    col, _ = sliding16
+    full, _ = _run(tmp_path, "16mm", 0.05, SLIDING, "coupling.flow_column.cells=null")
+    assert float(full.crack_initiation_time) == pytest.approx(
+        float(col.crack_initiation_time), rel=0.02)
+    assert float(full.mean_crack_spacing) == pytest.approx(
+        float(col.mean_crack_spacing), rel=0.05)

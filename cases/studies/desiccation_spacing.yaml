@@ -1,5 +1,5 @@
 # Accuracy against cost for desiccation cracking: the Colina-Roux mean crack spacing
-# of the 16 mm layer (cases/desiccation_16mm.yaml) on a reduced
+# of the 16 mm layer (cases/desiccation_16mm_compliant.yaml) on a reduced
 # 100 mm disk against node spacing; the reference is the finest 16 mm run (no exact
 # value exists). The held base layer follows l_m (z < l_m / 2) and is held rigidly
 # (the case's compliant layer has a transfer length of about 43 mm, too long for a
@@ -20,7 +20,7 @@ reference:
   text: "the finest 16 mm run (l_m 4 mm); no exact spacing exists"
 series:
   16 mm layer:
-    case: ../desiccation_16mm.yaml
+    case: ../desiccation_16mm_compliant.yaml
     runs:
       l_m 8 mm: [grid.l_m=0.008, "mechanics.supports.base.nodes=z < 0.004"]
       l_m 7 mm: [grid.l_m=0.007, "mechanics.supports.base.nodes=z < 0.0035"]

@@ -1,10 +1,10 @@
-# Desiccation cracking of a mining waste: the 16 mm disk of cases/desiccation_16mm.yaml
-# held as the seed states it, by a sheet of nodes 0.1 mm above the base, on which the
-# soil slides above a shear stress τ_y (instead of the volume nodes below l_m / 2 held
-# through a compliant layer). A variant of the calibration case, run at full size in
-# the README's desiccation section, with the 8 and 4 mm disks on this base as
-# predictions (cases/desiccation_8mm_sliding.yaml, _4mm_sliding: this file but for the
-# thickness, node spacing and times).
+# Desiccation cracking of a mining waste: a 225 mm disk, 16 mm thick, dried from its top
+# (seed §4, after the tests of Rodríguez et al. 2007), its volume nodes below l_m / 2
+# held through a calibrated compliant layer: a variant of cases/desiccation_16mm.yaml
+# (held by a sheet of nodes 0.1 mm up, sliding on the base: the seed's hold, the
+# cases of the README's summary table). Calibration case of this variant (see below);
+# cases/desiccation_8mm_compliant.yaml and _4mm_compliant.yaml are the same scene,
+# unchanged but for the thickness and the node spacing, as predictions.
 #
 # From the seed: disk 225 mm across; initially saturated; drying from the top at 22 °C
 # through a vapour-diffusion resistance δ = 0.37 m (Eq. 15, D_v = 2.83e-5 m2/s) to
@@ -26,23 +26,18 @@
 # - fracture energy G_F = 1 J/m2 (wet fine soils: 0.5–5 J/m2), linear softening in
 #   2 saw-teeth (with these soft, weak soils an element stores nearly G_F elastically
 #   at its peak, so more teeth only add events: the element breaks through them at once);
-# - the held layer is a sheet of nodes 0.1 mm above the base (`grid.sheets`), as in the
-#   seed, bonded to the base plate by a bond that does not fail (`bond: unbreakable`):
-#   with a breakable bond the disk first peels off the base at its rim (shear and peel
-#   at the restrained free edge) and never cracks inside;
-# - the soil slides on the plate above a shear stress τ_y = 5 kPa (`interface_yield`,
-#   per unit plan area), calibrated on the 16 mm disk (the seed's spacing 99–101 mm;
-#   at 2 and 3 kPa the disk slides without cracking, at 5 kPa the spacing is 108 mm;
-#   with the caps held through each step's fracture events, as first built, 81 mm):
-#   held rigidly, the layer's stress is back to its restrained value one thickness from
-#   a crack and the spacing stays near one thickness whatever the strength curves
-#   (15 mm through the thickness, 25 mm on the top face at 16 mm); sliding, a slab of
-#   thickness h takes the length L_s = σ h / τ_y from a free edge or a crack to build
-#   its stress σ back (h dσ/dx = τ_y), so the spacing scales with the thickness
-#   (Groisman and Kaplan 1994: spacing per thickness grows as the substrate's hold
-#   weakens); at f_t ≈ 17 kPa, L_s ≈ 55 mm at 16 mm, less than the disk's radius, so
-#   the centre of each disk is held as firmly as on a rigid base when it first cracks;
-#   wet silt on a smooth plate: a few kPa of adhesion;
+# - the bottom layer of nodes is bonded to the base plate by a bond that does not fail
+#   (`bond: unbreakable`): with a breakable bond the disk first peels off the base at
+#   its rim (shear and peel at the restrained free edge) and never cracks inside;
+# - the bond is compliant: a layer of stiffness k_i = 6.4e6 Pa/m per unit plan area
+#   (`interface_stiffness`) in series with the elements from the held nodes, calibrated
+#   on the 16 mm crack spacing (the seed's 99–101 mm). Held rigidly, the layer's stress
+#   is back to its restrained value one thickness from a crack, and the spacing stays
+#   near one thickness whatever the strength curves (15 mm through the thickness, 25 mm
+#   on the top face at 16 mm); the seed's 6 thicknesses need a longer transfer length,
+#   here λ = √(E h / k_i) ≈ 43 mm at 16 mm (E = 0.75 MPa at S = 0.924): the restraint of
+#   a soil layer on a plate through its wet base (Groisman and Kaplan 1994: spacing per
+#   thickness grows as the substrate's hold weakens);
 # - the strength criterion uses the resultant facet stress |F|/A (min_projection 1):
 #   with the seed's projected area (Eq. 4) shear-dominated facets near the restrained
 #   rim reach "strength" at half the in-plane stress and debond first;
@@ -53,16 +48,14 @@
 # uniform and cracks do not carry flow in the seed's model (tests/test_desiccation.py
 # compares column flow with full 3-D flow on a reduced disk).
 case:
-  name: desiccation_16mm_sliding
-  description: desiccation cracking of a 225 mm mining-waste disk, 16 mm thick, on a sliding base
+  name: desiccation_16mm_compliant
+  description: desiccation cracking of a 225 mm mining-waste disk, 16 mm thick, on a compliant base
 
 grid:
   type: voronoi
   sample: {shape: cylinder, radius: 0.1125, height: 0.016}
   l_m: 0.006
   seed: 1
-  sheets:
-    base: {surface: bottom, offset: 1.0e-4}   # the seed's held node layer, 0.1 mm up
 
 time:
   end: 2.6e6            # s, about 30 days
@@ -91,8 +84,8 @@ mechanics:
     min_projection: 1.0
   coupling: {swelling_coefficient: 0.358, eigenstrain: incremental}
   supports:
-    base: {surface: bottom, nodes: "z < 2.0e-4", bond: unbreakable,   # the sheet
-           interface_yield: 5.0e3}
+    base: {surface: bottom, nodes: "z < 0.003", bond: unbreakable,
+           interface_stiffness: 6.4e6}   # z < l_m / 2
 
 coupling:
   flow_column: {cells: 16}

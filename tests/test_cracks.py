@@ -170,6 +170,14 @@ def test_stop_at_initiation_ends_the_run_at_the_first_crack(tmp_path):
     last = b.displacement.isel(time=-1).values.ravel()
     assert np.allclose(last, u0.reshape(-1, 6)[:, :3].ravel(), rtol=0, atol=1e-15)
     assert int(b.fracture_events) < int(a.fracture_events)
+    # what the figure script and the benchmark read back of each run
+    from coupler.cracks import run_settings
+
+    ra, rb = run_settings(a), run_settings(b)
+    assert (ra["stopped_at_initiation"], rb["stopped_at_initiation"]) == (False, True)
+    assert rb["crack_surface"] == "top" and rb["slip_check_every"] == 1
+    assert rb["nodes"] == full.grid.n_nodes and rb["elements"] == full.grid.n_elements
+    assert np.isnan(rb["thickness"])             # a regular grid: no sample to read
 
 
 def test_stop_at_initiation_needs_the_crack_measures(tmp_path):

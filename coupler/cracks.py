@@ -171,7 +171,8 @@ def run_settings(ds) -> dict:
     """What a cracking run of a sample was: from a results dataset's case text (as run,
     overrides included) its ``case`` name, ``status``, the sample's ``thickness``
     (height) and ``diameter`` (2 × radius, NaN for a sample without one) [m], the node
-    spacing ``l_m`` [m], ``stopped_at_initiation`` (``post.stop_at_initiation``),
+    spacing ``l_m`` [m], the random grid's ``grid_seed`` (None where the grid has none),
+    ``stopped_at_initiation`` (``post.stop_at_initiation``),
     ``crack_surface`` and ``crack_damage`` (``post``), ``slip_check_every``
     (``mechanics.solver``), and the grid's ``nodes`` and ``elements``."""
     import yaml
@@ -183,6 +184,7 @@ def run_settings(ds) -> dict:
             "thickness": float(sample.get("height", np.nan)),
             "diameter": 2.0 * float(sample.get("radius", np.nan)),
             "l_m": float(case["grid"].get("l_m", np.nan)),
+            "grid_seed": case["grid"].get("seed"),
             "stopped_at_initiation": bool(post.get("stop_at_initiation", False)),
             "crack_surface": post.get("crack_surface"),
             "crack_damage": float(post.get("crack_damage", 0.99)),

@@ -2,10 +2,11 @@
 
 - ``docs/desiccation_patterns.png``: plan views of the final crack patterns side by
   side (the seed's Fig. 11b analog), each titled with its thickness, node spacing, crack
-  initiation time and mean crack spacing;
+  initiation time and mean crack spacing (one panel per thickness, disk and node
+  spacing: the first random grid given of each, runs stopped at initiation left out);
 - ``docs/desiccation_spacing.png``: mean crack spacing against thickness (Fig. 12
-  analog), with the seed's simulated spacings (47.2 and 51.9 mm at 8 mm, 98.8 and
-  101.3 mm at 16 mm, two node densities each);
+  analog), every run a point, with the seed's simulated spacings (47.2 and 51.9 mm at
+  8 mm, 98.8 and 101.3 mm at 16 mm, two node densities each);
 - a Markdown table of the measures on standard output (the README's table).
 
 The script measures the final damage both ways, whatever the case's own measure: the
@@ -47,6 +48,7 @@ def summary(path) -> dict:
     out = {"file": str(path), "name": s["case"] or Path(path).stem,
            "thickness": s["thickness"], "l_m": s["l_m"], "diameter": s["diameter"],
            "stopped": s["stopped_at_initiation"], "nodes": s["nodes"],
+           "seed": s["grid_seed"],
            "status": s["status"] or "?", "surface": s["crack_surface"]}
     for m in MEASURES:
         out[m] = float(ds[m].values) if m in ds else np.nan
@@ -63,7 +65,15 @@ def summary(path) -> dict:
 
 
 def patterns(rows, out: Path) -> None:
-    rows = [r for r in rows if r["plan"] is not None and not r["stopped"]]
+    """One panel per disk, thickness and node spacing (the first random grid given of
+    each: further draws of the same disk show in the spacing plot and the table)."""
+    seen, kept = set(), []
+    for r in rows:
+        key = (r["thickness"], r["l_m"], r["diameter"])
+        if r["plan"] is not None and not r["stopped"] and key not in seen:
+            seen.add(key)
+            kept.append(r)
+    rows = kept
     fig, axes = plt.subplots(1, len(rows), figsize=(4.2 * len(rows), 4.6), squeeze=False)
     for ax, r in zip(axes[0], rows):
         x0, x1, y0, y1 = (1e3 * v for v in r["extent"])
@@ -93,7 +103,8 @@ def spacing_plot(rows, out: Path) -> None:
     fig, ax = plt.subplots(figsize=(5.2, 4.0))
     H = np.array([1e3 * r["thickness"] for r in rows])
     top = np.array([1e3 * r["top_spacing"] for r in rows])
-    ax.plot(H, top, "o", color="C0", label="this project: cracks on the top face")
+    ax.plot(H, top, "o", color="C0", label="this project: cracks on the top face "
+                                           "(each run a point)")
     s = np.array([1e3 * r["through_spacing"] for r in rows])
     ax.plot(H, s, "^", color="C1", mfc="none",
             label="this project: every crack, projected")
@@ -129,15 +140,16 @@ def _disk(r) -> str:
 
 
 def table(rows) -> str:
-    lines = ["| thickness | disk | l_m | nodes | initiation [d] | S at initiation "
-             "| vertical strain | spacing, top face [mm] | through the thickness [mm] "
-             "| seed spacing [mm] | in one network |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = ["| thickness | disk | l_m | grid seed | nodes | initiation [d] "
+             "| S at initiation | vertical strain | spacing, top face [mm] "
+             "| through the thickness [mm] | seed spacing [mm] | in one network |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         seed = SEED_SPACING.get(round(r["thickness"], 3))
         lines.append(
             f"| {1e3 * r['thickness']:g} mm | {1e3 * r['diameter']:.0f} mm "
-            f"| {1e3 * r['l_m']:g} mm | {r['nodes']} "
+            f"| {1e3 * r['l_m']:g} mm | {r['seed'] if r['seed'] is not None else '–'} "
+            f"| {r['nodes']} "
             f"| {r['crack_initiation_time'] / 86400:.2f} | {r['saturation_at_initiation']:.3f} "
             f"| {100 * r['vertical_strain_at_initiation']:.2f} % "
             f"| {_mm(r['top_spacing'])} | {_mm(r['through_spacing'])} "
@@ -153,7 +165,9 @@ def main(argv=None):
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs")
     p.add_argument("--name", default="desiccation", help="prefix of the figures' file names")
     args = p.parse_args(argv)
-    rows = sorted((summary(f) for f in args.results), key=lambda r: (r["thickness"], -r["l_m"]))
+    rows = sorted((summary(f) for f in args.results),
+                  key=lambda r: (r["thickness"], -r["l_m"], -r["diameter"],
+                                 r["seed"] if r["seed"] is not None else -1))
     args.out.mkdir(parents=True, exist_ok=True)
     patterns(rows, args.out / f"{args.name}_patterns.png")
     spacing_plot(rows, args.out / f"{args.name}_spacing.png")

@@ -44,18 +44,13 @@ MEASURES = ("crack_initiation_time", "saturation_at_initiation",
 
 def summary(path) -> dict:
     ds = open_results(path)
-    s = run_settings(ds)
-    out = {"file": str(path), "name": s["case"] or Path(path).stem,
-           "thickness": s["thickness"], "l_m": s["l_m"], "diameter": s["diameter"],
-           "stopped": s["stopped_at_initiation"], "nodes": s["nodes"],
-           "seed": s["grid_seed"],
-           "status": s["status"] or "?", "surface": s["crack_surface"]}
+    out = {"file": str(path), **run_settings(ds)}
     for m in MEASURES:
         out[m] = float(ds[m].values) if m in ds else np.nan
     out["top_spacing"] = out["through_spacing"] = np.nan
     if "damage" in ds and np.isfinite(out["mean_crack_spacing"]):
         grid = prepare(load_text(ds.attrs["case"])).grid
-        broken = ds["damage"].values[-1] >= s["crack_damage"]
+        broken = ds["damage"].values[-1] >= out["crack_damage"]
         out["top_spacing"] = crack_summary(grid, broken, surface="top")["spacing"]
         out["through_spacing"] = crack_summary(grid, broken)["spacing"]
     out["plan"] = ds["crack_plan"].values if "crack_plan" in ds else None
@@ -70,7 +65,7 @@ def patterns(rows, out: Path) -> None:
     seen, kept = set(), []
     for r in rows:
         key = (r["thickness"], r["l_m"], r["diameter"])
-        if r["plan"] is not None and not r["stopped"] and key not in seen:
+        if r["plan"] is not None and not r["stopped_at_initiation"] and key not in seen:
             seen.add(key)
             kept.append(r)
     rows = kept
@@ -88,7 +83,7 @@ def patterns(rows, out: Path) -> None:
         ax.set_xlabel("x [mm]")
         ax.set_aspect("equal")
     axes[0][0].set_ylabel("y [mm]")
-    seen = {r["surface"] for r in rows}
+    seen = {r["crack_surface"] for r in rows}
     what = (f"broken facets seen on the {seen.pop()} face" if len(seen) == 1 and None not in seen
             else "broken facets")
     fig.suptitle(f"Desiccation crack patterns in plan view ({what}), drying from the top",
@@ -148,13 +143,13 @@ def table(rows) -> str:
         seed = SEED_SPACING.get(round(r["thickness"], 3))
         lines.append(
             f"| {1e3 * r['thickness']:g} mm | {1e3 * r['diameter']:.0f} mm "
-            f"| {1e3 * r['l_m']:g} mm | {r['seed'] if r['seed'] is not None else '–'} "
+            f"| {1e3 * r['l_m']:g} mm | {r['grid_seed'] if r['grid_seed'] is not None else '–'} "
             f"| {r['nodes']} "
             f"| {r['crack_initiation_time'] / 86400:.2f} | {r['saturation_at_initiation']:.3f} "
             f"| {100 * r['vertical_strain_at_initiation']:.2f} % "
             f"| {_mm(r['top_spacing'])} | {_mm(r['through_spacing'])} "
             f"| {' / '.join(f'{1e3 * v:.1f}' for v in seed) if seed else '–'} "
-            + ("| stopped at initiation |" if r["stopped"]
+            + ("| stopped at initiation |" if r["stopped_at_initiation"]
                else f"| {100 * r['crack_network_fraction']:.0f} % |"))
     return "\n".join(lines)
 
@@ -167,7 +162,7 @@ def main(argv=None):
     args = p.parse_args(argv)
     rows = sorted((summary(f) for f in args.results),
                   key=lambda r: (r["thickness"], -r["l_m"], -r["diameter"],
-                                 r["seed"] if r["seed"] is not None else -1))
+                                 r["grid_seed"] if r["grid_seed"] is not None else -1))
     args.out.mkdir(parents=True, exist_ok=True)
     patterns(rows, args.out / f"{args.name}_patterns.png")
     spacing_plot(rows, args.out / f"{args.name}_spacing.png")

@@ -120,19 +120,6 @@ def test_thinner_compliant_disks_predict_the_trends(disk16, thickness, tmp_path)
     assert float(ds.mean_crack_spacing) < float(ref.mean_crack_spacing)
 
 
-def test_compliant_column_flow_matches_full_flow(disk16_compliant, tmp_path):
-    """Flow on a 1-D column mapped by depth against two-phase flow on the 3-D Voronoi
-    grid itself: drying is laterally uniform, so initiation and pattern agree (the
-    compliant-base variant; the cases: ``test_column_flow_matches_full_flow``)."""
-    col, _ = disk16_compliant
-    full, _ = _run(tmp_path, "16mm_compliant", 0.05, SCALED,
-                   "coupling.flow_column.cells=null")
-    assert float(full.crack_initiation_time) == pytest.approx(
-        float(col.crack_initiation_time), rel=0.02)
-    assert float(full.mean_crack_spacing) == pytest.approx(
-        float(col.mean_crack_spacing), rel=0.05)
-
-
 # The cases: the disk held as the seed states it (a sheet of nodes 0.1 mm above the
 # base), on which the soil slides above τ_y: from a free edge or a crack its stress
 # builds back over L_s = σ h / τ_y. On the reduced disk τ_y × 112.5 / 50 keeps as many
@@ -204,11 +191,16 @@ def test_thinner_disks_predict_the_trends(sliding16, thickness, tmp_path):
         assert int(ds.crack_triple_junctions) > 0
 
 
-def test_column_flow_matches_full_flow(sliding16, tmp_path):
-    """The cases' 1-D flow column against two-phase flow on the 3-D Voronoi grid itself,
-    on the reduced sliding disk: initiation within 2 %, spacing within 5 %."""
-    col, _ = sliding16
-    full, _ = _run(tmp_path, "16mm", 0.05, SLIDING, "coupling.flow_column.cells=null")
+@pytest.mark.parametrize("base", ["sliding", "compliant"])
+def test_column_flow_matches_full_flow(base, request, tmp_path):
+    """Flow on a 1-D column mapped by depth against two-phase flow on the 3-D Voronoi
+    grid itself, on the reduced 16 mm disk (the cases' sliding sheet, τ_y scaled, and the
+    compliant-base variant, k_i scaled): drying is laterally uniform, so initiation
+    agrees within 2 % and the spacing within 5 %."""
+    fixture, case, hold = {"sliding": ("sliding16", "16mm", SLIDING),
+                           "compliant": ("disk16_compliant", "16mm_compliant", SCALED)}[base]
+    col, _ = request.getfixturevalue(fixture)
+    full, _ = _run(tmp_path, case, 0.05, hold, "coupling.flow_column.cells=null")
     assert float(full.crack_initiation_time) == pytest.approx(
         float(col.crack_initiation_time), rel=0.02)
     assert float(full.mean_crack_spacing) == pytest.approx(

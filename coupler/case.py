@@ -226,6 +226,14 @@ def case_schema() -> dict:
                                   "file; `-o` overrides)", default=None),
             "variables": Key("strings", "variables to write (default: every output of "
                                         "every component)", default=[]),
+            "restart_every": Key("number", "wall-clock time between the restart files "
+                                           "written inside a long coupling step (between "
+                                           "two fracture events); one is also written at "
+                                           "every output time, `<results>.restart` beside "
+                                           "the results file, removed when the run "
+                                           "completes; `coupler run --resume` continues "
+                                           "from it; null: none", default=600.0,
+                                 unit="s", minimum=0.0),
         }),
     }
 

@@ -2,7 +2,7 @@
 
 ::
 
-    coupler run CASE.yaml [-o OUT.nc] [--set key=value ...]
+    coupler run CASE.yaml [-o OUT.nc] [--set key=value ...] [--resume]
     coupler validate CASE.yaml [--set key=value ...]
     coupler info OUT.nc
     coupler plot OUT.nc [OUT2.nc ...] [-o OUT.png] [--kind auto|fields|cracks|load]
@@ -14,7 +14,8 @@
 
 Exit codes: 0 success; 2 bad input (the message names the dotted key); 1 a run that
 failed (the message says why; results up to the failure are kept); 130 a run
-interrupted by Ctrl-C or SIGTERM (results up to then are kept).
+interrupted by Ctrl-C or SIGTERM (results up to then are kept, and a restart file that
+``--resume`` goes on from).
 """
 from __future__ import annotations
 
@@ -49,6 +50,9 @@ def _parser() -> argparse.ArgumentParser:
     add_set(q)
     q.add_argument("--progress", choices=("auto", "bar", "plain", "none"), default="auto",
                    help="progress display (default: a bar on a terminal, lines otherwise)")
+    q.add_argument("--resume", action="store_true",
+                   help="go on from OUT.nc.restart, the restart file of a run of the same "
+                        "case (and --set values) that was killed, stopped or failed")
 
     q = sub.add_parser("validate", help="check a case file without running it")
     q.add_argument("case", type=Path)
@@ -145,9 +149,14 @@ def _cmd_run(args) -> int:
         print(f"set up in {_time.perf_counter() - t0:.1f} s: {setup.grid.n_nodes} nodes, "
               f"{setup.grid.n_elements} elements", file=sys.stderr, flush=True)
     out = _output_path(case, args.output)
+    from .restart import restart_path
+
+    if not args.resume and restart_path(out).exists() and mode != "none":
+        print(f"note: {restart_path(out)} of an earlier run is replaced (--resume goes on "
+              f"from it instead)", file=sys.stderr, flush=True)
     progress = {"bar": _BarProgress, "plain": _PlainProgress, "none": SilentProgress}[mode]()
     with _signals_as_interrupt():
-        outcome = run(case, out, progress=progress, setup=setup)
+        outcome = run(case, out, progress=progress, setup=setup, resume=args.resume)
     stream = sys.stdout if outcome.status == "completed" else sys.stderr
     print(f"{outcome.status}: {outcome.message}; results: {out}", file=stream)
     return {"completed": EXIT_OK, "interrupted": EXIT_INTERRUPTED}.get(outcome.status,
@@ -247,8 +256,9 @@ _COMMANDS = {"study": _cmd_study, "run": _cmd_run, "validate": _cmd_validate, "i
 # ------------------------------------------------------------------ progress
 @contextlib.contextmanager
 def _signals_as_interrupt():
-    """Ctrl-C (SIGINT) and SIGTERM stop a run at the end of its coupling step, as an
-    interruption with its results file closed: the signal only asks
+    """Ctrl-C (SIGINT) and SIGTERM stop a run at the end of its coupling step (or
+    between two fracture events of a long one), as an interruption with its results
+    file closed and a restart file written: the signal only asks
     (:func:`coupler.runner.request_stop`), so that it never lands inside a results
     write or a progress line. A second signal interrupts at once."""
     from .runner import clear_stop, request_stop

@@ -254,6 +254,13 @@ class CrackMonitor:
                 "vertical_strain_at_initiation": self.vertical_strain(u_e)})
         self._sat_a = sat_b
 
+    def state(self) -> dict:
+        """What a restart file keeps of the monitor (:mod:`coupler.restart`)."""
+        return {"result": dict(self.result), "sat_a": self._sat_a}
+
+    def restore(self, state: dict) -> None:
+        self.result, self._sat_a = dict(state["result"]), state["sat_a"]
+
     @property
     def stopped(self) -> bool:
         """Whether the run ends here (``stop_at_initiation`` and the first crack seen)."""

@@ -111,6 +111,11 @@ class Component(abc.ABC):
     #: simulated time it has reached [s] and a short status line; the progress display
     #: decides what to show and returns at once
     heartbeat: Callable[[float, str], None] | None = None
+    #: set by the runner while a run goes on: a long ``update`` may call it at points it
+    #: can resume from (between two fracture events), with a function that returns its
+    #: state inside the step; the runner decides whether to write a restart file there
+    #: (:mod:`coupler.restart`), and may raise KeyboardInterrupt (a stop asked for)
+    safe_point: Callable[[Callable[[], dict]], None] | None = None
 
     def __init__(self):
         self.grid = None
@@ -165,7 +170,10 @@ class Component(abc.ABC):
     # ------------------------------------------------------ state and output
     @abc.abstractmethod
     def checkpoint(self) -> dict:
-        """The full state as a dict of copies, for :meth:`restore`."""
+        """The full state as a dict of copies, for :meth:`restore`: plain data (arrays,
+        numbers, strings, lists and dicts of them), which a restart file holds
+        (:mod:`coupler.restart`); called from ``safe_point``, it includes the state inside
+        the step, and :meth:`restore` of it makes the next ``update`` finish that step."""
 
     @abc.abstractmethod
     def restore(self, state: dict) -> None:

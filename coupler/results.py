@@ -124,6 +124,19 @@ class ResultsWriter:
         self.n_times = k + 1
         self._flush()
 
+    def copy_times(self, source, n: int) -> None:
+        """Append the first ``n`` output times of the results file ``source`` (a run that
+        resumes from its restart file starts a fresh file with what the old one held)."""
+        with h5py.File(source, "r") as f:
+            have = f["time"].shape[0] if "time" in f else 0
+            missing = [name for name in self.variables if name not in f]
+            if have < n or missing:
+                raise ValueError(f"{source} holds {have} output time(s)"
+                                 f"{' and lacks ' + ', '.join(missing) if missing else ''}; "
+                                 f"the restart file counts {n}")
+            for k in range(n):
+                self.write(float(f["time"][k]), {name: f[name][k] for name in self.variables})
+
     def write_scalar(self, name: str, value: float, units: str | None, long_name: str) -> None:
         """A time-independent result (e.g. ``crack_initiation_time``)."""
         if name in self._f.variables:

@@ -7,6 +7,7 @@ are matched by name: whatever one component outputs and the other accepts is exc
 """
 from __future__ import annotations
 
+import os
 import threading
 import time
 from dataclasses import dataclass, field
@@ -15,7 +16,7 @@ from typing import Protocol
 
 import numpy as np
 
-from . import registry
+from . import registry, restart
 from .case import Case
 from .cracks import CRACK_SCALARS, CrackMonitor
 from .feedback import Feedback
@@ -251,42 +252,137 @@ def clear_stop() -> None:
     _STOP.clear()
 
 
+def _finish_step(setup, dt):
+    """The rest of a coupling step that a restart file caught inside mechanics' update:
+    flow has advanced; mechanics finishes its step, the fields go back."""
+    rm = setup.mechanics.update(dt)
+    exchange(setup.mechanics, setup.flow, setup.mapping)
+    if setup.feedback is not None:
+        setup.feedback.apply()
+    return StepReport(), rm
+
+
+class _Restarts:
+    """The restart files of one run (:mod:`coupler.restart`): the state at the end of a
+    coupling step, or inside one (mechanics' ``safe_point``), every ``every`` seconds of
+    wall time, at output times and when a stop is asked for; None: only stops."""
+
+    def __init__(self, path, case, setup, monitor, every, wall_before=0.0):
+        self.path, self.setup, self.monitor, self.every = path, setup, monitor, every
+        self.head = {"case_key": restart.case_key(case), "case_name": case.name,
+                     "overrides": list(case.overrides)}
+        cfg = case.config["coupling"]
+        # an iterated pass cannot be resumed inside its step
+        self.inside = not (cfg["scheme"] == "iterated" and setup.feedback is not None
+                           and setup.feedback.active)
+        self.wall0 = time.perf_counter() - wall_before
+        self.last = time.perf_counter()
+        self.clock = {"t": 0.0, "k_out": 0, "n_times": 0, "dt": None}
+
+    @property
+    def wall(self) -> float:
+        """Wall time of the run, earlier sessions included [s]."""
+        return time.perf_counter() - self.wall0
+
+    def due(self) -> bool:
+        return self.every is not None and time.perf_counter() - self.last >= self.every
+
+    def save(self, in_step=None) -> None:
+        if self.every is None:
+            return
+        s, mech = self.setup, self.setup.mechanics
+        m = None if mech is None else mech.checkpoint()
+        if in_step is not None:
+            m["in_step"] = in_step()
+        restart.save(self.path, {
+            **self.head, **self.clock, "wall": self.wall,
+            "step_dt": None if in_step is None else self.clock["dt"],
+            "flow": s.flow.checkpoint(), "mechanics": m,
+            "monitor": None if self.monitor is None else self.monitor.state()})
+        self.last = time.perf_counter()
+
+    def safe_point(self, in_step) -> None:
+        """Mechanics between two fracture events of a long step."""
+        if _STOP.is_set():
+            if self.inside:
+                self.save(in_step)
+            raise KeyboardInterrupt
+        if self.inside and self.due():
+            self.save(in_step)
+
+    def resume(self, state) -> None:
+        """Restore the components and the monitor from ``state``."""
+        s = self.setup
+        s.flow.restore(state["flow"])
+        if s.mechanics is not None:
+            s.mechanics.restore(state["mechanics"])
+        if self.monitor is not None:
+            self.monitor.restore(state["monitor"])
+
+
 def run(case: Case, output: Path | str, progress: Progress | None = None,
-        setup: Setup | None = None) -> RunOutcome:
+        setup: Setup | None = None, resume: bool = False) -> RunOutcome:
     """Run a case to its end time (or to its first crack, ``post.stop_at_initiation``),
     writing results as it goes.
 
     Bad input raises :class:`~coupler.schema.CaseError` before anything is written. A
-    component failure, Ctrl-C or :func:`request_stop` (at the end of the coupling step)
-    ends the run with the results up to that point kept.
+    component failure, Ctrl-C or :func:`request_stop` (at the end of the coupling step,
+    or between two fracture events of a long one) ends the run with the results up to
+    that point kept, and its restart file (:mod:`coupler.restart`); with ``resume`` the
+    run goes on from the restart file of ``output``.
     """
     progress = progress or SilentProgress()
     setup = setup or prepare(case)
     cfg = case.config
     monitor = _crack_monitor(cfg, setup)       # refuses bad post input before writing
     variables = _output_variables(setup, cfg["output"]["variables"])
-    writer = ResultsWriter(output, setup.grid, variables, setup.probes,
-                           attrs={"case_name": case.name, "case": case.resolved_text,
-                                  "case_source": case.source_text,
-                                  "overrides": " ".join(case.overrides)})
+    output = Path(output)
+    rpath = restart.restart_path(output)
+    state = restart.load(rpath, case) if resume else None
+    if state is None:
+        rpath.unlink(missing_ok=True)    # an earlier run's: this one starts afresh
+    attrs = {"case_name": case.name, "case": case.resolved_text,
+             "case_source": case.source_text, "overrides": " ".join(case.overrides)}
+    if state is not None:
+        attrs["resumed"] = (f"from {rpath.name} at t = {state['t']:g} s"
+                            f"{' (inside a coupling step)' if state['step_dt'] else ''}, "
+                            f"{state['wall']:.0f} s of wall time before")
+        old = output.with_name(output.name + ".before-resume")
+        if not old.exists():           # (there already: a resume that was cut short)
+            os.replace(output, old)
+    writer = ResultsWriter(output, setup.grid, variables, setup.probes, attrs=attrs)
     end = cfg["time"]["end"]
     step = cfg["time"]["step"]
     outputs = case.output_times()
-    t = 0.0
-    writer.write(t, _values(setup, variables))
+    restarts = _Restarts(rpath, case, setup, monitor, cfg["output"]["restart_every"],
+                         0.0 if state is None else state["wall"])
+    t, k_out, pending = 0.0, 0, None
+    if state is None:
+        writer.write(t, _values(setup, variables))
+    else:
+        writer.copy_times(old, state["n_times"])
+        old.unlink()
+        restarts.resume(state)
+        t, k_out, pending = state["t"], state["k_out"], state["step_dt"]
     progress.start(end)
     for comp in setup.components:        # status lines from inside long steps
         comp.heartbeat = getattr(progress, "note", None)
-    wall0 = time.perf_counter()
-    k_out = 0
+        comp.safe_point = restarts.safe_point
+    if state is not None:
+        progress.note(t, f"resumed from {rpath} at t = {t:g} s")
     status, message = "completed", f"reached t = {end:g} s"
     try:
         while k_out < len(outputs):
             target = outputs[k_out]
-            dt = min(step, target - t)
-            if target - (t + dt) < 1e-9 * step:  # land exactly on the output time
-                dt = target - t
-            rf, rm, _ = coupled_step(setup, dt)
+            if pending is not None:      # the step a restart file caught inside
+                dt, pending = pending, None
+                rf, rm = _finish_step(setup, dt)
+            else:
+                dt = min(step, target - t)
+                if target - (t + dt) < 1e-9 * step:  # land exactly on the output time
+                    dt = target - t
+                restarts.clock.update(t=t, k_out=k_out, n_times=writer.n_times, dt=dt)
+                rf, rm, _ = coupled_step(setup, dt)
             if monitor is not None:
                 monitor.after_step(t, dt)
             t = target if abs(target - (t + dt)) <= 1e-9 * step else t + dt
@@ -295,6 +391,7 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
             if wrote:
                 writer.write(t, _values(setup, variables))
                 k_out += 1
+            restarts.clock.update(t=t, k_out=k_out, n_times=writer.n_times, dt=None)
             progress.step(t, dt, rf, rm, writer.n_times, wrote)
             if stopped:
                 message = (f"stopped at crack initiation, t = "
@@ -302,7 +399,10 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
                            f"(post.stop_at_initiation)")
                 break
             if _STOP.is_set():           # asked to stop (request_stop): a safe point
+                restarts.save()
                 raise KeyboardInterrupt
+            if wrote or restarts.due():
+                restarts.save()
     except KeyboardInterrupt:
         status = "interrupted"
         message = (f"interrupted at t = {t:g} s; {writer.n_times} output time(s) kept in "
@@ -315,11 +415,16 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
                    f"{writer.path}")
     finally:
         if monitor is not None and writer.n_times:
-            _write_crack_measures(writer, monitor, time.perf_counter() - wall0)
+            _write_crack_measures(writer, monitor, restarts.wall)
         writer.close(status if status != "failed" else f"failed: {message}")
         for comp in setup.components:
             comp.heartbeat = None
+            comp.safe_point = None
             comp.finalize()
+    if status == "completed":
+        rpath.unlink(missing_ok=True)
+    elif rpath.exists():
+        message += f"; `coupler run … --resume` goes on from {rpath.name}"
     outcome = RunOutcome(status, message, writer.n_times, t, writer.path)
     progress.finish(outcome)
     return outcome

@@ -358,6 +358,7 @@ class RBSN(Component):
         self._load = (0.0, 0.0)
         self.eps = np.zeros(m)               # eigenstrain of the normal springs now
         self._k_prev = None                  # undamaged springs of the last step
+        self._resume = None                  # state inside a step to finish (restore)
         # an element between two nodes whose every DOF is held carries nothing to the
         # rest of the lattice, and one bonded to an unbreakable support must not break:
         # both are left out of the fracture search
@@ -987,7 +988,10 @@ class RBSN(Component):
                 U, qa, qb = respring(slid, dk, k0, qa, qb)
             return U, qa, qb, k0
 
-        if self.slip_layers:      # the slip caps at the end of the step
+        resume, self._resume = self._resume, None
+        if resume is not None:    # inside this step (a restart file): factorise afresh
+            U = self._solve(K, qa, qb, bca, bcb, fa, fb, qu=qu)
+        elif self.slip_layers:    # the slip caps at the end of the step
             U = self._solve(K, qa, qb, bca, bcb, fa, fb, qu=qu)
             U, qa, qb, k0 = settle(U, qa, qb, _SLIP_RTOL, _SLIP_ITERATIONS, "of the step")
         dp, v_held = 0.0, None
@@ -1004,7 +1008,17 @@ class RBSN(Component):
         unsettled = -1            # an element broken since the slip caps were checked
         through = 0               # elements through their teeth since then
         stopped = False           # at the first crack (stop_at_initiation)
+        if resume is not None:
+            if resume["dt"] != dt:
+                raise ValueError(f"rbsn: the step resumed is {resume['dt']:g} s long, "
+                                 f"not {dt:g} s")
+            lam, dp, v_held = resume["lam"], resume["dp"], resume["v_held"]
+            broken, unsettled, through = resume["broken"], resume["unsettled"], resume["through"]
         while True:
+            if self.safe_point is not None and broken:   # between two fracture events
+                self.safe_point(lambda: {"dt": dt, "lam": lam, "dp": dp, "v_held": v_held,
+                                         "broken": broken, "unsettled": unsettled,
+                                         "through": through})
             k = k0 * self._factor()[:, None]
             if U is None:
                 # woodbury: factorise once per step, fracture events update the factors
@@ -1231,9 +1245,14 @@ class RBSN(Component):
                 "ref": None if self.ref is None else {k: v.copy() for k, v in self.ref.items()},
                 "prev": None if self.prev is None else {k: v.copy() for k, v in self.prev.items()},
                 "s": self._s.copy(), "eps": self.eps.copy(), "k_prev": self._k_prev,
-                "load": self._load, "n_events": len(self.events),
+                "load": self._load,
                 "slip_factor": self.slip_factor.copy(),
-                "n_path": len(self.path)}
+                "events": list(self.events), "path": list(self.path),
+                "initiation": None if self.initiation is None
+                else (self.initiation[0], self.initiation[1].copy()),
+                "slip_updates": self.slip_updates,
+                "factorisations": self.solver.factorisations,
+                "in_step": None}
 
     def restore(self, state: dict) -> None:
         self.time = state["time"]
@@ -1248,7 +1267,10 @@ class RBSN(Component):
         self._k_prev = state["k_prev"]
         self._load = state["load"]
         self.slip_factor = state["slip_factor"].copy()
-        del self.events[state["n_events"]:]
-        if self.initiation is not None and self.initiation[0] > self.time:
-            self.initiation = None
-        del self.path[state["n_path"]:]
+        self.events[:] = state["events"]
+        self.path[:] = state["path"]
+        ini = state["initiation"]
+        self.initiation = None if ini is None else (ini[0], ini[1].copy())
+        self.slip_updates = state["slip_updates"]
+        self.solver.factorisations = state["factorisations"]
+        self._resume = state["in_step"]     # the next update finishes that step

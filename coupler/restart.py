@@ -1,0 +1,74 @@
+"""Restart files: a run that was killed or stopped part-way goes on where it was.
+
+While a run goes, the runner keeps ``<results>.restart`` beside its results file: it is
+written at every output time, every ``output.restart_every`` seconds of wall time
+(between two coupling steps, or inside a long one between two fracture events: the
+cascade of a drying disk can take hours in one step), and when a stop is asked for
+(Ctrl-C, SIGTERM: the run then stops at the next such point). A run that completes
+removes it. ``coupler run CASE -o OUT --resume`` (:func:`coupler.runner.run` with
+``resume=True``) builds the case again, restores the components from the file, copies
+the output times it counts into a fresh results file and goes on from there.
+
+The file holds what the components' ``checkpoint`` gives (numpy arrays and plain data),
+the coupler's clock and the crack monitor's state, pickled: load only restart files
+that your own runs wrote. A restart file belongs to one case: the configuration with
+its ``--set`` values must be the one that wrote it (the ``output`` section aside).
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+from pathlib import Path
+
+import yaml
+
+from .schema import CaseError
+
+__all__ = ["restart_path", "case_key", "save", "load"]
+
+FORMAT = 1
+
+
+def restart_path(results) -> Path:
+    """The restart file of a results file: ``<results>.restart`` beside it."""
+    results = Path(results)
+    return results.with_name(results.name + ".restart")
+
+
+def case_key(case) -> str:
+    """A digest of what a case runs: its configuration without the ``output`` section
+    (where the results go and how often restart files are written may change)."""
+    config = {k: v for k, v in case.config.items() if k != "output"}
+    return hashlib.sha256(yaml.safe_dump(config, sort_keys=True).encode()).hexdigest()
+
+
+def save(path, state: dict) -> None:
+    """Write ``state`` to ``path`` whole or not at all (a temporary file, then a rename:
+    a kill while writing leaves the previous restart file)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        pickle.dump({"format": FORMAT, **state}, f, protocol=pickle.HIGHEST_PROTOCOL)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def load(path, case) -> dict:
+    """The state in the restart file ``path``, checked to belong to ``case``."""
+    path = Path(path)
+    if not path.is_file():
+        raise CaseError("--resume", f"no restart file {path}: nothing to resume (a run "
+                                    f"writes one at its first output time and removes it "
+                                    f"when it completes)")
+    with open(path, "rb") as f:
+        state = pickle.load(f)
+    if not isinstance(state, dict) or state.get("format") != FORMAT:
+        raise CaseError("--resume", f"{path} is not a restart file of this version")
+    if state["case_key"] != case_key(case):
+        raise CaseError("--resume", f"{path} was written by another case or other --set "
+                                    f"values ({state['case_name']}: "
+                                    f"{' '.join(state['overrides']) or 'no --set'}); resume "
+                                    f"with those, or start afresh without --resume")
+    return state

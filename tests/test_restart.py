@@ -1,0 +1,155 @@
+"""Restart files (coupler.restart): a run stopped or killed part-way, resumed from its
+restart file, ends where the uninterrupted run ends: the same fracture events, element
+by element, and the same fields (to round-off where the lattice is factorised afresh
+inside a step)."""
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+from coupler import load_text, prepare, run, runner
+from coupler.restart import restart_path
+from coupler.results import open_results
+
+# a layer on a sheet that slides above τ_y: all its cracks in one coupling step (the
+# drying disk's cascade in small), the slip caps checked between the events
+SLIDING_LAYER = """
+grid: {type: regular, size: [0.06, 0.06, 0.01], cells: [12, 12, 4]}
+time: {end: 4.0, step: 1.0}
+flow: {model: prescribed, fields: {saturation: "1 - 2.0e-3 * t"}}
+mechanics:
+  model: rbsn
+  material: {youngs_modulus: 1.0e6, fracture_energy: 1.0, tensile_strength: 1.5e3, teeth: 2}
+  coupling: {swelling_coefficient: 0.358}
+  supports:
+    base: {surface: bottom, nodes: "z < 0.002", bond: unbreakable, interface_yield: 600.0}
+post: {cracks: true, crack_surface: top}
+"""
+
+
+class _Killed(BaseException):
+    """A kill: nothing of the run's own clean-up after it counts."""
+
+
+class _CutShort:
+    """A progress display that stops the run at the ``at``-th fracture event of a step:
+    by asking (as Ctrl-C), or by a kill."""
+
+    def __init__(self, at: int, kill: bool):
+        self.at, self.kill = at, kill
+
+    def start(self, end):
+        pass
+
+    def note(self, t, text):
+        if f"{self.at} fracture events" in text:
+            if self.kill:
+                raise _Killed
+            runner.request_stop()
+
+    def step(self, *args):
+        pass
+
+    def finish(self, outcome):
+        pass
+
+
+def _same_run(a, b, rtol):
+    for name in a.data_vars:
+        if a[name].dtype.kind == "f" and name != "wall_time":
+            np.testing.assert_allclose(b[name].values, a[name].values, rtol=rtol,
+                                       atol=rtol * float(np.nanmax(np.abs(a[name].values))
+                                                         if a[name].size else 0.0),
+                                       err_msg=name)
+
+
+@pytest.mark.parametrize("how", ["stopped", "killed"])
+def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path, how):
+    """Stopped (a stop asked for: the restart file is written at the next point between
+    two events) or killed (``restart_every: 0``: one at every such point) inside the
+    step that holds all 72 fracture events, the resumed run breaks the same elements
+    through the same teeth in the same order, and ends with the fields of the
+    uninterrupted run within 1e-9 (the lattice is factorised afresh where it resumes,
+    not updated event by event)."""
+    full = prepare(load_text(SLIDING_LAYER))
+    run(full.case, tmp_path / "full.nc", setup=full)
+    ev = full.mechanics.events
+    assert len(ev) > 50 and len({int(e[0]) for e in ev}) == 1     # one step's cascade
+
+    out = tmp_path / "cut.nc"
+    extra = ["output.restart_every=0"] if how == "killed" else []
+    cut = prepare(load_text(SLIDING_LAYER, extra))
+    try:
+        if how == "killed":
+            with pytest.raises(_Killed):
+                run(cut.case, out, setup=cut, progress=_CutShort(50, kill=True))
+        else:
+            outcome = run(cut.case, out, setup=cut, progress=_CutShort(25, kill=False))
+            assert outcome.status == "interrupted" and "--resume" in outcome.message
+    finally:
+        runner.clear_stop()
+    with open(restart_path(out), "rb") as f:
+        state = pickle.load(f)
+    inside = state["mechanics"]["in_step"]
+    assert state["step_dt"] == 1.0 and inside["broken"] == (25 if how == "stopped" else 49)
+    assert len(state["mechanics"]["events"]) == inside["broken"]
+
+    again = prepare(load_text(SLIDING_LAYER, extra))
+    outcome = run(again.case, out, setup=again, resume=True)
+    assert outcome.status == "completed" and not restart_path(out).exists()
+    assert [e[1:3] for e in again.mechanics.events] == [e[1:3] for e in ev]
+    a, b = open_results(tmp_path / "full.nc"), open_results(out)
+    assert "inside a coupling step" in b.attrs["resumed"]
+    assert b.sizes["time"] == a.sizes["time"]
+    _same_run(a, b, 1e-9)
+    assert float(b.mean_crack_spacing) == pytest.approx(float(a.mean_crack_spacing), rel=1e-12)
+
+
+def test_a_run_stopped_between_steps_resumes_exactly(tmp_path):
+    """Stopped at the end of a step, the resumed run is the uninterrupted run to the
+    last bit: the state restored is the state it left."""
+    from test_cracks import _weak_corner_layer
+
+    class StopAfter(_CutShort):
+        def __init__(self, n):
+            super().__init__(0, False)
+            self.n = n
+
+        def step(self, *args):
+            self.n -= 1
+            if self.n == 0:
+                runner.request_stop()
+
+    longer = ["time.end=8.0"]
+    full = prepare(_weak_corner_layer("top", overrides=longer))
+    run(full.case, tmp_path / "full.nc", setup=full)
+    part = prepare(_weak_corner_layer("top", overrides=longer))
+    try:
+        outcome = run(part.case, tmp_path / "part.nc", setup=part, progress=StopAfter(5))
+    finally:
+        runner.clear_stop()
+    assert outcome.status == "interrupted" and outcome.n_outputs == 6
+    again = prepare(_weak_corner_layer("top", overrides=longer))
+    assert run(again.case, tmp_path / "part.nc", setup=again, resume=True).status == "completed"
+    assert again.mechanics.events == full.mechanics.events
+    _same_run(open_results(tmp_path / "full.nc"), open_results(tmp_path / "part.nc"), 0.0)
+
+
+def test_resume_refuses_a_missing_or_foreign_restart_file(tmp_path, write_case, cli):
+    """``coupler run --resume``: no restart file, or one that another case (other --set
+    values) wrote, is bad input (exit 2) that says so."""
+    case = write_case(SLIDING_LAYER)
+    out = tmp_path / "r.nc"
+    code, _, err = cli("run", case, "-o", out, "--resume", "--progress", "none")
+    assert code == 2 and "no restart file" in err
+    setup = prepare(load_text(SLIDING_LAYER))
+    try:
+        run(setup.case, out, setup=setup, progress=_CutShort(25, kill=False))
+    finally:
+        runner.clear_stop()
+    assert restart_path(out).exists()
+    code, _, err = cli("run", case, "-o", out, "--resume", "--set", "time.end=3.0",
+                       "--progress", "none")
+    assert code == 2 and "another case" in err

@@ -151,7 +151,9 @@ def _cmd_run(args) -> int:
     out = _output_path(case, args.output)
     from .restart import restart_path
 
-    if not args.resume and restart_path(out).exists() and mode != "none":
+    if args.resume and mode != "none":
+        print(f"resuming from {restart_path(out)}", file=sys.stderr, flush=True)
+    elif restart_path(out).exists() and mode != "none":
         print(f"note: {restart_path(out)} of an earlier run is replaced (--resume goes on "
               f"from it instead)", file=sys.stderr, flush=True)
     progress = {"bar": _BarProgress, "plain": _PlainProgress, "none": SilentProgress}[mode]()

@@ -103,6 +103,8 @@ def describe(path) -> str:
                  f"software {a.get('software', '?')} {a.get('software_version', '?')}")
     if a.get("overrides"):
         lines.append(f"  overrides: {a['overrides']}")
+    if a.get("resumed"):
+        lines.append(f"  resumed {a['resumed']}")
     lines.append(f"  grid: {ds.sizes['node']} nodes, {ds.sizes['element']} elements, "
                  f"{ds.sizes['dim']}-D")
     t = ds["time"].values

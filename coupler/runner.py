@@ -368,8 +368,6 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
     for comp in setup.components:        # status lines from inside long steps
         comp.heartbeat = getattr(progress, "note", None)
         comp.safe_point = restarts.safe_point
-    if state is not None:
-        progress.note(t, f"resumed from {rpath} at t = {t:g} s")
     status, message = "completed", f"reached t = {end:g} s"
     try:
         while k_out < len(outputs):

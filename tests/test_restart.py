@@ -102,6 +102,9 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
     assert [e[1:3] for e in again.mechanics.events] == [e[1:3] for e in ev]
     a, b = open_results(tmp_path / "full.nc"), open_results(out)
     assert "inside a coupling step" in b.attrs["resumed"]
+    from coupler.post import describe
+
+    assert f"resumed {b.attrs['resumed']}" in describe(out)
     assert b.sizes["time"] == a.sizes["time"]
     _same_run(a, b, 1e-9)
     assert float(b.mean_crack_spacing) == pytest.approx(float(a.mean_crack_spacing), rel=1e-12)

@@ -278,6 +278,7 @@ class _Restarts:
         self.wall0 = time.perf_counter() - wall_before
         self.last = time.perf_counter()
         self.clock = {"t": 0.0, "k_out": 0, "n_times": 0, "dt": None}
+        self.stopped_inside = None    # fracture events of the step a stop came in
 
     @property
     def wall(self) -> float:
@@ -306,6 +307,7 @@ class _Restarts:
         if _STOP.is_set():
             if self.inside:
                 self.save(in_step)
+            self.stopped_inside = in_step()["broken"]
             raise KeyboardInterrupt
         if self.inside and self.due():
             self.save(in_step)
@@ -403,8 +405,10 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
                 restarts.save()
     except KeyboardInterrupt:
         status = "interrupted"
-        message = (f"interrupted at t = {t:g} s; {writer.n_times} output time(s) kept in "
-                   f"{writer.path}")
+        where = (f"at t = {t:g} s" if restarts.stopped_inside is None else
+                 f"inside the coupling step from t = {t:g} s, after its fracture event "
+                 f"{restarts.stopped_inside}")
+        message = f"interrupted {where}; {writer.n_times} output time(s) kept in {writer.path}"
     except Exception as exc:  # any failure of a component ends the run, results kept
         status = "failed"
         what = str(exc) if isinstance(exc, (RuntimeError, ValueError, ArithmeticError)) \

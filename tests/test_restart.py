@@ -88,6 +88,8 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
         else:
             outcome = run(cut.case, out, setup=cut, progress=_CutShort(25, kill=False))
             assert outcome.status == "interrupted" and "--resume" in outcome.message
+            assert "inside the coupling step from t = 2 s, after its fracture event 25" \
+                in outcome.message
     finally:
         runner.clear_stop()
     with open(restart_path(out), "rb") as f:

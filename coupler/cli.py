@@ -106,6 +106,9 @@ def main(argv=None) -> int:
     except FileNotFoundError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BlockingIOError as exc:       # a results file that a run is writing
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
 
 
 # ------------------------------------------------------------------ commands

@@ -1,6 +1,8 @@
 """Post-processing helpers on results datasets: summaries and probe time series."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from .results import open_results
@@ -105,6 +107,11 @@ def describe(path) -> str:
         lines.append(f"  overrides: {a['overrides']}")
     if a.get("resumed"):
         lines.append(f"  resumed {a['resumed']}")
+    from .restart import restart_path
+
+    if a.get("status") != "completed" and restart_path(path).is_file():
+        lines.append(f"  restart file: {restart_path(path).name} (`coupler run CASE -o "
+                     f"{Path(path).name} --resume` goes on from it)")
     lines.append(f"  grid: {ds.sizes['node']} nodes, {ds.sizes['element']} elements, "
                  f"{ds.sizes['dim']}-D")
     t = ds["time"].values

@@ -183,8 +183,13 @@ def open_results(path):
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"results file not found: {path}")
-    with xr.open_dataset(path, engine="h5netcdf") as ds:
-        return ds.load()
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            return ds.load()
+    except BlockingIOError:      # HDF5's lock: a run is writing it
+        raise BlockingIOError(f"{path} is open for writing (a run still going?); "
+                              f"HDF5_USE_FILE_LOCKING=FALSE reads it meanwhile, as of its "
+                              f"last output time") from None
 
 
 def variables_for(components: Iterable, selected: Sequence[str] = ()) -> list[Variable]:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from coupler import load_text, prepare, run, runner
+from coupler.post import describe
 from coupler.restart import restart_path
 from coupler.results import open_results
 
@@ -90,6 +91,7 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
             assert outcome.status == "interrupted" and "--resume" in outcome.message
             assert "inside the coupling step from t = 2 s, after its fracture event 25" \
                 in outcome.message
+            assert "restart file: cut.nc.restart" in describe(out)
     finally:
         runner.clear_stop()
     with open(restart_path(out), "rb") as f:
@@ -104,9 +106,8 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
     assert [e[1:3] for e in again.mechanics.events] == [e[1:3] for e in ev]
     a, b = open_results(tmp_path / "full.nc"), open_results(out)
     assert "inside a coupling step" in b.attrs["resumed"]
-    from coupler.post import describe
-
-    assert f"resumed {b.attrs['resumed']}" in describe(out)
+    text = describe(out)
+    assert "restart file" not in text and f"resumed {b.attrs['resumed']}" in text
     assert b.sizes["time"] == a.sizes["time"]
     _same_run(a, b, 1e-9)
     assert float(b.mean_crack_spacing) == pytest.approx(float(a.mean_crack_spacing), rel=1e-12)

@@ -12,7 +12,8 @@ the output times it counts into a fresh results file and goes on from there.
 The file holds what the components' ``checkpoint`` gives (numpy arrays and plain data),
 the coupler's clock and the crack monitor's state, pickled: load only restart files
 that your own runs wrote. A restart file belongs to one case: the configuration with
-its ``--set`` values must be the one that wrote it (the ``output`` section aside).
+its ``--set`` values must be the one that wrote it (the ``output`` section aside: the
+variables to write must be in the results file it goes on from).
 """
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ import yaml
 
 from .schema import CaseError
 
-__all__ = ["restart_path", "case_key", "save", "load"]
+__all__ = ["restart_path", "case_key", "save", "load", "resumable"]
 
 FORMAT = 1
 
@@ -38,7 +39,8 @@ def restart_path(results) -> Path:
 
 def case_key(case) -> str:
     """A digest of what a case runs: its configuration without the ``output`` section
-    (where the results go and how often restart files are written may change)."""
+    (where the results go and how often restart files are written may change; the
+    variables written are checked against the results file, :func:`resumable`)."""
     config = {k: v for k, v in case.config.items() if k != "output"}
     return hashlib.sha256(yaml.safe_dump(config, sort_keys=True).encode()).hexdigest()
 
@@ -72,3 +74,22 @@ def load(path, case) -> dict:
                                     f"{' '.join(state['overrides']) or 'no --set'}); resume "
                                     f"with those, or start afresh without --resume")
     return state
+
+
+def resumable(results, variables, n: int) -> None:
+    """Check that the results file ``results`` holds the ``n`` output times a restart
+    file counts, with every variable in ``variables`` (names), before a resumed run
+    copies them into a fresh file."""
+    import h5py
+
+    results = Path(results)
+    if not results.is_file():
+        raise CaseError("--resume", f"{results} is not there: the restart file goes on "
+                                    f"from the output times it holds")
+    with h5py.File(results, "r") as f:
+        have = f["time"].shape[0] if "time" in f else 0
+        missing = [name for name in variables if name not in f]
+    if have < n or missing:
+        raise CaseError("--resume", f"{results} holds {have} output time(s) of the "
+                                    f"{n} the restart file counts"
+                                    + (f", and not {', '.join(missing)}" if missing else ""))

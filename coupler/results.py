@@ -126,14 +126,9 @@ class ResultsWriter:
 
     def copy_times(self, source, n: int) -> None:
         """Append the first ``n`` output times of the results file ``source`` (a run that
-        resumes from its restart file starts a fresh file with what the old one held)."""
+        resumes from its restart file starts a fresh file with what the old one held;
+        :func:`coupler.restart.resumable` checks it first)."""
         with h5py.File(source, "r") as f:
-            have = f["time"].shape[0] if "time" in f else 0
-            missing = [name for name in self.variables if name not in f]
-            if have < n or missing:
-                raise ValueError(f"{source} holds {have} output time(s)"
-                                 f"{' and lacks ' + ', '.join(missing) if missing else ''}; "
-                                 f"the restart file counts {n}")
             for k in range(n):
                 self.write(float(f["time"][k]), {name: f[name][k] for name in self.variables})
 

@@ -351,6 +351,7 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
                             f"{state['wall']:.0f} s of wall time before")
         old = output.with_name(output.name + ".before-resume")
         if not old.exists():           # (there already: a resume that was cut short)
+            restart.resumable(output, [v.name for v in variables], state["n_times"])
             os.replace(output, old)
     writer = ResultsWriter(output, setup.grid, variables, setup.probes, attrs=attrs)
     end = cfg["time"]["end"]

@@ -144,13 +144,14 @@ def test_a_run_stopped_between_steps_resumes_exactly(tmp_path):
 
 
 def test_resume_refuses_a_missing_or_foreign_restart_file(tmp_path, write_case, cli):
-    """``coupler run --resume``: no restart file, or one that another case (other --set
-    values) wrote, is bad input (exit 2) that says so."""
+    """``coupler run --resume``: no restart file, one that another case (other --set
+    values) wrote, one whose results file lacks a variable asked for, or one without its
+    results file, is bad input (exit 2) that says so."""
     case = write_case(SLIDING_LAYER)
     out = tmp_path / "r.nc"
     code, _, err = cli("run", case, "-o", out, "--resume", "--progress", "none")
     assert code == 2 and "no restart file" in err
-    setup = prepare(load_text(SLIDING_LAYER))
+    setup = prepare(load_text(SLIDING_LAYER, ["output.variables=[damage]"]))
     try:
         run(setup.case, out, setup=setup, progress=_CutShort(25, kill=False))
     finally:
@@ -159,3 +160,8 @@ def test_resume_refuses_a_missing_or_foreign_restart_file(tmp_path, write_case, 
     code, _, err = cli("run", case, "-o", out, "--resume", "--set", "time.end=3.0",
                        "--progress", "none")
     assert code == 2 and "another case" in err
+    code, _, err = cli("run", case, "-o", out, "--resume", "--progress", "none")
+    assert code == 2 and "and not saturation" in err     # every variable, asked for now
+    out.unlink()                                   # the results it goes on from
+    code, _, err = cli("run", case, "-o", out, "--resume", "--progress", "none")
+    assert code == 2 and "is not there" in err

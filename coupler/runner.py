@@ -320,6 +320,9 @@ class _Restarts:
             s.mechanics.restore(state["mechanics"])
         if self.monitor is not None:
             self.monitor.restore(state["monitor"])
+        # where the run stands: the next restart file (inside the step too) starts there
+        self.clock.update(t=state["t"], k_out=state["k_out"], n_times=state["n_times"],
+                          dt=state["step_dt"])
 
 
 def run(case: Case, output: Path | str, progress: Progress | None = None,

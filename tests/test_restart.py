@@ -100,6 +100,13 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
     assert state["step_dt"] == 1.0 and inside["broken"] == (25 if how == "stopped" else 49)
     assert len(state["mechanics"]["events"]) == inside["broken"]
 
+    if how == "killed":          # killed again inside the resumed step: its restart
+        twice = prepare(load_text(SLIDING_LAYER, extra))  # file stands in that step too
+        with pytest.raises(_Killed):
+            run(twice.case, out, setup=twice, resume=True, progress=_CutShort(50, kill=True))
+        with open(restart_path(out), "rb") as f:
+            state = pickle.load(f)
+        assert (state["t"], state["step_dt"], state["n_times"]) == (2.0, 1.0, 3)
     again = prepare(load_text(SLIDING_LAYER, extra))
     outcome = run(again.case, out, setup=again, resume=True)
     assert outcome.status == "completed" and not restart_path(out).exists()

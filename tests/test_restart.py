@@ -15,14 +15,21 @@ from coupler.restart import restart_path
 from coupler.results import open_results
 
 # a layer on a sheet that slides above τ_y: all its cracks in one coupling step (the
-# drying disk's cascade in small), the slip caps checked between the events
+# drying disk's cascade in small), the slip caps checked between the events; its
+# strength varies by ±5 % without symmetry, so no two elements tie for the next event
+# (on the regular grid, mirror images did, and round-off that differs from one machine
+# to the next picked between them)
 SLIDING_LAYER = """
 grid: {type: regular, size: [0.06, 0.06, 0.01], cells: [12, 12, 4]}
 time: {end: 4.0, step: 1.0}
 flow: {model: prescribed, fields: {saturation: "1 - 2.0e-3 * t"}}
 mechanics:
   model: rbsn
-  material: {youngs_modulus: 1.0e6, fracture_energy: 1.0, tensile_strength: 1.5e3, teeth: 2}
+  material:
+    youngs_modulus: 1.0e6
+    fracture_energy: 1.0
+    tensile_strength: "1.5e3 * (1 + 0.05 * sin(4.0e4 * x * y + 313 * x + 171 * y + 97 * z))"
+    teeth: 2
   coupling: {swelling_coefficient: 0.358}
   supports:
     base: {surface: bottom, nodes: "z < 0.002", bond: unbreakable, interface_yield: 600.0}

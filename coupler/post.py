@@ -107,11 +107,12 @@ def describe(path) -> str:
         lines.append(f"  overrides: {a['overrides']}")
     if a.get("resumed"):
         lines.append(f"  resumed {a['resumed']}")
-    from .restart import restart_path
+    from .restart import restart_path, where
 
     if a.get("status") != "completed" and restart_path(path).is_file():
         lines.append(f"  restart file: {restart_path(path).name} (`coupler run CASE -o "
-                     f"{Path(path).name} --resume` goes on from it)")
+                     f"{Path(path).name} --resume` goes on from it),\n    written "
+                     f"{where(restart_path(path))}")
     lines.append(f"  grid: {ds.sizes['node']} nodes, {ds.sizes['element']} elements, "
                  f"{ds.sizes['dim']}-D")
     t = ds["time"].values

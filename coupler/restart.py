@@ -26,7 +26,7 @@ import yaml
 
 from .schema import CaseError
 
-__all__ = ["restart_path", "case_key", "save", "load", "resumable"]
+__all__ = ["restart_path", "case_key", "save", "load", "resumable", "where"]
 
 FORMAT = 1
 
@@ -74,6 +74,32 @@ def load(path, case) -> dict:
                                     f"{' '.join(state['overrides']) or 'no --set'}); resume "
                                     f"with those, or start afresh without --resume")
     return state
+
+
+def where(path) -> str:
+    """Where the run that wrote the restart file ``path`` stood, in words (for
+    ``coupler info``): its time, and inside a coupling step the fracture events of the
+    step so far, so that a long cascade's progress shows without resuming it."""
+    try:
+        with open(path, "rb") as f:
+            state = pickle.load(f)
+        t, wall, dt = float(state["t"]), float(state["wall"]), state["step_dt"]
+    except (OSError, pickle.UnpicklingError, EOFError, KeyError, TypeError, ValueError) as e:
+        return f"unreadable ({type(e).__name__})"
+    spent = f"{wall:.0f} s of wall time in all"
+    if dt is None:
+        return f"at t = {t:g} s, between two coupling steps, {spent}"
+    text = f"inside the coupling step from t = {t:g} s ({float(dt):g} s)"
+    for part in state.values():
+        inside = part.get("in_step") if isinstance(part, dict) else None
+        if isinstance(inside, dict) and "broken" in inside:
+            events = part.get("events")
+            text += (f", after its fracture event {int(inside['broken'])}"
+                     + (f" ({len(events)} in the run)" if events is not None else "")
+                     + (f", {float(inside['lam']):.3f} of the way through it "
+                        f"(t = {t + float(inside['lam']) * float(dt):.0f} s)"
+                        if "lam" in inside else ""))
+    return f"{text}, {spent}"
 
 
 def resumable(results, variables, n: int) -> None:

@@ -98,7 +98,10 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
             assert outcome.status == "interrupted" and "--resume" in outcome.message
             assert "inside the coupling step from t = 2 s, after its fracture event 25" \
                 in outcome.message
-            assert "restart file: cut.nc.restart" in describe(out)
+            text = describe(out)           # where it stands, read from the restart file
+            assert "restart file: cut.nc.restart" in text
+            assert ("inside the coupling step from t = 2 s (1 s), after its fracture event 25 "
+                    "(25 in the run)") in text
     finally:
         runner.clear_stop()
     with open(restart_path(out), "rb") as f:
@@ -151,6 +154,7 @@ def test_a_run_stopped_between_steps_resumes_exactly(tmp_path):
     finally:
         runner.clear_stop()
     assert outcome.status == "interrupted" and outcome.n_outputs == 6
+    assert "written at t = 5 s, between two coupling steps" in describe(tmp_path / "part.nc")
     again = prepare(_weak_corner_layer("top", overrides=longer))
     assert run(again.case, tmp_path / "part.nc", setup=again, resume=True).status == "completed"
     assert again.mechanics.events == full.mechanics.events

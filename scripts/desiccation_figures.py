@@ -7,7 +7,11 @@
 - ``docs/desiccation_spacing.png``: mean crack spacing against thickness (Fig. 12
   analog), every run a point, with the seed's simulated spacings (47.2 and 51.9 mm at
   8 mm, 98.8 and 101.3 mm at 16 mm, two node densities each);
-- a Markdown table of the measures on standard output (the README's table).
+- a Markdown table of the measures on standard output (the README's table);
+- with ``--so-far RESULTS.nc`` (a run stopped inside its cascade, with its restart file
+  beside it): ``docs/NAME_so_far.png``, the plan view of the cracks it had made where
+  its restart file stands, and their spacing (a long cascade's progress, measured as
+  the finished runs are).
 
 The script measures the final damage both ways, whatever the case's own measure: the
 spacing of the cracks seen on the top face, the drying face a photograph shows
@@ -16,7 +20,7 @@ through the thickness: the results' case is set up again for its grid, and the f
 damage is measured with :func:`coupler.cracks.crack_summary`.
 
 Usage: ``.venv/bin/python scripts/desiccation_figures.py RESULTS.nc ... [--out docs]
-[--name desiccation]`` (each file written by ``coupler run cases/desiccation_*.yaml``;
+[--name desiccation] [--so-far RESULTS.nc]`` (each file written by ``coupler run cases/desiccation_*.yaml``;
 ``--name`` prefixes the figures' file names: ``NAME_patterns.png``, ``NAME_spacing.png``).
 """
 from __future__ import annotations
@@ -131,7 +135,47 @@ def _mm(v) -> str:
 
 def _disk(r) -> str:
     """The disk's diameter in a title, where it is not the seed's 225 mm."""
-    return "" if abs(r["diameter"] - 0.225) < 1e-9 else f", disk {1e3 * r['diameter']:.0f} mm"
+    d = r["diameter"]
+    return "" if not np.isfinite(d) or abs(d - 0.225) < 1e-9 else f", disk {1e3 * d:.0f} mm"
+
+
+def so_far(path, out: Path) -> dict:
+    """The cracks of an unfinished run where its restart file stands: the case set up
+    again, the lattice restored from the restart file, its damage measured and drawn as
+    the finished runs' are (top face and through the thickness)."""
+    from coupler.restart import load, restart_path, where
+
+    ds = open_results(path)
+    settings = run_settings(ds)
+    setup = prepare(load_text(ds.attrs["case"]))
+    state = load(restart_path(path), setup.case)
+    setup.mechanics.restore(state["mechanics"])
+    broken = setup.mechanics.get_value("damage") >= settings["crack_damage"]
+    top = crack_summary(setup.grid, broken, surface="top")
+    through = crack_summary(setup.grid, broken)
+    stands = where(restart_path(path))
+    fig, ax = plt.subplots(figsize=(5.6, 6.0))
+    x0, x1, y0, y1 = (1e3 * v for v in top["extent"])
+    ax.imshow(top["crack"].T, origin="lower", extent=(x0, x1, y0, y1), cmap="Greys",
+              interpolation="nearest")
+    ax.add_patch(plt.Circle((0.5 * (x0 + x1), 0.5 * (y0 + y1)), 0.5 * (x1 - x0),
+                            fill=False, lw=0.8, color="0.5"))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title(f"{1e3 * settings['thickness']:g} mm, $l_m$ = {1e3 * settings['l_m']:g} mm"
+                 f"{_disk(settings)} ({settings['nodes']} nodes), part-way through its "
+                 f"cracking\n{int(broken.sum())} elements broken, spacing so far "
+                 f"{1e3 * top['spacing']:.1f} mm (top face)", fontsize=9)
+    fig.text(0.01, 0.01, f"{Path(path).name}: restart file written {stands}", fontsize=5,
+             color="0.4", wrap=True)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.savefig(out, dpi=130)
+    print(f"wrote {out}")
+    return {"file": str(path), "where": stands, "broken": int(broken.sum()),
+            "top_spacing": top["spacing"], "through_spacing": through["spacing"],
+            "network_fraction": top["largest_fraction"],
+            "triple_junctions": top["triple_junctions"]}
 
 
 def table(rows) -> str:
@@ -156,14 +200,24 @@ def table(rows) -> str:
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("results", nargs="+", type=Path)
+    p.add_argument("results", nargs="*", type=Path)
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs")
     p.add_argument("--name", default="desiccation", help="prefix of the figures' file names")
+    p.add_argument("--so-far", type=Path, metavar="RESULTS.nc",
+                   help="an unfinished run: the cracks where its restart file stands")
     args = p.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.so_far is not None:
+        r = so_far(args.so_far, args.out / f"{args.name}_so_far.png")
+        print(f"{r['file']}: {r['broken']} elements broken, spacing so far "
+              f"{_mm(r['top_spacing'])} mm on the top face, {_mm(r['through_spacing'])} mm "
+              f"through the thickness, {100 * r['network_fraction']:.0f} % in one network, "
+              f"{r['triple_junctions']} triple junctions; restart file written {r['where']}")
+    if not args.results:
+        return
     rows = sorted((summary(f) for f in args.results),
                   key=lambda r: (r["thickness"], -r["l_m"], -r["diameter"],
                                  r["grid_seed"] if r["grid_seed"] is not None else -1))
-    args.out.mkdir(parents=True, exist_ok=True)
     patterns(rows, args.out / f"{args.name}_patterns.png")
     spacing_plot(rows, args.out / f"{args.name}_spacing.png")
     print(table(rows))

@@ -37,6 +37,18 @@ post: {cracks: true, crack_surface: top}
 """
 
 
+def _figures():
+    """scripts/desiccation_figures.py, as a module."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "desiccation_figures.py"
+    spec = importlib.util.spec_from_file_location("desiccation_figures", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 class _Killed(BaseException):
     """A kill: nothing of the run's own clean-up after it counts."""
 
@@ -109,6 +121,11 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
     inside = state["mechanics"]["in_step"]
     assert state["step_dt"] == 1.0 and inside["broken"] == (25 if how == "stopped" else 49)
     assert len(state["mechanics"]["events"]) == inside["broken"]
+    if how == "stopped":     # the cracks so far, from the lattice restored from the file,
+        so_far = _figures().so_far(out, tmp_path / "so_far.png")   # are its events' breaks
+        # (this soft layer stores nearly G_F at its peak: one event takes an element through)
+        assert so_far["broken"] == len({e[1] for e in state["mechanics"]["events"]}) == 25
+        assert "after its fracture event 25" in so_far["where"]
 
     if how == "killed":          # killed again inside the resumed step: its restart
         twice = prepare(load_text(SLIDING_LAYER, extra))  # file stands in that step too

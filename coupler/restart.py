@@ -26,7 +26,7 @@ import yaml
 
 from .schema import CaseError
 
-__all__ = ["restart_path", "case_key", "save", "load", "resumable", "where"]
+__all__ = ["restart_path", "case_key", "save", "load", "resumable", "where", "stands"]
 
 FORMAT = 1
 
@@ -78,14 +78,19 @@ def load(path, case) -> dict:
 
 def where(path) -> str:
     """Where the run that wrote the restart file ``path`` stood, in words (for
-    ``coupler info``): its time, and inside a coupling step the fracture events of the
-    step so far, so that a long cascade's progress shows without resuming it."""
+    ``coupler info``, :func:`stands`), or why the file cannot be read."""
     try:
         with open(path, "rb") as f:
-            state = pickle.load(f)
-        t, wall, dt = float(state["t"]), float(state["wall"]), state["step_dt"]
+            return stands(pickle.load(f))
     except (OSError, pickle.UnpicklingError, EOFError, KeyError, TypeError, ValueError) as e:
         return f"unreadable ({type(e).__name__})"
+
+
+def stands(state: dict) -> str:
+    """Where a run stood when it wrote the restart ``state``, in words: its time, and
+    inside a coupling step the fracture events of the step so far, so that a long
+    cascade's progress shows without resuming it."""
+    t, wall, dt = float(state["t"]), float(state["wall"]), state["step_dt"]
     spent = f"{wall:.0f} s of wall time in all"
     if dt is None:
         return f"at t = {t:g} s, between two coupling steps, {spent}"

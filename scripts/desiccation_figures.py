@@ -75,17 +75,11 @@ def patterns(rows, out: Path) -> None:
     rows = kept
     fig, axes = plt.subplots(1, len(rows), figsize=(4.2 * len(rows), 4.6), squeeze=False)
     for ax, r in zip(axes[0], rows):
-        x0, x1, y0, y1 = (1e3 * v for v in r["extent"])
-        ax.imshow(r["plan"].T, origin="lower", extent=(x0, x1, y0, y1), cmap="Greys",
-                  interpolation="nearest")
-        ax.add_patch(plt.Circle((0.5 * (x0 + x1), 0.5 * (y0 + y1)), 0.5 * (x1 - x0),
-                                fill=False, lw=0.8, color="0.5"))
+        _plan_panel(ax, r["plan"], r["extent"])
         ax.set_title(f"{1e3 * r['thickness']:g} mm, $l_m$ = {1e3 * r['l_m']:g} mm"
                      f"{_disk(r)} ({r['nodes']} nodes)\n"
                      f"initiation {r['crack_initiation_time'] / 86400:.1f} d, "
                      f"spacing {1e3 * r['mean_crack_spacing']:.0f} mm", fontsize=9)
-        ax.set_xlabel("x [mm]")
-        ax.set_aspect("equal")
     axes[0][0].set_ylabel("y [mm]")
     seen = {r["crack_surface"] for r in rows}
     what = (f"broken facets seen on the {seen.pop()} face" if len(seen) == 1 and None not in seen
@@ -95,6 +89,18 @@ def patterns(rows, out: Path) -> None:
     fig.tight_layout()
     fig.savefig(out, dpi=130)
     print(f"wrote {out}")
+
+
+def _plan_panel(ax, crack, extent) -> None:
+    """A plan view of cracks (pixels, ``crack_summary``'s image) in mm, with the disk's
+    outline."""
+    x0, x1, y0, y1 = (1e3 * v for v in extent)
+    ax.imshow(crack.T, origin="lower", extent=(x0, x1, y0, y1), cmap="Greys",
+              interpolation="nearest")
+    ax.add_patch(plt.Circle((0.5 * (x0 + x1), 0.5 * (y0 + y1)), 0.5 * (x1 - x0),
+                            fill=False, lw=0.8, color="0.5"))
+    ax.set_xlabel("x [mm]")
+    ax.set_aspect("equal")
 
 
 def spacing_plot(rows, out: Path) -> None:
@@ -143,7 +149,7 @@ def so_far(path, out: Path) -> dict:
     """The cracks of an unfinished run where its restart file stands: the case set up
     again, the lattice restored from the restart file, its damage measured and drawn as
     the finished runs' are (top face and through the thickness)."""
-    from coupler.restart import load, restart_path, where
+    from coupler.restart import load, restart_path, stands
 
     ds = open_results(path)
     settings = run_settings(ds)
@@ -153,26 +159,20 @@ def so_far(path, out: Path) -> dict:
     broken = setup.mechanics.get_value("damage") >= settings["crack_damage"]
     top = crack_summary(setup.grid, broken, surface="top")
     through = crack_summary(setup.grid, broken)
-    stands = where(restart_path(path))
+    where = stands(state)
     fig, ax = plt.subplots(figsize=(5.6, 6.0))
-    x0, x1, y0, y1 = (1e3 * v for v in top["extent"])
-    ax.imshow(top["crack"].T, origin="lower", extent=(x0, x1, y0, y1), cmap="Greys",
-              interpolation="nearest")
-    ax.add_patch(plt.Circle((0.5 * (x0 + x1), 0.5 * (y0 + y1)), 0.5 * (x1 - x0),
-                            fill=False, lw=0.8, color="0.5"))
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [mm]")
+    _plan_panel(ax, top["crack"], top["extent"])
     ax.set_ylabel("y [mm]")
     ax.set_title(f"{1e3 * settings['thickness']:g} mm, $l_m$ = {1e3 * settings['l_m']:g} mm"
                  f"{_disk(settings)} ({settings['nodes']} nodes), part-way through its "
                  f"cracking\n{int(broken.sum())} elements broken, spacing so far "
                  f"{1e3 * top['spacing']:.1f} mm (top face)", fontsize=9)
-    fig.text(0.01, 0.01, f"{Path(path).name}: restart file written {stands}", fontsize=5,
+    fig.text(0.01, 0.01, f"{Path(path).name}: restart file written {where}", fontsize=5,
              color="0.4", wrap=True)
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     fig.savefig(out, dpi=130)
     print(f"wrote {out}")
-    return {"file": str(path), "where": stands, "broken": int(broken.sum()),
+    return {"file": str(path), "where": where, "broken": int(broken.sum()),
             "top_spacing": top["spacing"], "through_spacing": through["spacing"],
             "network_fraction": top["largest_fraction"],
             "triple_junctions": top["triple_junctions"]}

@@ -37,7 +37,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from coupler import load_text, prepare  # noqa: E402
-from coupler.cracks import crack_summary, run_settings  # noqa: E402
+from coupler.cracks import crack_summary, mean_crack_spacing, run_settings  # noqa: E402
 from coupler.results import open_results  # noqa: E402
 
 SEED_SPACING = {0.008: (47.2e-3, 51.9e-3), 0.016: (98.8e-3, 101.3e-3)}
@@ -51,11 +51,15 @@ def summary(path) -> dict:
     out = {"file": str(path), **run_settings(ds)}
     for m in MEASURES:
         out[m] = float(ds[m].values) if m in ds else np.nan
-    out["top_spacing"] = out["through_spacing"] = np.nan
+    out["top_spacing"] = out["through_spacing"] = out["merged_spacing"] = np.nan
     if "damage" in ds and np.isfinite(out["mean_crack_spacing"]):
         grid = prepare(load_text(ds.attrs["case"])).grid
         broken = ds["damage"].values[-1] >= out["crack_damage"]
-        out["top_spacing"] = crack_summary(grid, broken, surface="top")["spacing"]
+        top = crack_summary(grid, broken, surface="top")
+        out["top_spacing"] = top["spacing"]
+        out["merged_spacing"] = mean_crack_spacing(          # cracks one cell apart as one
+            top["crack"], top["inside"], (top["extent"][1] - top["extent"][0])
+            / top["crack"].shape[0], merge=2 * out["l_m"])["spacing"]
         out["through_spacing"] = crack_summary(grid, broken)["spacing"]
     out["plan"] = ds["crack_plan"].values if "crack_plan" in ds else None
     out["extent"] = ((float(ds.plan_x[0]), float(ds.plan_x[-1]), float(ds.plan_y[0]),
@@ -115,7 +119,7 @@ def spacing_plot(rows, out: Path) -> None:
             label="this project: every crack, projected")
     for r, x, y in zip(rows, H, top):
         if _disk(r):                 # a smaller disk than the seed's: say so at its point
-            ax.annotate(_disk(r)[2:], (x, y), xytext=(4, -10), textcoords="offset points",
+            ax.annotate(_disk(r)[2:], (x, y), xytext=(6, -3), textcoords="offset points",
                         fontsize=7, color="0.3")
     for h, vals in SEED_SPACING.items():
         ax.plot([1e3 * h] * len(vals), [1e3 * v for v in vals], "s", mfc="none", color="C3",
@@ -181,8 +185,9 @@ def so_far(path, out: Path) -> dict:
 def table(rows) -> str:
     lines = ["| thickness | disk | l_m | grid seed | nodes | initiation [d] "
              "| S at initiation | vertical strain | spacing, top face [mm] "
-             "| through the thickness [mm] | seed spacing [mm] | in one network |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| through the thickness [mm] | top face, cracks < 2 l_m apart as one [mm] "
+             "| seed spacing [mm] | in one network |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         seed = SEED_SPACING.get(round(r["thickness"], 3))
         lines.append(
@@ -192,6 +197,7 @@ def table(rows) -> str:
             f"| {r['crack_initiation_time'] / 86400:.2f} | {r['saturation_at_initiation']:.3f} "
             f"| {100 * r['vertical_strain_at_initiation']:.2f} % "
             f"| {_mm(r['top_spacing'])} | {_mm(r['through_spacing'])} "
+            f"| {_mm(r['merged_spacing'])} "
             f"| {' / '.join(f'{1e3 * v:.1f}' for v in seed) if seed else '–'} "
             + ("| stopped at initiation |" if r["stopped_at_initiation"]
                else f"| {100 * r['crack_network_fraction']:.0f} % |"))

@@ -6,13 +6,16 @@ from coupler.cracks import mean_crack_spacing, plan_view
 from geometry import regular_grid
 
 
-def _pattern(families):
+def _pattern(families, pair: bool = False):
     g = regular_grid([0.2, 0.2, 0.02], [40, 40, 4])
     fc, s = g.facet_centroid, 0.025
     broken = np.zeros(g.n_elements, bool)
     for axis in families:       # facets on the planes x (or y) = k s, k = 1 … 7
-        on = np.abs(fc[:, axis] / s - np.round(fc[:, axis] / s)) < 1e-6
-        broken |= (np.abs(g.normal[:, axis]) > 0.5) & on
+        for shift in (0.0, 0.005) if pair else (0.0,):    # (and one 5 mm cell beyond)
+            c = fc[:, axis] - shift
+            on = np.abs(c / s - np.round(c / s)) < 1e-6
+            k = np.round(c / s)
+            broken |= (np.abs(g.normal[:, axis]) > 0.5) & on & (k >= 1) & (k <= 7)
     crack, inside, ext = plan_view(g, broken, 800)
     return crack, inside, (ext[1] - ext[0]) / 800
 
@@ -23,6 +26,20 @@ def test_parallel_cracks():
     r = mean_crack_spacing(crack, inside, pix, directions=(0.0,))
     assert r["spacing"] == pytest.approx(0.2 / 7, rel=0.02)
     assert inside.mean() == pytest.approx(1.0, abs=0.01)
+
+
+def test_merge_counts_cracks_one_cell_apart_once():
+    """Seven pairs of cracks, each pair on the two faces of one 5 mm cell: 14 cracks,
+    200/14 mm apart; merged within two cells (10 mm) they are seven, 200/7 mm apart, and
+    seven single cracks stay seven."""
+    crack, inside, pix = _pattern([0], pair=True)
+    plain = mean_crack_spacing(crack, inside, pix, directions=(0.0,))["spacing"]
+    merged = mean_crack_spacing(crack, inside, pix, directions=(0.0,), merge=0.01)["spacing"]
+    assert plain == pytest.approx(0.2 / 14, rel=0.02)
+    assert merged == pytest.approx(0.2 / 7, rel=0.02)
+    crack, inside, pix = _pattern([0])
+    single = mean_crack_spacing(crack, inside, pix, directions=(0.0,), merge=0.01)["spacing"]
+    assert single == pytest.approx(0.2 / 7, rel=0.02)
 
 
 def test_square_pattern_counts_each_crack_once():

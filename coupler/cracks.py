@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.path import Path as _Path
 
-__all__ = ["plan_view", "mean_crack_spacing", "crack_network", "surface_elements",
+__all__ = ["plan_view", "merge_cracks", "mean_crack_spacing", "crack_network", "surface_elements",
            "crack_summary", "run_settings", "CrackMonitor", "CRACK_SCALARS"]
 
 
@@ -77,6 +77,19 @@ def _near_edges(pts: np.ndarray, poly: np.ndarray, r: float) -> np.ndarray:
     return hit
 
 
+def merge_cracks(crack: np.ndarray, pixel: float, merge: float) -> np.ndarray:
+    """A plan-view image with the cracks less than ``merge`` [m] apart joined (pixel
+    ``pixel`` [m]): ``scipy.ndimage.binary_closing`` with a 4-connected cross,
+    merge / (2 pixel) times, on the image padded by its edge (so that the image's edge
+    does not cut its cracks); islands narrower than ``merge`` are filled."""
+    from scipy import ndimage
+
+    k = max(1, int(round(merge / (2 * pixel))))
+    closed = ndimage.binary_closing(np.pad(crack, k + 1, "edge"),
+                                    ndimage.generate_binary_structure(2, 1), k)
+    return closed[k + 1:-k - 1, k + 1:-k - 1]
+
+
 def mean_crack_spacing(crack: np.ndarray, inside: np.ndarray, pixel: float,
                        directions=(0.0, 45.0, 90.0, 135.0), spacing: int = 8,
                        merge: float = 0.0) -> dict:
@@ -85,18 +98,11 @@ def mean_crack_spacing(crack: np.ndarray, inside: np.ndarray, pixel: float,
     Lines in each of ``directions`` [degrees from x], ``spacing`` pixels apart; returns
     the spacing, the total line length [m] and the number of intersections, per
     direction and together. With ``merge`` [m] > 0, cracks less than ``merge`` apart
-    are joined first and count as one (the image closed: ``scipy.ndimage.binary_closing``
-    with a 4-connected cross, merge / (2 pixel) times; islands narrower than ``merge``
-    are filled): a grid-scale check, e.g. ``merge = 2 l_m`` for two cracks one Voronoi
-    cell apart.
+    are joined first and count as one (:func:`merge_cracks`): a grid-scale check, e.g.
+    ``merge = 2 l_m`` for two cracks one Voronoi cell apart.
     """
     if merge > 0.0:
-        from scipy import ndimage
-
-        k = max(1, int(round(merge / (2 * pixel))))
-        closed = ndimage.binary_closing(np.pad(crack, k + 1, "edge"),   # padded: the edge
-                                        ndimage.generate_binary_structure(2, 1), k)
-        crack = closed[k + 1:-k - 1, k + 1:-k - 1]      # of the image does not cut its cracks
+        crack = merge_cracks(crack, pixel, merge)
     n = crack.shape[0]
     out = {"directions": {}, "length": 0.0, "crossings": 0}
     centre = (n - 1) / 2

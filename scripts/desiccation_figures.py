@@ -7,7 +7,12 @@
 - ``docs/desiccation_spacing.png``: mean crack spacing against thickness (Fig. 12
   analog), every run a point, with the seed's simulated spacings (47.2 and 51.9 mm at
   8 mm, 98.8 and 101.3 mm at 16 mm, two node densities each);
-- a Markdown table of the measures on standard output (the README's table);
+- a Markdown table of the measures on standard output (the README's table), with the
+  top face's spacing also measured with the cracks less than 2 l_m apart counted as one
+  (``coupler.cracks.merge_cracks``: two cracks one Voronoi cell apart, a grid-scale
+  check);
+- with ``--detail RESULTS.nc`` (one of the results given): ``docs/NAME_detail.png``,
+  the centre of that disk's top face as measured and with those cracks merged;
 - with ``--so-far RESULTS.nc`` (a run stopped inside its cascade, with its restart file
   beside it): ``docs/NAME_so_far.png``, the plan view of the cracks it had made where
   its restart file stands, and their spacing (a long cascade's progress, measured as
@@ -20,7 +25,7 @@ through the thickness: the results' case is set up again for its grid, and the f
 damage is measured with :func:`coupler.cracks.crack_summary`.
 
 Usage: ``.venv/bin/python scripts/desiccation_figures.py RESULTS.nc ... [--out docs]
-[--name desiccation] [--so-far RESULTS.nc]`` (each file written by ``coupler run cases/desiccation_*.yaml``;
+[--name desiccation] [--detail RESULTS.nc] [--so-far RESULTS.nc]`` (each file written by ``coupler run cases/desiccation_*.yaml``;
 ``--name`` prefixes the figures' file names: ``NAME_patterns.png``, ``NAME_spacing.png``).
 """
 from __future__ import annotations
@@ -37,7 +42,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from coupler import load_text, prepare  # noqa: E402
-from coupler.cracks import crack_summary, mean_crack_spacing, run_settings  # noqa: E402
+from coupler.cracks import crack_summary, mean_crack_spacing, merge_cracks, run_settings  # noqa: E402
 from coupler.results import open_results  # noqa: E402
 
 SEED_SPACING = {0.008: (47.2e-3, 51.9e-3), 0.016: (98.8e-3, 101.3e-3)}
@@ -58,13 +63,43 @@ def summary(path) -> dict:
         top = crack_summary(grid, broken, surface="top")
         out["top_spacing"] = top["spacing"]
         out["merged_spacing"] = mean_crack_spacing(          # cracks one cell apart as one
-            top["crack"], top["inside"], (top["extent"][1] - top["extent"][0])
-            / top["crack"].shape[0], merge=2 * out["l_m"])["spacing"]
+            top["crack"], top["inside"], _pixel(top), merge=2 * out["l_m"])["spacing"]
+        out["top"] = top
         out["through_spacing"] = crack_summary(grid, broken)["spacing"]
     out["plan"] = ds["crack_plan"].values if "crack_plan" in ds else None
     out["extent"] = ((float(ds.plan_x[0]), float(ds.plan_x[-1]), float(ds.plan_y[0]),
                       float(ds.plan_y[-1])) if "crack_plan" in ds else None)
     return out
+
+
+def _pixel(summary: dict) -> float:
+    """The pixel [m] of a ``crack_summary`` plan view."""
+    return (summary["extent"][1] - summary["extent"][0]) / summary["crack"].shape[0]
+
+
+def detail(r: dict, out: Path, half: float = 0.06) -> None:
+    """The centre of one run's top face (a square 2 ``half`` [m] wide) as measured and
+    with the cracks less than 2 l_m apart merged (:func:`coupler.cracks.merge_cracks`):
+    where the two differ, the pattern is resolved by few Voronoi cells."""
+    top = r["top"]
+    merged = merge_cracks(top["crack"], _pixel(top), 2 * r["l_m"]) & top["inside"]
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 5.4), sharey=True)
+    for ax, band, what, sp in ((axes[0], None, "the cracks on the top face",
+                                r["top_spacing"]),
+                               (axes[1], merged, f"cracks < 2 $l_m$ = {2e3 * r['l_m']:g} mm "
+                                "apart as one (red)", r["merged_spacing"])):
+        _plan_panel(ax, top["crack"], top["extent"], band)
+        x0, x1, y0, y1 = (1e3 * v for v in top["extent"])
+        ax.set_xlim(0.5 * (x0 + x1) - 1e3 * half, 0.5 * (x0 + x1) + 1e3 * half)
+        ax.set_ylim(0.5 * (y0 + y1) - 1e3 * half, 0.5 * (y0 + y1) + 1e3 * half)
+        ax.set_title(f"{what}: spacing {_mm(sp)} mm", fontsize=9)
+    axes[0].set_ylabel("y [mm]")
+    fig.suptitle(f"{1e3 * r['thickness']:g} mm, $l_m$ = {1e3 * r['l_m']:g} mm{_disk(r)} "
+                 f"({r['nodes']} nodes): the centre of the disk (spacings of the whole top face)",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
 
 
 def patterns(rows, out: Path) -> None:
@@ -95,11 +130,15 @@ def patterns(rows, out: Path) -> None:
     print(f"wrote {out}")
 
 
-def _plan_panel(ax, crack, extent) -> None:
+def _plan_panel(ax, crack, extent, band=None) -> None:
     """A plan view of cracks (pixels, ``crack_summary``'s image) in mm, with the disk's
-    outline."""
+    outline; ``band`` (an image of the same pixels), under the cracks in light red."""
     x0, x1, y0, y1 = (1e3 * v for v in extent)
-    ax.imshow(crack.T, origin="lower", extent=(x0, x1, y0, y1), cmap="Greys",
+    rgb = np.ones(np.shape(crack) + (3,))
+    if band is not None:
+        rgb[np.asarray(band, bool)] = (1.0, 0.7, 0.7)
+    rgb[np.asarray(crack, bool)] = 0.0           # (the results' crack_plan is 0/1 numbers)
+    ax.imshow(rgb.transpose(1, 0, 2), origin="lower", extent=(x0, x1, y0, y1),
               interpolation="nearest")
     ax.add_patch(plt.Circle((0.5 * (x0 + x1), 0.5 * (y0 + y1)), 0.5 * (x1 - x0),
                             fill=False, lw=0.8, color="0.5"))
@@ -117,10 +156,13 @@ def spacing_plot(rows, out: Path) -> None:
     s = np.array([1e3 * r["through_spacing"] for r in rows])
     ax.plot(H, s, "^", color="C1", mfc="none",
             label="this project: every crack, projected")
+    m = np.array([1e3 * r["merged_spacing"] for r in rows])
+    ax.plot(H + 0.25, m, "x", color="0.4", ms=5,
+            label="this project: top face, cracks < 2 $l_m$ apart as one")
     for r, x, y in zip(rows, H, top):
         if _disk(r):                 # a smaller disk than the seed's: say so at its point
-            ax.annotate(_disk(r)[2:], (x, y), xytext=(6, -3), textcoords="offset points",
-                        fontsize=7, color="0.3")
+            ax.annotate(_disk(r)[2:], (x, y), xytext=(-6, -3), textcoords="offset points",
+                        fontsize=7, color="0.3", ha="right")
     for h, vals in SEED_SPACING.items():
         ax.plot([1e3 * h] * len(vals), [1e3 * v for v in vals], "s", mfc="none", color="C3",
                 label="seed (two node densities)" if h == 0.008 else None)
@@ -209,6 +251,9 @@ def main(argv=None):
     p.add_argument("results", nargs="*", type=Path)
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "docs")
     p.add_argument("--name", default="desiccation", help="prefix of the figures' file names")
+    p.add_argument("--detail", type=Path, metavar="RESULTS.nc",
+                   help="one of the results: NAME_detail.png, the centre of its top face "
+                        "as measured and with cracks less than 2 l_m apart merged")
     p.add_argument("--so-far", type=Path, metavar="RESULTS.nc",
                    help="an unfinished run: the cracks where its restart file stands")
     args = p.parse_args(argv)
@@ -225,6 +270,11 @@ def main(argv=None):
                   key=lambda r: (r["thickness"], -r["l_m"], -r["diameter"],
                                  r["grid_seed"] if r["grid_seed"] is not None else -1))
     patterns(rows, args.out / f"{args.name}_patterns.png")
+    if args.detail is not None:
+        one = [r for r in rows if Path(r["file"]).resolve() == args.detail.resolve()]
+        if not one or "top" not in one[0]:
+            p.error(f"--detail {args.detail}: not one of the results given, or not cracked")
+        detail(one[0], args.out / f"{args.name}_detail.png")
     spacing_plot(rows, args.out / f"{args.name}_spacing.png")
     print(table(rows))
 

@@ -112,6 +112,10 @@ def patterns(rows, out: Path) -> None:
             seen.add(key)
             kept.append(r)
     rows = kept
+    if not rows:
+        print(f"{out}: not written, no run given that cracked (runs stopped at their first "
+              "crack show no pattern)")
+        return
     fig, axes = plt.subplots(1, len(rows), figsize=(4.2 * len(rows), 4.6), squeeze=False)
     for ax, r in zip(axes[0], rows):
         _plan_panel(ax, r["plan"], r["extent"])
@@ -257,6 +261,9 @@ def main(argv=None):
     p.add_argument("--so-far", type=Path, metavar="RESULTS.nc",
                    help="an unfinished run: the cracks where its restart file stands")
     args = p.parse_args(argv)
+    if args.detail is not None and args.detail.resolve() not in {f.resolve() for f in
+                                                                 args.results}:
+        p.error(f"--detail {args.detail}: not one of the results given")
     args.out.mkdir(parents=True, exist_ok=True)
     if args.so_far is not None:
         r = so_far(args.so_far, args.out / f"{args.name}_so_far.png")
@@ -271,10 +278,11 @@ def main(argv=None):
                                  r["grid_seed"] if r["grid_seed"] is not None else -1))
     patterns(rows, args.out / f"{args.name}_patterns.png")
     if args.detail is not None:
-        one = [r for r in rows if Path(r["file"]).resolve() == args.detail.resolve()]
-        if not one or "top" not in one[0]:
-            p.error(f"--detail {args.detail}: not one of the results given, or not cracked")
-        detail(one[0], args.out / f"{args.name}_detail.png")
+        one = next(r for r in rows if Path(r["file"]).resolve() == args.detail.resolve())
+        if "top" not in one:
+            p.error(f"--detail {args.detail}: no crack pattern to show (not cracked, or "
+                    "stopped at its first crack)")
+        detail(one, args.out / f"{args.name}_detail.png")
     spacing_plot(rows, args.out / f"{args.name}_spacing.png")
     print(table(rows))
 

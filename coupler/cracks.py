@@ -174,13 +174,16 @@ def crack_summary(grid, broken: np.ndarray, pixels: int = 800, line_spacing: int
     """Plan-view image, Colina–Roux spacing and connectivity of a crack pattern.
 
     With ``surface``, the image and the spacing use the cracks seen on that face
-    (:func:`surface_elements`); the connectivity always uses every broken facet.
+    (:func:`surface_elements`); the connectivity always uses every broken facet. Returns
+    the image (``crack``, ``inside``, its ``extent`` and ``pixel`` [m]), the spacing
+    [m] with its crossings and line length, and :func:`crack_network`'s measures.
     """
     seen = broken if surface is None else broken & surface_elements(grid, surface)
     crack, inside, extent = plan_view(grid, seen, pixels)
     pix = (extent[1] - extent[0]) / pixels
     cs = mean_crack_spacing(crack, inside, pix, spacing=line_spacing)
-    return {"crack": crack, "inside": inside, "extent": extent, "spacing": cs["spacing"],
+    return {"crack": crack, "inside": inside, "extent": extent, "pixel": pix,
+            "spacing": cs["spacing"],
             "crossings": cs["crossings"], "line_length": cs["length"],
             **crack_network(grid, broken)}
 

@@ -63,7 +63,7 @@ def summary(path) -> dict:
         top = crack_summary(grid, broken, surface="top")
         out["top_spacing"] = top["spacing"]
         out["merged_spacing"] = mean_crack_spacing(          # cracks one cell apart as one
-            top["crack"], top["inside"], _pixel(top), merge=2 * out["l_m"])["spacing"]
+            top["crack"], top["inside"], top["pixel"], merge=2 * out["l_m"])["spacing"]
         out["top"] = top
         out["through_spacing"] = crack_summary(grid, broken)["spacing"]
     out["plan"] = ds["crack_plan"].values if "crack_plan" in ds else None
@@ -72,17 +72,12 @@ def summary(path) -> dict:
     return out
 
 
-def _pixel(summary: dict) -> float:
-    """The pixel [m] of a ``crack_summary`` plan view."""
-    return (summary["extent"][1] - summary["extent"][0]) / summary["crack"].shape[0]
-
-
 def detail(r: dict, out: Path, half: float = 0.06) -> None:
     """The centre of one run's top face (a square 2 ``half`` [m] wide) as measured and
     with the cracks less than 2 l_m apart merged (:func:`coupler.cracks.merge_cracks`):
     where the two differ, the pattern is resolved by few Voronoi cells."""
     top = r["top"]
-    merged = merge_cracks(top["crack"], _pixel(top), 2 * r["l_m"]) & top["inside"]
+    merged = merge_cracks(top["crack"], top["pixel"], 2 * r["l_m"]) & top["inside"]
     fig, axes = plt.subplots(1, 2, figsize=(10.0, 5.4), sharey=True)
     for ax, band, what, sp in ((axes[0], None, "the cracks on the top face",
                                 r["top_spacing"]),

@@ -12,9 +12,8 @@ def _pattern(families, pair: bool = False):
     broken = np.zeros(g.n_elements, bool)
     for axis in families:       # facets on the planes x (or y) = k s, k = 1 … 7
         for shift in (0.0, 0.005) if pair else (0.0,):    # (and one 5 mm cell beyond)
-            c = fc[:, axis] - shift
-            on = np.abs(c / s - np.round(c / s)) < 1e-6
-            k = np.round(c / s)
+            k = np.round((fc[:, axis] - shift) / s)
+            on = np.abs((fc[:, axis] - shift) / s - k) < 1e-6
             broken |= (np.abs(g.normal[:, axis]) > 0.5) & on & (k >= 1) & (k <= 7)
     crack, inside, ext = plan_view(g, broken, 800)
     return crack, inside, (ext[1] - ext[0]) / 800

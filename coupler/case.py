@@ -270,15 +270,22 @@ class Case:
         return yaml.safe_dump(self.config, sort_keys=False)
 
     def output_times(self) -> list[float]:
-        """Sorted output times in (0, end], always including end."""
+        """Sorted output times in (0, end], always including end (at most
+        :data:`MAX_OUTPUT_TIMES`: validation refuses more)."""
         t = self.config["time"]
         end = t["end"]
         interval = t["output_interval"] or t["step"]
-        n = int(end // interval + 1e-9)
+        n = min(int(end // interval + 1e-9), MAX_OUTPUT_TIMES)
         times = {round(k * interval, 9) for k in range(1, n + 1)}
         times |= {float(v) for v in t["output_times"] if 0.0 < v <= end}
         times.add(end)
         return sorted(v for v in times if v <= end * (1 + 1e-12))
+
+
+#: The most output times a results file takes, and the most coupling steps a run takes:
+#: more is a mistake in ``time`` (and past ~1e15 steps ``t + dt`` stops moving).
+MAX_OUTPUT_TIMES = 100_000
+MAX_COUPLING_STEPS = 10_000_000
 
 
 def _apply_override(data: dict, item: str) -> None:
@@ -290,7 +297,7 @@ def _apply_override(data: dict, item: str) -> None:
     if not key or any(not p for p in parts):
         raise CaseError("--set", f"bad key {key!r} in {item!r}")
     try:
-        value = yaml.safe_load(text) if text.strip() else ""
+        value = _read_yaml(text) if text.strip() else ""
     except yaml.YAMLError as exc:
         raise CaseError(key, f"cannot read the value {text!r}: {exc}") from None
     node = data
@@ -305,11 +312,37 @@ def _apply_override(data: dict, item: str) -> None:
     node[parts[-1]] = value
 
 
+class _CaseLoader(yaml.SafeLoader):
+    """YAML's safe loader, refusing a key given twice in one mapping (PyYAML keeps the
+    last silently: a case file's second ``porosity`` would hide the first)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            try:
+                first = seen.setdefault(key, key_node)
+            except TypeError:        # an unhashable key: the validator names it
+                continue
+            if first is not key_node:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} is given twice (first at line "
+                                f"{first.start_mark.line + 1})", key_node.start_mark)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _read_yaml(text: str):
+    try:
+        return yaml.load(text, Loader=_CaseLoader)
+    except RecursionError:
+        raise CaseError("", "YAML nested too deeply") from None
+
+
 def load_text(text: str, overrides: Iterable[str] = (), path: Path | None = None,
               default_name: str = "case") -> Case:
     """Parse, override and validate a case from YAML text."""
     try:
-        data = yaml.safe_load(text)
+        data = _read_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -341,7 +374,14 @@ def load_case(path, overrides: Iterable[str] = ()) -> Case:
     path = Path(path)
     if not path.is_file():
         raise CaseError("", f"case file not found: {path}")
-    text = path.read_text(encoding="utf-8")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise CaseError("", f"{path} is not UTF-8 text (byte {exc.start}: "
+                            f"{exc.object[exc.start:exc.start + 1]!r}); a case file is "
+                            f"YAML in UTF-8") from None
+    except OSError as exc:
+        raise CaseError("", f"cannot read the case file {path}: {exc.strerror}") from None
     return load_text(text, overrides, path=path.resolve(), default_name=path.stem)
 
 
@@ -350,7 +390,21 @@ def _check_consistency(config: Mapping[str, Any]) -> None:
     t = config["time"]
     if t["step"] > t["end"]:
         raise CaseError("time.step", f"{t['step']:g} s is longer than time.end = {t['end']:g} s")
+    steps = t["end"] / t["step"]
+    if steps > MAX_COUPLING_STEPS:
+        raise CaseError("time.step", f"{t['step']:g} s gives {steps:.3g} coupling steps to "
+                                     f"time.end = {t['end']:g} s; at most "
+                                     f"{MAX_COUPLING_STEPS:.0e} are allowed")
+    interval = t["output_interval"] or t["step"]
+    if t["end"] / interval > MAX_OUTPUT_TIMES:
+        key = "time.output_interval" if t["output_interval"] else "time.step"
+        raise CaseError(key, f"{interval:g} s gives {t['end'] / interval:.3g} output times "
+                             f"to time.end = {t['end']:g} s; at most {MAX_OUTPUT_TIMES} are "
+                             f"allowed (set time.output_interval)")
     times = t["output_times"]
+    if len(times) > MAX_OUTPUT_TIMES:
+        raise CaseError("time.output_times", f"{len(times)} times; at most "
+                                             f"{MAX_OUTPUT_TIMES} are allowed")
     if any(b <= a for a, b in zip(times, times[1:])):
         raise CaseError("time.output_times", "must be strictly increasing")
     if times and times[-1] > t["end"]:

@@ -2,7 +2,8 @@
 
 ::
 
-    coupler run CASE.yaml [-o OUT.nc] [--set key=value ...] [--resume]
+    coupler run CASE.yaml [-o OUT.nc] [--set key=value ...] [--resume] [--max-steps N]
+                 [--max-wall SECONDS]
     coupler validate CASE.yaml [--set key=value ...]
     coupler info OUT.nc
     coupler plot OUT.nc [OUT2.nc ...] [-o OUT.png] [--kind auto|fields|cracks|load]
@@ -12,10 +13,11 @@
     coupler schema [--markdown]
     coupler study STUDY.yaml [--resume] [--check]
 
-Exit codes: 0 success; 2 bad input (the message names the dotted key); 1 a run that
-failed (the message says why; results up to the failure are kept); 130 a run
-interrupted by Ctrl-C or SIGTERM (results up to then are kept, and a restart file that
-``--resume`` goes on from).
+Exit codes: 0 success; 2 bad input (the message names the dotted key, or the file);
+1 a run that failed (the message says why; results up to the failure are kept); 130
+interrupted by Ctrl-C or SIGTERM, from the moment the command starts (during a run the
+results up to then are kept, with a restart file that ``--resume`` goes on from; during
+set-up nothing has been written). ``docs/errors.md`` lists what each failure prints.
 """
 from __future__ import annotations
 
@@ -26,15 +28,36 @@ import sys
 import time as _time
 from pathlib import Path
 
-from . import __version__
-from .schema import CaseError
-
 __all__ = ["main"]
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     p = argparse.ArgumentParser(prog="coupler", description="Coupled hydro-mechanics and "
                                 "fracture: run YAML case files, inspect and plot results.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -53,6 +76,13 @@ def _parser() -> argparse.ArgumentParser:
     q.add_argument("--resume", action="store_true",
                    help="go on from OUT.nc.restart, the restart file of a run of the same "
                         "case (and --set values) that was killed, stopped or failed")
+    q.add_argument("--max-steps", type=_positive_int, default=None, metavar="N",
+                   help="stop after N coupling steps (a trial run; exit 0, status "
+                        "'stopped', --resume goes on)")
+    q.add_argument("--max-wall", type=_positive_float, default=None, metavar="SECONDS",
+                   help="stop after SECONDS of wall time, at the next point the run can "
+                        "stop at (a batch job's limit; exit 0, status 'stopped', "
+                        "--resume goes on)")
 
     q = sub.add_parser("validate", help="check a case file without running it")
     q.add_argument("case", type=Path)
@@ -91,14 +121,50 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _terminate(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
-    """Entry point of the ``coupler`` command; returns the exit code."""
+    """Entry point of the ``coupler`` command; returns the exit code.
+
+    SIGTERM is Ctrl-C from the first instant: during set-up either ends the command with
+    exit 130 and a message (a run in progress has its own handling,
+    :func:`_signals_as_interrupt`)."""
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:                   # not in the main thread
+        previous = None
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("interrupted before the run started: nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:              # `coupler info OUT.nc | head`: the reader is done
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv) -> int:
+    import warnings
+
+    from .schema import CaseError
+
     try:
         args = _parser().parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return int(exc.code or 0)
     try:
-        return _COMMANDS[args.command](args)
+        with warnings.catch_warnings():
+            # numpy's warnings on bad input (inf, nan) would be printed beside the one
+            # message; every such input is refused with its own
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return _COMMANDS[args.command](args)
     except CaseError as exc:
         where = f"{args.case}: " if getattr(args, "case", None) else ""
         print(f"error: {where}{exc}", file=sys.stderr)
@@ -136,9 +202,24 @@ def _output_path(case, given: Path | None) -> Path:
 
 def _cmd_run(args) -> int:
     from .case import load_case
-    from .runner import SilentProgress, prepare, run
+    from .outputs import OutputLock, check_output
+    from .restart import load, restart_path
+    from .runner import case_inputs
 
     case = load_case(args.case, args.set)
+    out = _output_path(case, args.output)
+    # the output is checked, and locked, before anything is built or touched
+    check_output(out, case_inputs(case), key="-o" if args.output else "output.file")
+    with OutputLock(out) as lock:
+        if args.resume:          # the restart file checked before the set-up, not after
+            load(restart_path(out), case)
+        return _run_locked(args, case, out, lock)
+
+
+def _run_locked(args, case, out, lock) -> int:
+    from .restart import restart_path
+    from .runner import SilentProgress, prepare, run
+
     mode = args.progress
     if mode == "auto":
         mode = "bar" if sys.stderr.isatty() else "plain"
@@ -151,9 +232,6 @@ def _cmd_run(args) -> int:
     if mode != "none":
         print(f"set up in {_time.perf_counter() - t0:.1f} s: {setup.grid.n_nodes} nodes, "
               f"{setup.grid.n_elements} elements", file=sys.stderr, flush=True)
-    out = _output_path(case, args.output)
-    from .restart import restart_path
-
     if args.resume and mode != "none":
         print(f"resuming from {restart_path(out)}", file=sys.stderr, flush=True)
     elif restart_path(out).exists() and mode != "none":
@@ -161,11 +239,13 @@ def _cmd_run(args) -> int:
               f"from it instead)", file=sys.stderr, flush=True)
     progress = {"bar": _BarProgress, "plain": _PlainProgress, "none": SilentProgress}[mode]()
     with _signals_as_interrupt():
-        outcome = run(case, out, progress=progress, setup=setup, resume=args.resume)
-    stream = sys.stdout if outcome.status == "completed" else sys.stderr
-    print(f"{outcome.status}: {outcome.message}; results: {out}", file=stream)
-    return {"completed": EXIT_OK, "interrupted": EXIT_INTERRUPTED}.get(outcome.status,
-                                                                         EXIT_FAILED)
+        outcome = run(case, out, progress=progress, setup=setup, resume=args.resume,
+                      lock=lock, max_steps=args.max_steps, max_wall=args.max_wall)
+    done = outcome.status in ("completed", "stopped")
+    print(f"{outcome.status}: {outcome.message}; results: {out}",
+          file=sys.stdout if done else sys.stderr)
+    return {"completed": EXIT_OK, "stopped": EXIT_OK,
+            "interrupted": EXIT_INTERRUPTED}.get(outcome.status, EXIT_FAILED)
 
 
 def _cmd_info(args) -> int:
@@ -186,6 +266,7 @@ def _cmd_plot(args) -> int:
 
 def _cmd_export(args) -> int:
     from .export import export_xdmf
+    from .schema import CaseError
 
     if args.output.suffix.lower() != ".xdmf":
         raise CaseError("-o", f"export writes XDMF: give a .xdmf file, not {args.output}")
@@ -197,6 +278,8 @@ def _cmd_export(args) -> int:
 def _cmd_grid(args) -> int:
     from .case import load_case
     from .grids import build_grid
+
+    from .schema import CaseError
 
     case = load_case(args.case, args.set)
     grid = build_grid(case.config["grid"])

@@ -65,6 +65,17 @@ def _erfc(a):
 FUNCTIONS["erf"] = _erf
 FUNCTIONS["erfc"] = _erfc
 
+#: How many arguments each function takes (``interp`` is checked on its own).
+ARITY: dict[str, tuple[int, ...]] = {name: (1,) for name in FUNCTIONS}
+ARITY.update({"min": (2,), "max": (2,), "arctan2": (2,), "clip": (3,), "where": (3,),
+              "interp": (3,)})
+
+#: The longest expression text, and the deepest nesting of its tree: beyond these a case
+#: file holds something other than a field's formula (and Python's parser and this
+#: evaluator would run out of stack).
+MAX_LENGTH = 10_000
+MAX_DEPTH = 100
+
 #: Variables every expression may use: position [m] and time [s].
 VARIABLES = ("x", "y", "z", "t")
 _CONSTANTS = {"pi": math.pi, "e": math.e}
@@ -101,13 +112,26 @@ class Expression:
         text = self.text
         if isinstance(text, bool) or not isinstance(text, (str, int, float)):
             raise ExpressionError(f"expected an expression string or a number, got {type(text).__name__}")
+        if isinstance(text, float) and not math.isfinite(text):
+            raise ExpressionError(f"expected a finite number, got {text!r}")
         src = str(text).strip()
         if not src:
             raise ExpressionError("empty expression")
+        if len(src) > MAX_LENGTH:
+            raise ExpressionError(f"expression of {len(src)} characters; at most "
+                                  f"{MAX_LENGTH} are allowed")
         try:
             tree = ast.parse(src, mode="eval").body
         except SyntaxError as exc:
-            raise ExpressionError(f"cannot parse {src!r}: {exc.msg}") from None
+            raise ExpressionError(f"cannot parse {_short(src)!r}: {exc.msg}") from None
+        except (ValueError, RecursionError, MemoryError) as exc:   # NUL bytes, nesting
+            raise ExpressionError(f"cannot parse {_short(src)!r}: "
+                                  f"{exc or type(exc).__name__}") from None
+        depth = _depth(tree)
+        if depth > MAX_DEPTH:
+            raise ExpressionError(f"expression nested {depth} levels deep; at most "
+                                  f"{MAX_DEPTH} are allowed (a long sum nests one level "
+                                  f"per term: use a table, interp(...))")
         allowed = set(VARIABLES) | set(self.names)
         _check(tree, allowed)
         object.__setattr__(self, "text", src)
@@ -130,6 +154,7 @@ class Expression:
         missing = self.variables - set(values)
         if missing:
             raise ExpressionError(f"{self.text!r} needs {', '.join(sorted(missing))}")
+        values = {k: np.asarray(v, dtype=float) for k, v in values.items()}
         with np.errstate(all="ignore"):
             out = _eval(self._tree, values)
         if np.ndim(out) == 0:
@@ -144,6 +169,20 @@ class Expression:
                   for k, name in enumerate(("x", "y", "z"))}
         value = self(**coords, t=t, **extra)
         return np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+
+
+def _short(text: str, n: int = 60) -> str:
+    return text if len(text) <= n else text[:n] + "…"
+
+
+def _depth(tree: ast.AST) -> int:
+    """The depth of ``tree``, counted without recursion."""
+    deepest, stack = 0, [(tree, 1)]
+    while stack:
+        node, d = stack.pop()
+        deepest = max(deepest, d)
+        stack.extend((child, d + 1) for child in ast.iter_child_nodes(node))
+    return deepest
 
 
 def _check(node: ast.AST, allowed: set[str]) -> None:
@@ -182,6 +221,11 @@ def _check(node: ast.AST, allowed: set[str]) -> None:
                 f"function {name!r} is not allowed; allowed: {', '.join(sorted(FUNCTIONS))}")
         if node.keywords:
             raise ExpressionError("keyword arguments are not allowed")
+        name = node.func.id
+        if len(node.args) not in ARITY[name]:
+            want = " or ".join(map(str, ARITY[name]))
+            raise ExpressionError(f"{name} takes {want} argument{'s' * (want != '1')}, "
+                                  f"got {len(node.args)}")
         for arg in node.args:
             if isinstance(arg, ast.Starred):
                 raise ExpressionError("starred arguments are not allowed")
@@ -222,10 +266,12 @@ def _check_table(node: ast.Call, allowed: set[str]) -> None:
 
 
 def _eval(node: ast.AST, values: Mapping[str, object]):
+    # numpy float64 throughout: 1/0 is inf, (-1)**0.5 is nan, 10**10**10 overflows to
+    # inf, where Python's floats raise or turn complex; the caller checks the result
     if isinstance(node, ast.Constant):
-        return float(node.value)
+        return np.float64(node.value) if abs(node.value) < 2 ** 1023 else np.float64(np.inf)
     if isinstance(node, ast.Name):
-        return _CONSTANTS[node.id] if node.id in _CONSTANTS else values[node.id]
+        return np.float64(_CONSTANTS[node.id]) if node.id in _CONSTANTS else values[node.id]
     if isinstance(node, ast.BinOp):
         return _BINARY[type(node.op)](_eval(node.left, values), _eval(node.right, values))
     if isinstance(node, ast.UnaryOp):

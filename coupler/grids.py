@@ -1,6 +1,7 @@
 """Build the shared grid from a case's ``grid`` section."""
 from __future__ import annotations
 
+import os
 from typing import Any, Mapping
 
 import numpy as np
@@ -10,11 +11,42 @@ from .schema import CaseError
 __all__ = ["build_grid", "probe_nodes"]
 
 
+#: Memory a run needs per node, by the grid's kind [bytes]: measured on ``coupler
+#: validate`` (prescribed flow on a 10⁶-cell column: 1.2 kB per cell; the 8 mm
+#: desiccation disk, two-phase flow and the lattice: 31 kB per node), doubled for the
+#: factorisations and Newton work arrays a run adds.
+BYTES_PER_NODE = {1: 2_500, 2: 20_000, 3: 60_000}
+
+
+def machine_memory() -> int:
+    """This machine's physical memory [bytes]."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):    # pragma: no cover - not POSIX
+        return 2 ** 40
+
+
+def check_size(n_nodes: float, dim: int, key: str, how: str) -> None:
+    """Refuse a grid of about ``n_nodes`` nodes whose run would not fit in memory."""
+    need = n_nodes * BYTES_PER_NODE[dim]
+    have = machine_memory()
+    if need > have:
+        raise CaseError(key, f"{how} gives about {n_nodes:.3g} nodes, which would need "
+                             f"about {need / 2 ** 30:.3g} GiB of memory; this machine has "
+                             f"{have / 2 ** 30:.3g} GiB")
+
+
 def build_grid(cfg: Mapping[str, Any]):
-    """A :class:`geometry.Grid` for a validated ``grid`` section."""
+    """A :class:`geometry.Grid` for a validated ``grid`` section; refuses a grid too
+    large for this machine's memory before building it (:func:`check_size`)."""
     import geometry
 
     kind = cfg["type"]
+    if kind == "column":
+        check_size(cfg["cells"], 1, "grid.cells", f"{cfg['cells']} cells")
+    elif kind == "regular":
+        n = float(np.prod(np.asarray(cfg["cells"], dtype=float) + 1))
+        check_size(n, len(cfg["cells"]), "grid.cells", f"{cfg['cells']} cells")
     try:
         if kind == "column":
             return geometry.column(cfg["length"], cfg["cells"], cfg["cross_section"],
@@ -33,13 +65,33 @@ def build_grid(cfg: Mapping[str, Any]):
                     return geometry.Grid.from_dataset(ds.load())
             except (OSError, KeyError) as exc:
                 raise CaseError("grid.path", f"not a grid file written by `coupler grid`: {exc}") from None
+    except CaseError:
+        raise
     except ValueError as exc:
         raise CaseError("grid", str(exc)) from None
     raise CaseError("grid.type", f"unknown grid type {kind!r}")  # unreachable after validation
 
 
 def make_sample(cfg: Mapping[str, Any]):
-    """A :class:`geometry.Sample` from a validated ``grid.sample`` section."""
+    """A :class:`geometry.Sample` from a validated ``grid.sample`` section; a sample
+    that gmsh cannot build is bad input naming the sample's keys."""
+    keys = ", ".join(f"grid.sample.{k}" for k in cfg if k != "shape")
+    try:
+        with np.errstate(invalid="raise", over="raise", divide="raise"):
+            sample = _make_sample(cfg)
+    except CaseError:
+        raise
+    except Exception as exc:          # gmsh / OpenCASCADE raise plain Exceptions
+        raise CaseError("grid.sample", f"gmsh cannot build this {cfg['shape']} ({keys}): "
+                                       f"{str(exc).strip() or type(exc).__name__}") from None
+    if not (np.all(np.isfinite(sample.bbox)) and np.isfinite(sample.volume)
+            and sample.volume > 0):
+        raise CaseError("grid.sample", f"gmsh cannot build this {cfg['shape']} ({keys}): "
+                                       f"its volume is {sample.volume:g}")
+    return sample
+
+
+def _make_sample(cfg: Mapping[str, Any]):
     from geometry import Sample
 
     shape = cfg["shape"]
@@ -90,6 +142,9 @@ def _voronoi(cfg):
 
     sample = make_sample(cfg["sample"])
     lm = Expression(cfg["l_m"])
+    check_size(estimate_nodes(sample, lm), sample.dim, "grid.l_m",
+               f"l_m = {lm.text} m in a sample of {sample.volume:.3g} "
+               f"m{'³' if sample.dim == 3 else '²'}")
     if lm.is_constant:
         l_m = lm()
     else:
@@ -105,6 +160,27 @@ def _voronoi(cfg):
             raise
         raise CaseError("grid.sheets", str(exc)) from None
     return grid
+
+
+def estimate_nodes(sample, l_m) -> float:
+    """About how many nodes a saturated node set with minimum distance ``l_m`` (an
+    :class:`~coupler.expressions.Expression` of x, y, z) puts in ``sample``: 1.2 V /
+    l_m³ in 3-D (the 225 mm disks: 1.1–1.2, boundary nodes included), 1.2 A / l_m² in
+    2-D. Checks that ``l_m`` is positive and finite over the sample."""
+    lo, hi = sample.bbox
+    axes = [np.linspace(a, b, 12) for a, b in zip(lo, hi)]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, sample.dim)
+    inside = pts[sample.inside(pts)]
+    pts = inside if len(inside) else pts
+    with np.errstate(all="ignore"):
+        values = l_m.on_points(pts, 0.0)
+    bad = ~(np.isfinite(values) & (values > 0))
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise CaseError("grid.l_m", f"{l_m.text!r} gives {values[k]:g} m at "
+                                    f"{np.round(pts[k], 12).tolist()} m; it must be a "
+                                    f"positive, finite length")
+    return 1.2 * sample.volume * float(np.mean(values ** -float(sample.dim)))
 
 
 def probe_nodes(probes: Mapping[str, list], grid) -> tuple[list[str], np.ndarray, np.ndarray]:

@@ -114,7 +114,9 @@ class Component(abc.ABC):
     #: set by the runner while a run goes on: a long ``update`` may call it at points it
     #: can resume from (between two fracture events), with a function that returns its
     #: state inside the step; the runner decides whether to write a restart file there
-    #: (:mod:`coupler.restart`), and may raise KeyboardInterrupt (a stop asked for)
+    #: (:mod:`coupler.restart`), and may raise KeyboardInterrupt (a stop asked for, or
+    #: the run's wall-time limit); called with None at points where the run may stop but
+    #: not resume from (between two flow steps)
     safe_point: Callable[[Callable[[], dict]], None] | None = None
 
     def __init__(self):

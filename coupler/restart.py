@@ -9,26 +9,42 @@ removes it. ``coupler run CASE -o OUT --resume`` (:func:`coupler.runner.run` wit
 ``resume=True``) builds the case again, restores the components from the file, copies
 the output times it counts into a fresh results file and goes on from there.
 
-The file holds what the components' ``checkpoint`` gives (numpy arrays and plain data),
-the coupler's clock and the crack monitor's state, pickled: load only restart files
-that your own runs wrote. A restart file belongs to one case: the configuration with
-its ``--set`` values must be the one that wrote it (the ``output`` section aside: the
-variables to write must be in the results file it goes on from).
+The file holds what the components' ``checkpoint`` gives (numpy arrays and plain data:
+dicts, lists, tuples, numbers, strings, None), the coupler's clock and the crack
+monitor's state, as a NumPy ``.npz`` archive: the arrays as its members and the rest as
+one JSON document (member ``state.json``) that names them; it is read with
+``allow_pickle=False``, so a restart file that has been copied around is data, never
+code. ``format`` in the document is the version of this layout. A restart file belongs
+to one case: the configuration with its ``--set`` values must be the one that wrote it
+(the ``output`` section aside: the variables to write must be in the results file it
+goes on from).
 """
 from __future__ import annotations
 
 import hashlib
+import io
+import json
 import os
-import pickle
+import zipfile
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from .schema import CaseError
 
-__all__ = ["restart_path", "case_key", "save", "load", "resumable", "where", "stands"]
+__all__ = ["restart_path", "case_key", "save", "load", "read", "require", "resumable", "where",
+           "stands", "RestartFileError"]
 
-FORMAT = 1
+#: The version of the restart file's layout (1 was a pickle).
+FORMAT = 2
+
+
+class RestartFileError(CaseError):
+    """A file given as a restart file that is not one of this version."""
+
+    def __init__(self, path, message: str):
+        super().__init__("--resume", f"{path} {message}")
 
 
 def restart_path(results) -> Path:
@@ -45,29 +61,112 @@ def case_key(case) -> str:
     return hashlib.sha256(yaml.safe_dump(config, sort_keys=True).encode()).hexdigest()
 
 
+def _encode(value, arrays: dict):
+    """``value`` as JSON data, its arrays moved to ``arrays`` (named ``a0``, ``a1``, …)."""
+    if isinstance(value, np.ndarray):
+        if value.dtype == object:
+            raise TypeError("a restart file takes numeric and string arrays only")
+        name = f"a{len(arrays)}"
+        arrays[name] = value
+        return {"__array__": name}
+    if isinstance(value, np.generic):
+        return {"__scalar__": value.dtype.str, "value": value.item()}
+    if isinstance(value, dict):
+        if not all(isinstance(k, str) for k in value):
+            return {"__dict__": [[_encode(k, arrays), _encode(v, arrays)]
+                                 for k, v in value.items()]}
+        return {"__map__": {k: _encode(v, arrays) for k, v in value.items()}}
+    if isinstance(value, tuple):
+        return {"__tuple__": [_encode(v, arrays) for v in value]}
+    if isinstance(value, list):
+        return [_encode(v, arrays) for v in value]
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    raise TypeError(f"a restart file cannot hold a {type(value).__name__}")
+
+
+def _decode(data, arrays):
+    if isinstance(data, list):
+        return [_decode(v, arrays) for v in data]
+    if not isinstance(data, dict):
+        return data
+    if "__array__" in data:
+        return np.array(arrays[data["__array__"]])
+    if "__scalar__" in data:
+        return np.dtype(data["__scalar__"]).type(data["value"])
+    if "__tuple__" in data:
+        return tuple(_decode(v, arrays) for v in data["__tuple__"])
+    if "__map__" in data:
+        return {k: _decode(v, arrays) for k, v in data["__map__"].items()}
+    if "__dict__" in data:
+        return {_decode(k, arrays): _decode(v, arrays) for k, v in data["__dict__"]}
+    raise ValueError(f"unknown entry {sorted(data)[:3]}")
+
+
 def save(path, state: dict) -> None:
     """Write ``state`` to ``path`` whole or not at all (a temporary file, then a rename:
     a kill while writing leaves the previous restart file)."""
     path = Path(path)
+    arrays: dict[str, np.ndarray] = {}
+    doc = json.dumps({"format": FORMAT, "state": _encode(state, arrays)})
+    arrays["state.json"] = np.frombuffer(doc.encode(), dtype=np.uint8)
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as f:
-        pickle.dump({"format": FORMAT, **state}, f, protocol=pickle.HIGHEST_PROTOCOL)
+        np.savez(f, **arrays)
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
 
 
-def load(path, case) -> dict:
-    """The state in the restart file ``path``, checked to belong to ``case``."""
+def read(path) -> dict:
+    """The state in the restart file ``path``, unchecked against any case.
+
+    Raises
+    ------
+    RestartFileError
+        For a file that is empty, truncated, of another layout or not a restart file.
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as npz:
+            if "state.json" not in npz.files:
+                raise RestartFileError(path, "is not a restart file (no state.json)")
+            doc = json.loads(npz["state.json"].tobytes().decode())
+            if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+                raise RestartFileError(path, f"is a restart file of another version "
+                                             f"(format {doc.get('format') if isinstance(doc, dict) else '?'}, "
+                                             f"this one reads {FORMAT})")
+            state = _decode(doc["state"], npz)
+    except RestartFileError:
+        raise
+    except (OSError, ValueError, EOFError, KeyError, TypeError, zipfile.BadZipFile,
+            UnicodeDecodeError) as exc:
+        size = path.stat().st_size if path.is_file() else 0
+        raise RestartFileError(path, f"is not a readable restart file ({size} bytes; "
+                                     f"{type(exc).__name__}): empty, truncated, of an "
+                                     f"older version or not one at all") from None
+    missing = [k for k in ("case_key", "case_name", "overrides", "t", "k_out", "n_times",
+                           "step_dt", "wall", "flow", "mechanics", "monitor") if k not in state]
+    if missing:
+        raise RestartFileError(path, f"is not a restart file of a run: it lacks "
+                                     f"{', '.join(missing)}")
+    return state
+
+
+def require(path) -> Path:
+    """``path`` as a Path; a CaseError (``--resume``) if there is no restart file."""
     path = Path(path)
     if not path.is_file():
         raise CaseError("--resume", f"no restart file {path}: nothing to resume (a run "
                                     f"writes one at its first output time and removes it "
                                     f"when it completes)")
-    with open(path, "rb") as f:
-        state = pickle.load(f)
-    if not isinstance(state, dict) or state.get("format") != FORMAT:
-        raise CaseError("--resume", f"{path} is not a restart file of this version")
+    return path
+
+
+def load(path, case) -> dict:
+    """The state in the restart file ``path``, checked to belong to ``case``."""
+    path = require(path)
+    state = read(path)
     if state["case_key"] != case_key(case):
         raise CaseError("--resume", f"{path} was written by another case or other --set "
                                     f"values ({state['case_name']}: "
@@ -80,10 +179,9 @@ def where(path) -> str:
     """Where the run that wrote the restart file ``path`` stood, in words (for
     ``coupler info``, :func:`stands`), or why the file cannot be read."""
     try:
-        with open(path, "rb") as f:
-            return stands(pickle.load(f))
-    except (OSError, pickle.UnpicklingError, EOFError, KeyError, TypeError, ValueError) as e:
-        return f"unreadable ({type(e).__name__})"
+        return stands(read(path))
+    except RestartFileError as exc:
+        return f"unreadable: {exc.message}"
 
 
 def stands(state: dict) -> str:
@@ -117,9 +215,13 @@ def resumable(results, variables, n: int) -> None:
     if not results.is_file():
         raise CaseError("--resume", f"{results} is not there: the restart file goes on "
                                     f"from the output times it holds")
-    with h5py.File(results, "r") as f:
-        have = f["time"].shape[0] if "time" in f else 0
-        missing = [name for name in variables if name not in f]
+    try:
+        with h5py.File(results, "r") as f:
+            have = f["time"].shape[0] if "time" in f else 0
+            missing = [name for name in variables if name not in f]
+    except OSError as exc:
+        raise CaseError("--resume", f"{results} cannot be read ({exc}): the restart file "
+                                    f"goes on from the output times it holds") from None
     if have < n or missing:
         raise CaseError("--resume", f"{results} holds {have} output time(s) of the "
                                     f"{n} the restart file counts"

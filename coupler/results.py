@@ -25,8 +25,9 @@ import numpy as np
 
 from . import __version__
 from .interface import Variable
+from .schema import CaseError
 
-__all__ = ["ResultsWriter", "open_results"]
+__all__ = ["ResultsWriter", "ResultsFileError", "open_results"]
 
 
 class ResultsWriter:
@@ -171,20 +172,79 @@ class ResultsWriter:
         self.close("completed" if exc_type is None else f"failed: {exc_type.__name__}")
 
 
+class ResultsFileError(CaseError):
+    """A file given as a results file that is not one (empty, truncated, foreign)."""
+
+    def __init__(self, path, message: str):
+        super().__init__(str(path), message + _siblings(Path(path)))
+
+
+def _siblings(path: Path) -> str:
+    """Where the data of a results file are, when not (all) in it."""
+    notes = []
+    for suffix, what in ((".before-resume", "the output times before a --resume that "
+                                            "was cut short (an older version's copy)"),
+                         (".resuming", "a --resume's copy in progress"),
+                         (".restart", "the restart file (`coupler run CASE -o "
+                                      f"{path.name} --resume` goes on from it)")):
+        other = path.with_name(path.name + suffix)
+        if other.is_file():
+            notes.append(f"{other.name}: {what}")
+    return ("; beside it: " + "; ".join(notes)) if notes else ""
+
+
+#: What each kind of file this project writes holds at least.
+_KINDS = {"results": ("time", "x", "element_nodes"), "grid": ("x", "element_nodes"),
+          "study": ("run",)}
+
+
 def open_results(path):
-    """Open a results (or grid) file as an :class:`xarray.Dataset`, loaded in memory."""
+    """Open a results (or grid, or study) file as an :class:`xarray.Dataset`, loaded in
+    memory.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ResultsFileError
+        A file that is empty, not HDF5, damaged or truncated, or a NetCDF file that none
+        of this project's commands wrote (it names what is missing, and where the data
+        of an interrupted or resumed run are).
+    BlockingIOError
+        A run is writing it.
+    """
     import xarray as xr
 
     path = Path(path)
+    if path.is_dir():
+        raise ResultsFileError(path, "is a directory, not a results file")
     if not path.is_file():
-        raise FileNotFoundError(f"results file not found: {path}")
+        raise FileNotFoundError(f"results file not found: {path}" + _siblings(path))
+    with open(path, "rb") as f:
+        head = f.read(8)
+    if not head:
+        raise ResultsFileError(path, "is empty (0 bytes): not a results file")
+    if head != b"\x89HDF\r\n\x1a\n":
+        raise ResultsFileError(path, f"is not a NetCDF-4/HDF5 file (it begins with "
+                                     f"{head!r}); `coupler run` writes NetCDF-4")
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
-            return ds.load()
+            ds = ds.load()
     except BlockingIOError:      # HDF5's lock: a run is writing it
         raise BlockingIOError(f"{path} is open for writing (a run still going?); "
                               f"HDF5_USE_FILE_LOCKING=FALSE reads it meanwhile, as of its "
                               f"last output time") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ResultsFileError(path, f"is a damaged or truncated HDF5 file, or not one "
+                                     f"xarray reads ({type(exc).__name__}: "
+                                     f"{str(exc).splitlines()[0] if str(exc) else ''})") \
+            from None
+    names = set(ds.variables) | set(ds.dims)
+    if not any(all(n in names for n in need) for need in _KINDS.values()):
+        lacks = ", ".join(n for n in _KINDS["results"] if n not in names)
+        raise ResultsFileError(path, f"is a NetCDF file, but not a results, grid or study "
+                                     f"file of tough-rbsn-py: it has no {lacks}")
+    return ds
 
 
 def variables_for(components: Iterable, selected: Sequence[str] = ()) -> list[Variable]:
@@ -198,8 +258,6 @@ def variables_for(components: Iterable, selected: Sequence[str] = ()) -> list[Va
     if selected:
         unknown = [s for s in selected if s not in out]
         if unknown:
-            from .schema import CaseError
-
             raise CaseError("output.variables", f"unknown variable(s) {', '.join(unknown)}; "
                                                 f"available: {', '.join(out)}")
         out = {k: out[k] for k in selected}

@@ -17,11 +17,13 @@ from typing import Protocol
 import numpy as np
 
 from . import registry, restart
-from .case import Case
+from .case import Case, case_schema
 from .cracks import CRACK_SCALARS, CrackMonitor
 from .feedback import Feedback
 from .mapping import Identity, flow_grid_for
-from .schema import CaseError
+from .outputs import OutputLock, check_output
+from .ranges import FieldRanges
+from .schema import CaseError, keys_of_type
 from .grids import build_grid, probe_nodes
 from .interface import Component, StepReport
 from .results import ResultsWriter, variables_for
@@ -42,6 +44,8 @@ class Setup:
     feedback: Feedback | None = None
     #: flow grid ↔ mechanics grid (identity unless coupling.flow_column is set)
     mapping: object = field(default_factory=Identity)
+    #: the expression fields checked against their ranges as the run goes
+    ranges: FieldRanges | None = None
 
     @property
     def components(self) -> list[Component]:
@@ -52,7 +56,7 @@ class Setup:
 class RunOutcome:
     """How a run ended."""
 
-    #: ``completed``, ``interrupted`` or ``failed``
+    #: ``completed``, ``stopped`` (``max_steps``), ``interrupted`` or ``failed``
     status: str
     #: why it ended, for the user
     message: str
@@ -92,6 +96,8 @@ def prepare(case: Case) -> Setup:
     """Build the grid and initialise the components; raises CaseError on bad input."""
     cfg = case.config
     grid = build_grid(cfg["grid"])
+    ranges = FieldRanges.for_grid(cfg, case_schema(), grid)
+    ranges.check()                 # before any component sees a field out of its range
     probes = probe_nodes(cfg["probes"], grid)
     flow_grid, mapping = flow_grid_for(cfg, grid)
     flow = registry.create("flow", cfg["flow"]["model"])
@@ -104,7 +110,7 @@ def prepare(case: Case) -> Setup:
         exchange(flow, mech, mapping)  # the initial state (t = 0) of mechanics' inputs
     fb = Feedback(cfg["coupling"], flow, mech, mapping)
     return Setup(case=case, grid=grid, flow=flow, mechanics=mech, probes=probes, feedback=fb,
-                 mapping=mapping)
+                 mapping=mapping, ranges=ranges)
 
 
 def coupled_step(setup: Setup, dt: float) -> tuple[StepReport, StepReport, int]:
@@ -243,6 +249,11 @@ def _write_crack_measures(writer, monitor, wall: float) -> None:
 _STOP = threading.Event()
 
 
+class OutOfTime(KeyboardInterrupt):
+    """The run's wall-time limit (``max_wall``) reached: it stops as a stop asked for
+    does (components let a KeyboardInterrupt through), with status ``stopped``."""
+
+
 def request_stop() -> None:
     """Ask the running :func:`run` to stop at the end of its coupling step (as Ctrl-C)."""
     _STOP.set()
@@ -267,7 +278,7 @@ class _Restarts:
     coupling step, or inside one (mechanics' ``safe_point``), every ``every`` seconds of
     wall time, at output times and when a stop is asked for; None: only stops."""
 
-    def __init__(self, path, case, setup, monitor, every, wall_before=0.0):
+    def __init__(self, path, case, setup, monitor, every, wall_before=0.0, max_wall=None):
         self.path, self.setup, self.monitor, self.every = path, setup, monitor, every
         self.head = {"case_key": restart.case_key(case), "case_name": case.name,
                      "overrides": list(case.overrides)}
@@ -279,6 +290,8 @@ class _Restarts:
         self.last = time.perf_counter()
         self.clock = {"t": 0.0, "k_out": 0, "n_times": 0, "dt": None}
         self.stopped_inside = None    # fracture events of the step a stop came in
+        self.max_wall = max_wall      # this session's wall-time limit [s]
+        self.wall_start = self.wall
 
     @property
     def wall(self) -> float:
@@ -302,14 +315,20 @@ class _Restarts:
             "monitor": None if self.monitor is None else self.monitor.state()})
         self.last = time.perf_counter()
 
+    def out_of_time(self) -> bool:
+        return self.max_wall is not None and self.wall - self.wall_start >= self.max_wall
+
     def safe_point(self, in_step) -> None:
-        """Mechanics between two fracture events of a long step."""
-        if _STOP.is_set():
-            if self.inside:
-                self.save(in_step)
-            self.stopped_inside = in_step()["broken"]
-            raise KeyboardInterrupt
-        if self.inside and self.due():
+        """Mechanics between two fracture events of a long step (``in_step`` gives its
+        state), or flow between two of its steps (None: no restart file there)."""
+        stop = _STOP.is_set()
+        if stop or self.out_of_time():
+            if in_step is not None:
+                if self.inside:
+                    self.save(in_step)
+                self.stopped_inside = in_step()["broken"]
+            raise KeyboardInterrupt if stop else OutOfTime
+        if in_step is not None and self.inside and self.due():
             self.save(in_step)
 
     def resume(self, state) -> None:
@@ -325,49 +344,93 @@ class _Restarts:
                           dt=state["step_dt"])
 
 
+def case_inputs(case: Case) -> list[Path]:
+    """The files a case reads: the case file and every ``file`` key's path."""
+    files = [case.path] if case.path is not None else []
+    files += [Path(v) for _, _, v in keys_of_type(case.config, case_schema(), "file")]
+    return files
+
+
 def run(case: Case, output: Path | str, progress: Progress | None = None,
-        setup: Setup | None = None, resume: bool = False) -> RunOutcome:
+        setup: Setup | None = None, resume: bool = False,
+        lock: OutputLock | None = None, max_steps: int | None = None,
+        max_wall: float | None = None) -> RunOutcome:
     """Run a case to its end time (or to its first crack, ``post.stop_at_initiation``),
     writing results as it goes.
 
-    Bad input raises :class:`~coupler.schema.CaseError` before anything is written. A
-    component failure, Ctrl-C or :func:`request_stop` (at the end of the coupling step,
-    or between two fracture events of a long one) ends the run with the results up to
-    that point kept, and its restart file (:mod:`coupler.restart`); with ``resume`` the
-    run goes on from the restart file of ``output``.
+    Bad input raises :class:`~coupler.schema.CaseError` before anything is written, and
+    so does an output another run holds (``lock``: the caller's, already held; else the
+    run takes its own, :class:`~coupler.outputs.OutputLock`). A component failure,
+    Ctrl-C or :func:`request_stop` (at the end of the coupling step, or between two
+    fracture events of a long one) ends the run with the results up to that point
+    kept, and its restart file (:mod:`coupler.restart`); with ``resume`` the run goes on
+    from the restart file of ``output``. ``max_steps`` ends the run after that many
+    coupling steps (a trial run, TOUGH's MCYC), and ``max_wall`` after that many seconds
+    of wall time (at the next point it can stop at: a batch job's limit), as status
+    ``stopped``, with its restart file.
     """
-    progress = progress or SilentProgress()
-    setup = setup or prepare(case)
+    output = Path(output)
+    own = lock is None
+    if own:
+        check_output(output, case_inputs(case))
+        lock = OutputLock(output).acquire()
+    try:
+        return _run_locked(case, output, progress or SilentProgress(),
+                           setup or prepare(case), resume, max_steps, max_wall)
+    finally:
+        if own:
+            lock.release()
+
+
+def _start_results(output, setup, variables, attrs, state, rpath):
+    """The results writer of a run: a fresh file, or for a resumed run a new file that
+    gets the output times the restart file counts and then replaces the old one, so
+    that ``output`` holds them at every instant (a resume killed early loses nothing)."""
+    if state is None:
+        try:
+            return ResultsWriter(output, setup.grid, variables, setup.probes, attrs=attrs)
+        except OSError as exc:
+            raise CaseError("-o", f"cannot write {output}: {exc.strerror or exc}") from None
+    attrs["resumed"] = (f"from {rpath.name} at t = {state['t']:g} s"
+                        f"{' (inside a coupling step)' if state['step_dt'] else ''}, "
+                        f"{state['wall']:.0f} s of wall time before")
+    legacy = output.with_name(output.name + ".before-resume")   # older versions' copy
+    source = legacy if legacy.exists() else output
+    restart.resumable(source, [v.name for v in variables], state["n_times"])
+    fresh = output.with_name(output.name + ".resuming")
+    writer = ResultsWriter(fresh, setup.grid, variables, setup.probes, attrs=attrs)
+    try:
+        writer.copy_times(source, state["n_times"])
+    except BaseException:
+        writer.close("interrupted while copying for --resume")
+        fresh.unlink(missing_ok=True)
+        raise
+    os.replace(fresh, output)        # the open file keeps being written under its new name
+    writer.path = output
+    legacy.unlink(missing_ok=True)
+    return writer
+
+
+def _run_locked(case, output, progress, setup, resume, max_steps, max_wall) -> RunOutcome:
     cfg = case.config
     monitor = _crack_monitor(cfg, setup)       # refuses bad post input before writing
     variables = _output_variables(setup, cfg["output"]["variables"])
-    output = Path(output)
     rpath = restart.restart_path(output)
     state = restart.load(rpath, case) if resume else None
     if state is None:
         rpath.unlink(missing_ok=True)    # an earlier run's: this one starts afresh
     attrs = {"case_name": case.name, "case": case.resolved_text,
              "case_source": case.source_text, "overrides": " ".join(case.overrides)}
-    if state is not None:
-        attrs["resumed"] = (f"from {rpath.name} at t = {state['t']:g} s"
-                            f"{' (inside a coupling step)' if state['step_dt'] else ''}, "
-                            f"{state['wall']:.0f} s of wall time before")
-        old = output.with_name(output.name + ".before-resume")
-        if not old.exists():           # (there already: a resume that was cut short)
-            restart.resumable(output, [v.name for v in variables], state["n_times"])
-            os.replace(output, old)
-    writer = ResultsWriter(output, setup.grid, variables, setup.probes, attrs=attrs)
+    writer = _start_results(output, setup, variables, attrs, state, rpath)
     end = cfg["time"]["end"]
     step = cfg["time"]["step"]
     outputs = case.output_times()
     restarts = _Restarts(rpath, case, setup, monitor, cfg["output"]["restart_every"],
-                         0.0 if state is None else state["wall"])
+                         0.0 if state is None else state["wall"], max_wall)
     t, k_out, pending = 0.0, 0, None
     if state is None:
         writer.write(t, _values(setup, variables))
     else:
-        writer.copy_times(old, state["n_times"])
-        old.unlink()
         restarts.resume(state)
         t, k_out, pending = state["t"], state["k_out"], state["step_dt"]
     progress.start(end)
@@ -375,6 +438,7 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
         comp.heartbeat = getattr(progress, "note", None)
         comp.safe_point = restarts.safe_point
     status, message = "completed", f"reached t = {end:g} s"
+    n_steps = 0
     try:
         while k_out < len(outputs):
             target = outputs[k_out]
@@ -390,6 +454,8 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
             if monitor is not None:
                 monitor.after_step(t, dt)
             t = target if abs(target - (t + dt)) <= 1e-9 * step else t + dt
+            if setup.ranges is not None:
+                setup.ranges.check_at(t)
             stopped = monitor is not None and monitor.stopped   # post.stop_at_initiation
             wrote = t >= target or stopped       # the first crack is the last output
             if wrote:
@@ -405,14 +471,26 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
             if _STOP.is_set():           # asked to stop (request_stop): a safe point
                 restarts.save()
                 raise KeyboardInterrupt
+            n_steps += 1
+            if k_out < len(outputs) and (restarts.out_of_time() or (
+                    max_steps is not None and n_steps >= max_steps)):
+                restarts.save()
+                status = "stopped"
+                why = ("the wall-time limit (--max-wall)" if restarts.out_of_time() else
+                       f"{n_steps} coupling step(s) (--max-steps)")
+                message = (f"stopped at t = {t:g} s after {why}; {writer.n_times} output "
+                           f"time(s) in {writer.path}")
+                break
             if wrote or restarts.due():
                 restarts.save()
-    except KeyboardInterrupt:
-        status = "interrupted"
+    except KeyboardInterrupt as exc:
+        status = "stopped" if isinstance(exc, OutOfTime) else "interrupted"
         where = (f"at t = {t:g} s" if restarts.stopped_inside is None else
                  f"inside the coupling step from t = {t:g} s, after its fracture event "
                  f"{restarts.stopped_inside}")
-        message = f"interrupted {where}; {writer.n_times} output time(s) kept in {writer.path}"
+        message = (f"{status} {where}"
+                   + (" at the wall-time limit (--max-wall)" if status == "stopped" else "")
+                   + f"; {writer.n_times} output time(s) kept in {writer.path}")
     except Exception as exc:  # any failure of a component ends the run, results kept
         status = "failed"
         what = str(exc) if isinstance(exc, (RuntimeError, ValueError, ArithmeticError)) \

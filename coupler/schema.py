@@ -16,11 +16,12 @@ import difflib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Iterator, Mapping
 
 from .expressions import Expression, ExpressionError
 
-__all__ = ["CaseError", "Key", "Section", "Variants", "REQUIRED", "validate", "markdown"]
+__all__ = ["CaseError", "Key", "Section", "Variants", "REQUIRED", "validate", "markdown",
+           "keys_of_type"]
 
 
 class CaseError(ValueError):
@@ -238,38 +239,61 @@ def _describe(value) -> str:
     return f"{type(value).__name__} {value!r}"
 
 
+#: The largest magnitude an integer key takes (a count, a seed, a size): beyond it a
+#: value is a mistake, and numpy's integers overflow.
+MAX_INTEGER = 2 ** 53
+
+
 def _number(value, path, integer=False):
+    """``value`` as a finite float (or an int for ``integer``), or a CaseError naming
+    ``path``. YAML reads ``1e-21`` (no dot) and ``nan`` as strings: numeric strings are
+    read as numbers, and NaN and infinities are refused however they are written."""
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            raise CaseError(path, f"expected {kind}, got {_describe(value)}") from None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        # YAML reads 1e-21 (no dot) as a string: accept numeric strings.
-        if isinstance(value, str):
-            try:
-                value = float(value)
-            except ValueError:
-                pass
-            else:
-                if integer and value != int(value):
-                    raise CaseError(path, f"expected an integer, got {value!r}")
-                return int(value) if integer else value
-        kind = "an integer" if integer else "a number"
         raise CaseError(path, f"expected {kind}, got {_describe(value)}")
-    if integer:
-        if isinstance(value, float) and value != int(value):
-            raise CaseError(path, f"expected an integer, got {value!r}")
-        return int(value)
-    value = float(value)
-    if not math.isfinite(value):
+    if isinstance(value, float) and not math.isfinite(value):
         raise CaseError(path, f"expected a finite number, got {value!r}")
-    return value
+    if not integer:
+        value = float(value)
+        if not math.isfinite(value):       # an int too large for a float
+            raise CaseError(path, f"expected a finite number, got {value:.3g}")
+        return value
+    if abs(value) > MAX_INTEGER:
+        raise CaseError(path, f"{value:g} is too large for an integer here "
+                              f"(at most {MAX_INTEGER:.3g})")
+    if isinstance(value, float) and value != int(value):
+        raise CaseError(path, f"expected an integer, got {value!r}")
+    return int(value)
 
 
-def _check_range(value: float, spec: Key, path: str) -> None:
+def _numeric(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _unit_text(unit: str) -> str:
+    """`` Pa`` after a value; nothing for a dimensionless one (``1`` or none)."""
+    return f" {unit}" if unit and unit != "1" else ""
+
+
+def _check_range(value: float, spec: Key, path: str, where: str = "") -> None:
+    if not math.isfinite(value):
+        raise CaseError(path, f"{where}gives {value!r}, not a finite number")
     bad = ((spec.minimum is not None and value < spec.minimum)
            or (spec.maximum is not None and value > spec.maximum)
            or (spec.exclusive_minimum is not None and value <= spec.exclusive_minimum)
            or (spec.exclusive_maximum is not None and value >= spec.exclusive_maximum))
     if bad:
-        unit = f" {spec.unit}" if spec.unit else ""
-        raise CaseError(path, f"{value:g}{unit} is outside {spec.range_text()}")
+        raise CaseError(path, f"{where}{value:g}{_unit_text(spec.unit)} is outside "
+                              f"{spec.range_text()}")
 
 
 def _validate_item(value, spec, path, ctx):
@@ -292,16 +316,19 @@ def _validate_value(value, spec: Key, path, ctx):
         if not isinstance(value, bool):
             raise CaseError(path, f"expected true or false, got {_describe(value)}")
     elif t == "expression":
+        if isinstance(value, str) and _numeric(value):   # "1e-21", "nan", "inf"
+            value = _number(value, path)
         if isinstance(value, (int, float)) and not isinstance(value, bool):
-            value = float(value)
+            value = _number(value, path)
             _check_range(value, spec, path)
         else:
             try:
                 expr = Expression(value, names=spec.names)
+                constant = float(expr()) if expr.is_constant else None
             except ExpressionError as exc:
                 raise CaseError(path, str(exc)) from None
-            if expr.is_constant:   # "1.0e6" (YAML reads it as a string) is a number too
-                _check_range(float(expr()), spec, path)
+            if constant is not None:   # "1.0e6" (YAML reads it as a string) is a number too
+                _check_range(constant, spec, path, where=f"{expr.text!r} ")
     elif t in ("numbers", "integers", "strings"):
         if not isinstance(value, (list, tuple)):
             raise CaseError(path, f"expected a list, got {_describe(value)}")
@@ -353,6 +380,33 @@ def _validate_value(value, spec: Key, path, ctx):
         raise CaseError(path, f"{value!r} is not allowed{hint} "
                               f"(allowed: {', '.join(map(str, spec.choices))})")
     return value
+
+
+def keys_of_type(config: Mapping, schema: Mapping, type: str, path: str = "") \
+        -> Iterator[tuple[str, Key, Any]]:
+    """``(dotted path, key, value)`` of every key of type ``type`` that a validated
+    ``config`` sets (``schema`` is the one it was validated with), inside sections,
+    chosen variants and mappings of sections."""
+    if not isinstance(config, Mapping):
+        return
+    for name, spec in schema.items():
+        yield from _typed_item(config.get(name), spec, type, _join(path, name))
+
+
+def _typed_item(value, spec, type, path):
+    if isinstance(spec, Key):
+        if spec.type == type and value is not None:
+            yield path, spec, value
+        elif spec.type == "mapping" and isinstance(value, Mapping) and spec.item is not None:
+            for k, v in value.items():
+                yield from _typed_item(v, spec.item, type, _join(path, str(k)))
+    elif isinstance(spec, Section):
+        yield from keys_of_type(value, spec.keys, type, path)
+    elif isinstance(spec, Variants) and isinstance(value, Mapping):
+        options = spec.options()
+        choice = value.get(spec.selector)
+        if choice in options:
+            yield from keys_of_type(value, options[choice][1], type, path)
 
 
 # ---------------------------------------------------------------------------- docs

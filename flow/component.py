@@ -486,10 +486,23 @@ class FiniteVolumeFlow(Component):
         if not np.isfinite(self.stepper.controls.maximum) and self.config["time_stepping"][
                 "maximum"] is None:
             self.stepper.controls.maximum = dt
-        rep = self.stepper.advance(dt)
+        self.stepper.between_steps = self._between_steps
+        try:
+            rep = self.stepper.advance(dt)
+        finally:
+            self.stepper.between_steps = None
         self.time = self.stepper.time
         return StepReport(newton_iterations=rep["iterations"], substeps=rep["steps"],
                           cuts=rep["cuts"], last_dt=rep["last_dt"])
+
+    def _between_steps(self, t: float, report: dict) -> None:
+        """Between two flow steps of a coupling step: progress, and a point where the
+        run may stop (not one it resumes from: the step is run again from its start)."""
+        if self.heartbeat is not None:
+            self.heartbeat(t, f"flow step {report['steps']} (dt {report['last_dt']:.3g} s, "
+                              f"{report['cuts']} cut)")
+        if self.safe_point is not None:
+            self.safe_point(None)
 
     def get_value(self, name: str) -> np.ndarray:
         p = self._props

@@ -323,6 +323,10 @@ class TimeStepper:
     dt: float = field(default=0.0)
     #: called after each converged step with (h, cache) for the mass accounting
     on_step: object = None
+    #: called after each step, converged or cut, with (time, report so far): where a
+    #: long advance reports progress and may be stopped (it may raise KeyboardInterrupt;
+    #: the last converged state is kept)
+    between_steps: object = None
     #: a test hook: called with (time, h, iteration); True forces a failed iteration
     fail_hook: object = None
 
@@ -377,6 +381,8 @@ class TimeStepper:
                     raise RuntimeError(
                         f"time step fell below the minimum {c.minimum:g} s at t = "
                         f"{self.time:g} s ({exc}); the last converged state is kept") from None
+                if self.between_steps is not None:
+                    self.between_steps(self.time, report)
                 continue
             self.x, self.state, self.m = x, state, cache["acc"]
             self.time = end if abs(end - (self.time + h)) < 1e-9 * h else self.time + h
@@ -387,4 +393,6 @@ class TimeStepper:
             report["last_dt"] = h
             if its <= c.grow_below and h >= self.dt * (1 - 1e-12):
                 self.dt = min(self.dt * c.grow, c.maximum)
+            if self.between_steps is not None:
+                self.between_steps(self.time, report)
         return report

@@ -33,9 +33,8 @@ _LOCK = threading.Lock()  # gmsh keeps one global model
 
 @contextlib.contextmanager
 def _gmsh():
-    import gmsh
-
-    with _LOCK:
+    with _LOCK, _python_signal_handlers():
+        gmsh = _import_gmsh()
         gmsh.initialize(readConfigFiles=False)
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.model.add("sample")
@@ -43,6 +42,53 @@ def _gmsh():
             yield gmsh
         finally:
             gmsh.finalize()
+
+
+def _import_gmsh():
+    """``import gmsh``, which sets SIGINT to its default action (gmsh.py's first lines)
+    and puts back at ``finalize`` the handler it found: during the import, some 0.15 s
+    of loading its library, Ctrl-C killed the process. The import here leaves SIGINT's
+    handler as it is."""
+    import signal
+    import sys
+
+    if "gmsh" in sys.modules:
+        return sys.modules["gmsh"]
+    real = signal.signal
+
+    def keep_sigint(signum, handler):
+        if signum == signal.SIGINT:
+            return signal.getsignal(signum)
+        return real(signum, handler)
+
+    signal.signal = keep_sigint
+    try:
+        import gmsh
+    finally:
+        signal.signal = real
+    return gmsh
+
+
+@contextlib.contextmanager
+def _python_signal_handlers():
+    """Put back the handlers of SIGINT and SIGTERM that were there before gmsh's
+    session: ``gmsh.finalize`` reinstalls the one it found at its import, which may not
+    be the run's."""
+    import signal
+
+    try:
+        saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    except ValueError:            # pragma: no cover - not in the main thread
+        saved = {}
+    try:
+        yield
+    finally:
+        for signum, handler in saved.items():
+            if handler is not None:
+                try:
+                    signal.signal(signum, handler)
+                except ValueError:    # pragma: no cover - not in the main thread
+                    pass
 
 
 @dataclass(frozen=True)

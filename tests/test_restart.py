@@ -4,12 +4,11 @@ by element, and the same fields (to round-off where the lattice is factorised af
 inside a step)."""
 from __future__ import annotations
 
-import pickle
 
 import numpy as np
 import pytest
 
-from coupler import load_text, prepare, run, runner
+from coupler import load_text, prepare, restart, run, runner
 from coupler.post import describe
 from coupler.restart import restart_path
 from coupler.results import open_results
@@ -116,8 +115,7 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
                     "(25 in the run)") in text
     finally:
         runner.clear_stop()
-    with open(restart_path(out), "rb") as f:
-        state = pickle.load(f)
+    state = restart.read(restart_path(out))
     inside = state["mechanics"]["in_step"]
     assert state["step_dt"] == 1.0 and inside["broken"] == (25 if how == "stopped" else 49)
     assert len(state["mechanics"]["events"]) == inside["broken"]
@@ -131,8 +129,7 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
         twice = prepare(load_text(SLIDING_LAYER, extra))  # file stands in that step too
         with pytest.raises(_Killed):
             run(twice.case, out, setup=twice, resume=True, progress=_CutShort(50, kill=True))
-        with open(restart_path(out), "rb") as f:
-            state = pickle.load(f)
+        state = restart.read(restart_path(out))
         assert (state["t"], state["step_dt"], state["n_times"]) == (2.0, 1.0, 3)
     again = prepare(load_text(SLIDING_LAYER, extra))
     outcome = run(again.case, out, setup=again, resume=True)

@@ -258,7 +258,15 @@ def _cmd_info(args) -> int:
 def _cmd_plot(args) -> int:
     from .plotting import plot_files
 
+    from .outputs import check_output
+    from .schema import CaseError
+
     out = args.output or args.file[0].with_suffix(".png")
+    kinds = {".png": "PNG", ".pdf": "PDF", ".svg": "XML"}
+    if out.suffix.lower() not in kinds:
+        raise CaseError("-o", f"plot writes PNG, PDF or SVG: give a .png, .pdf or .svg "
+                              f"file, not {out}")
+    check_output(out, args.file, replaces=(kinds[out.suffix.lower()],))
     plot_files(args.file, out, variables=args.var, probes=args.probe, kind=args.kind)
     print(f"wrote {out}")
     return EXIT_OK
@@ -266,10 +274,13 @@ def _cmd_plot(args) -> int:
 
 def _cmd_export(args) -> int:
     from .export import export_xdmf
+    from .outputs import check_output
     from .schema import CaseError
 
     if args.output.suffix.lower() != ".xdmf":
         raise CaseError("-o", f"export writes XDMF: give a .xdmf file, not {args.output}")
+    check_output(args.output, [args.file], replaces=("XML",))
+    check_output(args.output.with_suffix(".h5"), [args.file])
     export_xdmf(args.file, args.output)
     print(f"wrote {args.output} (+ {args.output.with_suffix('.h5').name})")
     return EXIT_OK
@@ -278,14 +289,20 @@ def _cmd_export(args) -> int:
 def _cmd_grid(args) -> int:
     from .case import load_case
     from .grids import build_grid
-
+    from .outputs import check_output
+    from .runner import case_inputs
     from .schema import CaseError
 
     case = load_case(args.case, args.set)
-    grid = build_grid(case.config["grid"])
     suffix = args.output.suffix.lower()
     if suffix not in (".nc", ".xdmf"):
         raise CaseError("-o", f"give a .nc or .xdmf file, not {args.output}")
+    inputs = case_inputs(case)
+    check_output(args.output, inputs, replaces=("NetCDF/HDF5",) if suffix == ".nc"
+                 else ("XML",))
+    if suffix == ".xdmf":
+        check_output(args.output.with_suffix(".h5"), inputs)
+    grid = build_grid(case.config["grid"])
     args.output.parent.mkdir(parents=True, exist_ok=True)
     ds = grid.to_dataset()
     ds.attrs["case"] = case.resolved_text

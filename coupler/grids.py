@@ -177,9 +177,8 @@ def estimate_nodes(sample, l_m) -> float:
     bad = ~(np.isfinite(values) & (values > 0))
     if bad.any():
         k = int(np.argmax(bad))
-        raise CaseError("grid.l_m", f"{l_m.text!r} gives {values[k]:g} m at "
-                                    f"{np.round(pts[k], 12).tolist()} m; it must be a "
-                                    f"positive, finite length")
+        raise CaseError("grid.l_m", f"l_m must be positive and finite: {l_m.text!r} gives "
+                                    f"{values[k]:g} m at {np.round(pts[k], 12).tolist()} m")
     return 1.2 * sample.volume * float(np.mean(values ** -float(sample.dim)))
 
 

@@ -18,7 +18,7 @@ from typing import Iterable
 
 from .schema import CaseError
 
-__all__ = ["check_output", "OutputLock", "lock_path", "HDF5_SIGNATURE"]
+__all__ = ["check_output", "OutputLock", "lock_path", "HDF5_SIGNATURE", "SIGNATURES"]
 
 #: The first bytes of an HDF5 (NetCDF-4) file.
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
@@ -40,17 +40,27 @@ def _same(a: Path, b: Path) -> bool:
         return False
 
 
-def check_output(path, inputs: Iterable[Path] = (), key: str = "-o") -> Path:
-    """Check that a results file can be written at ``path`` before anything is built.
+#: The first bytes of the kinds of file a command may replace.
+SIGNATURES = {"NetCDF/HDF5": (HDF5_SIGNATURE,), "PNG": (b"\x89PNG",), "PDF": (b"%PDF",),
+              "XML": (b"<?xml", b"<Xdmf", b"<svg")}
+
+
+def check_output(path, inputs: Iterable[Path] = (), key: str = "-o",
+                 replaces: tuple[str, ...] = ("NetCDF/HDF5",)) -> Path:
+    """Check that a file can be written at ``path`` before anything is built.
 
     Parameters
     ----------
     path : path
-        The results file.
+        The file to write (a results file, a figure, an export).
     inputs : paths
-        Files the run reads (the case file, a grid or geometry file): never overwritten.
+        Files the command reads (the case file, a grid or geometry file, the results
+        file plotted): never overwritten.
     key : str
         What the message names (``-o`` or ``output.file``).
+    replaces : tuple of str
+        The kinds of existing file (keys of :data:`SIGNATURES`) the command may replace:
+        any other existing file is kept and the command refused.
 
     Raises
     ------
@@ -71,10 +81,11 @@ def check_output(path, inputs: Iterable[Path] = (), key: str = "-o") -> Path:
     if path.exists():
         if not path.is_file():
             raise CaseError(key, f"{path} exists and is not a regular file")
-        if not _is_results_file(path):
-            raise CaseError(key, f"{path} exists and is not a NetCDF/HDF5 file: a run "
-                                 f"replaces only a results file (remove it, or choose "
-                                 f"another name)")
+        if not _is_kind(path, replaces):
+            raise CaseError(key, f"{path} exists and is not a {' or '.join(replaces)} "
+                                 f"file: this command replaces only such a file (remove "
+                                 f"it, or choose another name)")
+    if path.exists() and "NetCDF/HDF5" in replaces:
         holder = OutputLock(path).holder()
         if holder is not None:
             raise CaseError(key, f"{path} is being written by another run ({holder}); "
@@ -90,13 +101,15 @@ def check_output(path, inputs: Iterable[Path] = (), key: str = "-o") -> Path:
     return path
 
 
-def _is_results_file(path: Path) -> bool:
+def _is_kind(path: Path, kinds: tuple[str, ...]) -> bool:
     try:
         with open(path, "rb") as f:
-            head = f.read(len(HDF5_SIGNATURE))
+            head = f.read(16)
     except OSError:
         return False
-    return head == HDF5_SIGNATURE or head == b""     # an empty file holds nothing
+    if head == b"":                                  # an empty file holds nothing
+        return True
+    return any(head.lstrip().startswith(sig) for kind in kinds for sig in SIGNATURES[kind])
 
 
 def _not_being_written(path: Path, key: str) -> None:

@@ -15,7 +15,7 @@ that fails the run with the key, the time and the place).
 >>> ranges.check()
 Traceback (most recent call last):
 ...
-coupler.schema.CaseError: E: '1e6 * (1 - x)' gives -1e+06 Pa at x = 2 m, t = 0 s, which is outside > 0
+coupler.schema.CaseError: E: '1e6 * (1 - x)' gives -1e+06 Pa at x = 2 m, which is outside > 0 at t = 0 s (it must be positive)
 """
 from __future__ import annotations
 
@@ -129,5 +129,9 @@ def _out_of_range(f: _Field, points: np.ndarray, t: float) -> str | None:
         where += f", S = {extra['S'][k]:g}"
     v = value[k]
     shown = f"{v:g}{_unit_text(spec.unit)}" if math.isfinite(v) else repr(float(v))
-    return (f"{f.expr.text!r} gives {shown} at {where}, t = {t:g} s, which is outside "
-            f"{spec.range_text() if math.isfinite(v) else 'the finite numbers'}")
+    plain = {(0.0, None): " (it must be positive)", (None, 0.0): " (it must not be negative)"}
+    words = plain.get((spec.exclusive_minimum, spec.minimum), "") \
+        if spec.maximum is None and spec.exclusive_maximum is None else ""
+    return (f"{f.expr.text!r} gives {shown} at {where}, which is outside "
+            f"{spec.range_text() if math.isfinite(v) else 'the finite numbers'} at "
+            f"t = {t:g} s{words}")

@@ -169,7 +169,8 @@ mechanics:
 
 @pytest.mark.parametrize("form", ["secant", "incremental"])
 def test_confined_swelling_with_saturation_dependent_modulus(form):
-    """E = E0 (1 + 2 (S − 0.65)), S 0.65 → 1 in n = 5 equal steps, confined.
+    """E = E0 (1 + 2 (S − 0.65)), S 0.65 → 1 in n = 5 equal steps, confined (the law
+    held above 1 MPa, as a modulus must be positive over S in [0, 1]).
 
     Secant: σ = −α_s E(S_1) ΔS. Incremental (Eq. 11, Δσ = E Δε_s with E at each step's
     end, the staggered scheme): σ = −α_s Σ_k E(S_k) ΔS/n = −α_s E0 (ΔS + ΔS² (n+1)/n),
@@ -183,7 +184,7 @@ time: {{end: 5, step: 1}}
 flow: {{model: prescribed, fields: {{saturation: "0.65 + 0.07 * t"}}}}
 mechanics:
   model: rbsn
-  material: {{youngs_modulus: "18.0e6 * (1 + 2 * (S - 0.65))"}}
+  material: {{youngs_modulus: "max(18.0e6 * (1 + 2 * (S - 0.65)), 1.0e6)"}}
   coupling: {{swelling_coefficient: 0.794, eigenstrain: {form}}}
   supports: {{walls: {{surface: boundary}}}}
 """)

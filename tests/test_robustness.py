@@ -168,6 +168,26 @@ def test_output_locations_are_checked_before_set_up(write_case, refused, tmp_pat
     refused("run", path, "-o", "/dev/full", words=("-o:", "not a regular file"))
 
 
+def test_other_outputs_are_checked_too(write_case, cli, refused, tmp_path):
+    """``grid``, ``plot`` and ``export`` check their outputs as ``run`` does, and replace
+    only a file of the kind they write (a plot never overwrites a results file)."""
+    path = write_case()
+    good = tmp_path / "good.nc"
+    assert cli("run", path, "-o", good, "--progress", "none")[0] == 0
+    (tmp_path / "a_file").write_text("x")
+    (tmp_path / "notes.png").write_text("not a figure")
+    refused("grid", path, "-o", tmp_path / "a_file" / "g.nc", words=("-o:", "is a file"))
+    refused("grid", path, "-o", path.with_suffix(".nc").with_name("notes.png"),
+            words=("-o:",))
+    refused("plot", good, "-o", good, words=("-o:", "PNG"))
+    refused("plot", good, "-o", tmp_path, words=("-o:",))
+    refused("plot", good, "-o", tmp_path / "notes.png", words=("-o:", "not a PNG file"))
+    refused("export", good, "-o", tmp_path / "a_file" / "x.xdmf", words=("-o:", "is a file"))
+    for _ in range(2):           # a file of its own kind is replaced
+        assert cli("plot", good, "-o", tmp_path / "p.png")[0] == 0
+        assert cli("export", good, "-o", tmp_path / "e.xdmf")[0] == 0
+
+
 @pytest.fixture
 def small_mount(tmp_path):
     """A 256 kB tmpfs (root may mount one: the CI machine is root); None otherwise."""

@@ -267,7 +267,7 @@ def test_voronoi_grid_cli(write_case, cli, tmp_path):
 @pytest.mark.parametrize("override, path, words", [
     ("grid.sample.shape=sphere", "grid.sample.shape", "unknown shape 'sphere'"),
     ("grid.l_m=-0.01", "grid.l_m", "outside > 0"),
-    ("grid.l_m=0.01 - 10 * x", "grid", "l_m must be positive"),
+    ("grid.l_m=0.01 - 10 * x", "grid.l_m", "l_m must be positive"),
     ("grid.fractures.f1.type=segment", "grid.fractures.f1.centre", "unknown key"),
     ("grid.fractures.f1.radius=-1", "grid.fractures.f1.radius", "outside > 0"),
     ("grid.fractures.f2.vertices=[[0, 0], [1, 1], [1, 0]]", "grid.fractures.f2.vertices[0]",

@@ -25,6 +25,8 @@ import hashlib
 import io
 import json
 import os
+import threading
+import time
 import zipfile
 from pathlib import Path
 
@@ -34,7 +36,7 @@ import yaml
 from .schema import CaseError
 
 __all__ = ["restart_path", "case_key", "save", "load", "read", "require", "resumable", "where",
-           "stands", "RestartFileError"]
+           "stands", "RestartFileError", "Keeper", "OutOfTime"]
 
 #: The version of the restart file's layout (1 was a pickle).
 FORMAT = 2
@@ -226,3 +228,81 @@ def resumable(results, variables, n: int) -> None:
         raise CaseError("--resume", f"{results} holds {have} output time(s) of the "
                                     f"{n} the restart file counts"
                                     + (f", and not {', '.join(missing)}" if missing else ""))
+
+
+class OutOfTime(KeyboardInterrupt):
+    """The run's wall-time limit (``max_wall``) reached: it stops as a stop asked for
+    does (components let a KeyboardInterrupt through), with status ``stopped``."""
+
+
+class Keeper:
+    """The restart files of one run (:mod:`coupler.restart`): the state at the end of a
+    coupling step, or inside one (mechanics' ``safe_point``), every ``every`` seconds of
+    wall time, at output times and when a stop is asked for; None: only stops."""
+
+    def __init__(self, path, case, setup, monitor, every, wall_before=0.0, max_wall=None,
+                 stop=None):
+        self.path, self.setup, self.monitor, self.every = path, setup, monitor, every
+        self.stop = stop if stop is not None else threading.Event()
+        self.head = {"case_key": case_key(case), "case_name": case.name,
+                     "overrides": list(case.overrides)}
+        cfg = case.config["coupling"]
+        # an iterated pass cannot be resumed inside its step
+        self.inside = not (cfg["scheme"] == "iterated" and setup.feedback is not None
+                           and setup.feedback.active)
+        self.wall0 = time.perf_counter() - wall_before
+        self.last = time.perf_counter()
+        self.clock = {"t": 0.0, "k_out": 0, "n_times": 0, "dt": None}
+        self.stopped_inside = None    # fracture events of the step a stop came in
+        self.max_wall = max_wall      # this session's wall-time limit [s]
+        self.wall_start = self.wall
+
+    @property
+    def wall(self) -> float:
+        """Wall time of the run, earlier sessions included [s]."""
+        return time.perf_counter() - self.wall0
+
+    def due(self) -> bool:
+        return self.every is not None and time.perf_counter() - self.last >= self.every
+
+    def save(self, in_step=None) -> None:
+        if self.every is None:
+            return
+        s, mech = self.setup, self.setup.mechanics
+        m = None if mech is None else mech.checkpoint()
+        if in_step is not None:
+            m["in_step"] = in_step()
+        save(self.path, {
+            **self.head, **self.clock, "wall": self.wall,
+            "step_dt": None if in_step is None else self.clock["dt"],
+            "flow": s.flow.checkpoint(), "mechanics": m,
+            "monitor": None if self.monitor is None else self.monitor.state()})
+        self.last = time.perf_counter()
+
+    def out_of_time(self) -> bool:
+        return self.max_wall is not None and self.wall - self.wall_start >= self.max_wall
+
+    def safe_point(self, in_step) -> None:
+        """Mechanics between two fracture events of a long step (``in_step`` gives its
+        state), or flow between two of its steps (None: no restart file there)."""
+        stop = self.stop.is_set()
+        if stop or self.out_of_time():
+            if in_step is not None:
+                if self.inside:
+                    self.save(in_step)
+                self.stopped_inside = in_step()["broken"]
+            raise KeyboardInterrupt if stop else OutOfTime
+        if in_step is not None and self.inside and self.due():
+            self.save(in_step)
+
+    def resume(self, state) -> None:
+        """Restore the components and the monitor from ``state``."""
+        s = self.setup
+        s.flow.restore(state["flow"])
+        if s.mechanics is not None:
+            s.mechanics.restore(state["mechanics"])
+        if self.monitor is not None:
+            self.monitor.restore(state["monitor"])
+        # where the run stands: the next restart file (inside the step too) starts there
+        self.clock.update(t=state["t"], k_out=state["k_out"], n_times=state["n_times"],
+                          dt=state["step_dt"])

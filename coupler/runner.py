@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import threading
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
@@ -249,11 +248,6 @@ def _write_crack_measures(writer, monitor, wall: float) -> None:
 _STOP = threading.Event()
 
 
-class OutOfTime(KeyboardInterrupt):
-    """The run's wall-time limit (``max_wall``) reached: it stops as a stop asked for
-    does (components let a KeyboardInterrupt through), with status ``stopped``."""
-
-
 def request_stop() -> None:
     """Ask the running :func:`run` to stop at the end of its coupling step (as Ctrl-C)."""
     _STOP.set()
@@ -271,77 +265,6 @@ def _finish_step(setup, dt):
     if setup.feedback is not None:
         setup.feedback.apply()
     return StepReport(), rm
-
-
-class _Restarts:
-    """The restart files of one run (:mod:`coupler.restart`): the state at the end of a
-    coupling step, or inside one (mechanics' ``safe_point``), every ``every`` seconds of
-    wall time, at output times and when a stop is asked for; None: only stops."""
-
-    def __init__(self, path, case, setup, monitor, every, wall_before=0.0, max_wall=None):
-        self.path, self.setup, self.monitor, self.every = path, setup, monitor, every
-        self.head = {"case_key": restart.case_key(case), "case_name": case.name,
-                     "overrides": list(case.overrides)}
-        cfg = case.config["coupling"]
-        # an iterated pass cannot be resumed inside its step
-        self.inside = not (cfg["scheme"] == "iterated" and setup.feedback is not None
-                           and setup.feedback.active)
-        self.wall0 = time.perf_counter() - wall_before
-        self.last = time.perf_counter()
-        self.clock = {"t": 0.0, "k_out": 0, "n_times": 0, "dt": None}
-        self.stopped_inside = None    # fracture events of the step a stop came in
-        self.max_wall = max_wall      # this session's wall-time limit [s]
-        self.wall_start = self.wall
-
-    @property
-    def wall(self) -> float:
-        """Wall time of the run, earlier sessions included [s]."""
-        return time.perf_counter() - self.wall0
-
-    def due(self) -> bool:
-        return self.every is not None and time.perf_counter() - self.last >= self.every
-
-    def save(self, in_step=None) -> None:
-        if self.every is None:
-            return
-        s, mech = self.setup, self.setup.mechanics
-        m = None if mech is None else mech.checkpoint()
-        if in_step is not None:
-            m["in_step"] = in_step()
-        restart.save(self.path, {
-            **self.head, **self.clock, "wall": self.wall,
-            "step_dt": None if in_step is None else self.clock["dt"],
-            "flow": s.flow.checkpoint(), "mechanics": m,
-            "monitor": None if self.monitor is None else self.monitor.state()})
-        self.last = time.perf_counter()
-
-    def out_of_time(self) -> bool:
-        return self.max_wall is not None and self.wall - self.wall_start >= self.max_wall
-
-    def safe_point(self, in_step) -> None:
-        """Mechanics between two fracture events of a long step (``in_step`` gives its
-        state), or flow between two of its steps (None: no restart file there)."""
-        stop = _STOP.is_set()
-        if stop or self.out_of_time():
-            if in_step is not None:
-                if self.inside:
-                    self.save(in_step)
-                self.stopped_inside = in_step()["broken"]
-            raise KeyboardInterrupt if stop else OutOfTime
-        if in_step is not None and self.inside and self.due():
-            self.save(in_step)
-
-    def resume(self, state) -> None:
-        """Restore the components and the monitor from ``state``."""
-        s = self.setup
-        s.flow.restore(state["flow"])
-        if s.mechanics is not None:
-            s.mechanics.restore(state["mechanics"])
-        if self.monitor is not None:
-            self.monitor.restore(state["monitor"])
-        # where the run stands: the next restart file (inside the step too) starts there
-        self.clock.update(t=state["t"], k_out=state["k_out"], n_times=state["n_times"],
-                          dt=state["step_dt"])
 
 
 def case_inputs(case: Case) -> list[Path]:
@@ -380,6 +303,31 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
     finally:
         if own:
             lock.release()
+
+
+def _limit_reached(restarts, n_steps: int, max_steps: int | None) -> str | None:
+    """Why a run stops here (``max_wall``, ``max_steps``), or None."""
+    if restarts.out_of_time():
+        return "the wall-time limit (--max-wall)"
+    if max_steps is not None and n_steps >= max_steps:
+        return f"{n_steps} coupling step(s) (--max-steps)"
+    return None
+
+
+def _ended(exc: BaseException, t: float, restarts, writer) -> tuple[str, str]:
+    """The status and message of a run that an exception ended at time ``t``: a stop
+    (Ctrl-C, SIGTERM, the wall-time limit) or a component's failure."""
+    kept = f"{writer.n_times} output time(s) kept in {writer.path}"
+    if isinstance(exc, KeyboardInterrupt):
+        status = "stopped" if isinstance(exc, restart.OutOfTime) else "interrupted"
+        where = (f"at t = {t:g} s" if restarts.stopped_inside is None else
+                 f"inside the coupling step from t = {t:g} s, after its fracture event "
+                 f"{restarts.stopped_inside}")
+        limit = " at the wall-time limit (--max-wall)" if status == "stopped" else ""
+        return status, f"{status} {where}{limit}; {kept}"
+    what = str(exc) if isinstance(exc, (RuntimeError, ValueError, ArithmeticError)) \
+        else f"{type(exc).__name__}: {exc}"
+    return "failed", f"failed at t = {t:g} s: {what}; {kept}"
 
 
 def _start_results(output, setup, variables, attrs, state, rpath):
@@ -425,8 +373,8 @@ def _run_locked(case, output, progress, setup, resume, max_steps, max_wall) -> R
     end = cfg["time"]["end"]
     step = cfg["time"]["step"]
     outputs = case.output_times()
-    restarts = _Restarts(rpath, case, setup, monitor, cfg["output"]["restart_every"],
-                         0.0 if state is None else state["wall"], max_wall)
+    restarts = restart.Keeper(rpath, case, setup, monitor, cfg["output"]["restart_every"],
+                             0.0 if state is None else state["wall"], max_wall, _STOP)
     t, k_out, pending = 0.0, 0, None
     if state is None:
         writer.write(t, _values(setup, variables))
@@ -472,31 +420,20 @@ def _run_locked(case, output, progress, setup, resume, max_steps, max_wall) -> R
                 restarts.save()
                 raise KeyboardInterrupt
             n_steps += 1
-            if k_out < len(outputs) and (restarts.out_of_time() or (
-                    max_steps is not None and n_steps >= max_steps)):
+            why = _limit_reached(restarts, n_steps, max_steps) if k_out < len(outputs) \
+                else None
+            if why is not None:
                 restarts.save()
                 status = "stopped"
-                why = ("the wall-time limit (--max-wall)" if restarts.out_of_time() else
-                       f"{n_steps} coupling step(s) (--max-steps)")
                 message = (f"stopped at t = {t:g} s after {why}; {writer.n_times} output "
                            f"time(s) in {writer.path}")
                 break
             if wrote or restarts.due():
                 restarts.save()
-    except KeyboardInterrupt as exc:
-        status = "stopped" if isinstance(exc, OutOfTime) else "interrupted"
-        where = (f"at t = {t:g} s" if restarts.stopped_inside is None else
-                 f"inside the coupling step from t = {t:g} s, after its fracture event "
-                 f"{restarts.stopped_inside}")
-        message = (f"{status} {where}"
-                   + (" at the wall-time limit (--max-wall)" if status == "stopped" else "")
-                   + f"; {writer.n_times} output time(s) kept in {writer.path}")
     except Exception as exc:  # any failure of a component ends the run, results kept
-        status = "failed"
-        what = str(exc) if isinstance(exc, (RuntimeError, ValueError, ArithmeticError)) \
-            else f"{type(exc).__name__}: {exc}"
-        message = (f"failed at t = {t:g} s: {what}; {writer.n_times} output time(s) kept in "
-                   f"{writer.path}")
+        status, message = _ended(exc, t, restarts, writer)
+    except KeyboardInterrupt as exc:
+        status, message = _ended(exc, t, restarts, writer)
     finally:
         if monitor is not None and writer.n_times:
             _write_crack_measures(writer, monitor, restarts.wall)

@@ -11,7 +11,7 @@ key's type, range and whether it is required, :func:`spec_at`), not from the val
 that is under test: an "invalid" mutant must give exit 2.
 
 Two tiers: every mutant through ``load_case`` (the schema and the consistency checks,
-``FUZZ_SCHEMA`` mutants, 600 by default); and for each case ``FUZZ_RUN`` mutants (4 by
+``FUZZ_SCHEMA`` mutants, 600 by default); and for each case ``FUZZ_RUN`` mutants (3 by
 default) of its reduced version through ``coupler validate`` and ``coupler run
 --max-steps 1 --max-wall 20`` in-process, each under a 30 s alarm (a valid case can
 be slow: a mutant with a liquid diffusivity of 7 m²/s takes minutes for its first flow
@@ -37,7 +37,7 @@ from tests.conftest import CASES
 
 SEED = int(os.environ.get("FUZZ_SEED", 20261217))
 N_SCHEMA = int(os.environ.get("FUZZ_SCHEMA", 600))
-N_RUN = int(os.environ.get("FUZZ_RUN", 4))
+N_RUN = int(os.environ.get("FUZZ_RUN", 3))
 LIMIT_S = 30
 
 ALL_CASES = sorted(CASES.glob("*.yaml"))

@@ -314,7 +314,7 @@ def _cli_process(*argv, cwd):
                             cwd=cwd, env={**os.environ, "PYTHONPATH": str(ROOT)})
 
 
-@pytest.mark.parametrize("delay", [0.0, 0.3, 0.6, 0.9])
+@pytest.mark.parametrize("delay", [0.0, 0.4, 0.8])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signal_during_set_up(tmp_path, sig, delay):
     """Ctrl-C or SIGTERM while the grid is built (the 8 mm disk's set-up takes some

@@ -1,13 +1,14 @@
 # The two commands of the README:
 #   make run    set up (if needed), run the main case, write its results and figure
 #   make test   set up (if needed), run the test suite
+#   make check  the quick tier for work in progress: every test not marked slow
 VENV ?= .venv
 PY := $(VENV)/bin/python
 COUPLER := $(VENV)/bin/coupler
 MAIN_CASE ?= cases/swelling.yaml
 OUT ?= results
 
-.PHONY: setup run test docs clean
+.PHONY: setup run test check docs clean
 
 setup:
 	@bash scripts/setup.sh
@@ -24,6 +25,9 @@ run: setup
 
 test: setup
 	$(PY) -m pytest -q
+
+check: setup
+	$(PY) -m pytest -q -m "not slow"
 
 docs: setup
 	$(COUPLER) schema --markdown > docs/cases.md

@@ -13,6 +13,7 @@ ALL_CASES = sorted(CASES.glob("*.yaml"))
 
 
 @pytest.mark.parametrize("path", ALL_CASES, ids=lambda p: p.stem)
+@pytest.mark.slow
 def test_case_validates(path, cli):
     code, out, err = cli("validate", path)
     assert code == 0, err

@@ -71,6 +71,7 @@ def _p1(path, name):
     return ds["time"].values, probe_series(ds, "P1", name), ds
 
 
+@pytest.mark.slow
 def test_swelling_case_reproduces_the_seed(tmp_path):
     """cases/swelling.yaml: P1 saturates (above 0.99) before 10 days, the trapped air
     over-pressure rises and falls, and the final stress is 5.12 MPa within 0.5 %."""
@@ -90,6 +91,7 @@ def test_swelling_case_reproduces_the_seed(tmp_path):
     assert -szz[-1] == pytest.approx(18e6 * 0.794 * (mean - 0.65) + 0.12e6, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_biot_coefficient_adds_the_pore_pressure_history(tmp_path):
     """α_p = 0.5 and 1 shift the stress by α_p × the element mean of Δmax(P_g, P_l)."""
     base = None
@@ -132,6 +134,7 @@ def test_iterated_equals_explicit_without_feedback(tmp_path):
 
 
 # ----------------------------------------------------------------- continuum
+@pytest.mark.slow
 def test_continuum_and_lattice_are_interchangeable(tmp_path):
     """The same case with mechanics.model: continuum (ν = 0): stress at P1 within 2 %
     of the lattice's at every output time."""
@@ -143,6 +146,7 @@ def test_continuum_and_lattice_are_interchangeable(tmp_path):
     assert np.all(np.abs(sc - sl) <= 0.02 * np.abs(sl)), np.abs(sc - sl) / np.abs(sl)
 
 
+@pytest.mark.slow
 def test_continuum_poisson_effect_under_confinement(tmp_path):
     """Lateral rollers, ends held: σ_zz is uniform and equals −(3λ + 2μ)⟨ε_s⟩ =
     −E⟨ε_s⟩/(1 − 2ν). So ν = 0.3 gives 2.5 times the ν = 0 stress, which is the
@@ -165,6 +169,7 @@ _BOX_SUPPORTS = ("mechanics.supports={column: {nodes: '1', fix: [ux, uy, rx, ry,
                  "ends: {nodes: '(z < 0.001) + (z > 0.019)', fix: [uz]}}")
 
 
+@pytest.mark.slow
 def test_flow_column_under_a_3d_lattice_equals_3d_flow(tmp_path):
     """A laterally uniform scene: flow on a 20-cell column mapped by depth onto an
     80-node lattice gives the fields and stresses of flow on the 80 cells."""

@@ -137,6 +137,7 @@ post: {{cracks: true, crack_surface: {surface}{post}}}
 """, overrides)
 
 
+@pytest.mark.slow
 def test_initiation_on_the_observed_surface(tmp_path):
     """A layer held at its base and shrinking, with a weak patch low in one corner: it
     first cracks there, out of sight. With ``crack_surface: top`` the initiation is the
@@ -159,6 +160,7 @@ def test_initiation_on_the_observed_surface(tmp_path):
     assert first["top"] > first["null"] + 1.0
 
 
+@pytest.mark.slow
 def test_stop_at_initiation_ends_the_run_at_the_first_crack(tmp_path):
     """``post.stop_at_initiation``: the run is the full run up to the first crack on the
     top face (the same events before it, the same initiation time, saturation and

@@ -70,6 +70,7 @@ def disk16_compliant(tmp_path_factory):
     return _run(tmp_path_factory.mktemp("d16c"), "16mm_compliant", 0.05, SCALED)
 
 
+@pytest.mark.slow
 def test_initiation_matches_the_restrained_layer_criterion(disk16):
     ds, case = disk16
     s_star = _s_star()
@@ -84,6 +85,7 @@ def test_initiation_matches_the_restrained_layer_criterion(disk16):
 
 
 @pytest.mark.parametrize("which", ["rigid", "compliant"])
+@pytest.mark.slow
 def test_cracks_bound_islands(disk16, disk16_compliant, which):
     ds, _ = disk16 if which == "rigid" else disk16_compliant
     assert float(ds.crack_network_fraction) >= 0.8
@@ -104,6 +106,7 @@ def test_compliant_base_widens_the_islands(disk16, disk16_compliant):
 
 
 @pytest.mark.parametrize("thickness", ["8mm", "4mm"])
+@pytest.mark.slow
 def test_thinner_compliant_disks_predict_the_trends(disk16, thickness, tmp_path):
     """The 8 and 4 mm compliant-base variants, unchanged but for the disk size and, as
     for the 16 mm reference, the rigidly held base: initiation at the same saturation (so its time
@@ -142,6 +145,7 @@ def sliding16(tmp_path_factory):
     return _run(tmp_path_factory.mktemp("l16"), "16mm", 0.05, SLIDING)
 
 
+@pytest.mark.slow
 def test_sheet_held_rigidly_meets_the_criterion(sheet16):
     """Held by its sheet 0.1 mm up, the layer is restrained all through its thickness:
     it cracks at S* (within 0.003) and shrinks vertically by nearly the free α_s (1 − S)
@@ -152,6 +156,7 @@ def test_sheet_held_rigidly_meets_the_criterion(sheet16):
     assert 0.9 * free < float(ds.vertical_strain_at_initiation) < 1.0 * free
 
 
+@pytest.mark.slow
 def test_sliding_base_holds_the_centre(sheet16, sliding16):
     """Sliding above τ_y, the layer builds its stress from the rim over L_s (about
     24 mm at f_t here, with τ_y scaled to the reduced disk), less than the radius: the
@@ -167,6 +172,7 @@ def test_sliding_base_holds_the_centre(sheet16, sliding16):
 
 
 @pytest.mark.parametrize("thickness", ["8mm", "4mm"])
+@pytest.mark.slow
 def test_thinner_disks_predict_the_trends(sliding16, thickness, tmp_path):
     """The 8 and 4 mm cases (``desiccation_8mm``, ``_4mm``: the 16 mm file but for
     thickness, node spacing and times), on the
@@ -192,6 +198,7 @@ def test_thinner_disks_predict_the_trends(sliding16, thickness, tmp_path):
 
 
 @pytest.mark.parametrize("base", ["sliding", "compliant"])
+@pytest.mark.slow
 def test_column_flow_matches_full_flow(base, request, tmp_path):
     """Flow on a 1-D column mapped by depth against two-phase flow on the 3-D Voronoi
     grid itself, on the reduced 16 mm disk (the cases' sliding sheet, τ_y scaled, and the

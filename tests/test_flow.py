@@ -138,6 +138,7 @@ def test_richards_infiltration_converges_to_the_exact_solution():
     assert errors[-1] < 3e-3
 
 
+@pytest.mark.slow
 def test_richards_voronoi_column_matches_the_1d_column():
     """A 3-D Voronoi column (l_m = 10 mm) and the 1-D column of 10 mm cells give the
     same saturation profile along depth within 1 % at every node."""
@@ -188,6 +189,7 @@ def _front(z, S, s_mid):
     return z[i - 1] + (s_mid - S[i - 1]) * (z[i] - z[i - 1]) / (S[i] - S[i - 1])
 
 
+@pytest.mark.slow
 def test_two_phase_imbibition_matches_mcwhorter_sunada():
     """Front (S = 0.55) within 2 % at 1 mm cells, the error falling with refinement."""
     exact = mcwhorter_front(3600.0, 0.55)
@@ -255,6 +257,7 @@ def test_gas_dissolution_reaches_henry_equilibrium():
     assert_balanced(f)
 
 
+@pytest.mark.slow
 def test_gas_disappears_when_all_air_dissolves():
     """Pump in more water: the gas phase disappears (switch to liquid-only) and the
     dissolved air fraction is the cell's air over its fluid mass."""

@@ -45,6 +45,7 @@ def _steady(setup, t=100.0):
     return setup.flow
 
 
+@pytest.mark.slow
 def test_single_fracture_follows_the_cubic_law():
     """Flow rate b³ W Δp / (12 μ L) within 3 % at the finest of three random grids,
     the error shrinking with density; outflow = inflow to 1e-8."""
@@ -134,6 +135,7 @@ def test_intersecting_fractures_partition_the_flow():
     assert np.mean(pf[near]) - 1.2e5 == pytest.approx(pj - 1.2e5, rel=0.05)
 
 
+@pytest.mark.slow
 def test_leak_off_from_a_fracture_held_at_a_pressure():
     """A fracture held at p0 + Δp in a saturated matrix at p0: the mass the matrix
     gains is 1-D diffusion from a plane, ``2 A φ ρ c Δp √(D t / π)`` on each side,
@@ -233,6 +235,7 @@ coupling:
 """
 
 
+@pytest.mark.slow
 def test_a_crack_opening_mid_run_creates_fracture_cells(tmp_path):
     """The 2-D tension prism with water in its pores, the crack's ends on the sides
     held at the pore pressure: as the crack crosses the prism its facets get fracture
@@ -471,6 +474,7 @@ def test_fluid_keeps_its_volume_through_fracture_events():
     assert volumes["volume"] < volumes["pressure"]
 
 
+@pytest.mark.slow
 def test_fluid_driven_crack_case(tmp_path):
     """cases/fluid_driven_crack.yaml at a uniform l_m = 5 mm (about 15 s): before
     breakdown the injection pressure rises as Q t / (ρ dV/dp) with the slit's compliance

@@ -257,6 +257,7 @@ def test_uniaxial_tension_3d_energy(tmp_path):
         assert np.median(np.abs(z - 0.03)) < 0.01   # the crack runs through the weak band
 
 
+@pytest.mark.slow
 def test_crack_plot_and_export(tmp_path, cli):
     """A small 3-D run: crack pattern PNG, broken facets as an XDMF surface, contract."""
     import subprocess
@@ -383,6 +384,7 @@ def test_woodbury_updates_equal_refactorisation(lattice):
     assert wood.factorisations < 40 // 2                # refactorised only at max_rank
 
 
+@pytest.mark.slow
 def test_woodbury_fracture_matches_refactorising_run():
     """2-D tension through complete fracture: the same events in the same order until
     the crack has crossed the prism, and the same work to 1e-9, with one factorisation
@@ -430,6 +432,7 @@ mechanics:
 
 
 @pytest.mark.parametrize("l_m", [0.004, 0.003])
+@pytest.mark.slow
 def test_contact_layer_slips_at_its_strength_and_dissipates_its_energy(l_m):
     """Direct shear of a block on a contact layer: every contact element (one node on
     the base, one free) carries at most τ A, so the peak shear force lies below τ Σ A;
@@ -455,6 +458,7 @@ def test_contact_layer_slips_at_its_strength_and_dissipates_its_energy(l_m):
     assert work == pytest.approx(0.5 * tau * slip * area, rel=0.05)
 
 
+@pytest.mark.slow
 def test_peeling_contact_lifts_off_at_its_strength_and_holds_under_compression():
     """interface_failure: peel. Lifted by its top plate the block peels off: peak
     below τ Σ A, work G Σ A within 5 % (as a cohesive contact). Pressed down (0.1 mm)
@@ -600,6 +604,7 @@ def test_layer_on_a_compliant_base_follows_the_shear_lag_solution():
         assert sigma[along][sel].mean() == pytest.approx(exact[sel].mean(), abs=0.02)
 
 
+@pytest.mark.slow
 def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag():
     """A bar 2L long shrinking (α_s ΔS) on a base that it slides on under the shear
     stress τ_y (``interface_yield``): force balance over the slipping end zones,
@@ -642,6 +647,7 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag():
 
 @pytest.mark.parametrize("updates, teeth, every", [("woodbury", 1, 1), ("refactor", 1, 1),
                                                    ("woodbury", 2, 1), ("woodbury", 2, 2)])
+@pytest.mark.slow
 def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_long(updates,
                                                                                     teeth,
                                                                                     every):

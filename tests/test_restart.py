@@ -85,6 +85,7 @@ def _same_run(a, b, rtol):
 
 
 @pytest.mark.parametrize("how", ["stopped", "killed"])
+@pytest.mark.slow
 def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path, how):
     """Stopped (a stop asked for: the restart file is written at the next point between
     two events) or killed (``restart_every: 0``: one at every such point) inside the
@@ -144,6 +145,7 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
     assert float(b.mean_crack_spacing) == pytest.approx(float(a.mean_crack_spacing), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_a_run_stopped_between_steps_resumes_exactly(tmp_path):
     """Stopped at the end of a step, the resumed run is the uninterrupted run to the
     last bit: the state restored is the state it left."""
@@ -175,6 +177,7 @@ def test_a_run_stopped_between_steps_resumes_exactly(tmp_path):
     _same_run(open_results(tmp_path / "full.nc"), open_results(tmp_path / "part.nc"), 0.0)
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_missing_or_foreign_restart_file(tmp_path, write_case, cli):
     """``coupler run --resume``: no restart file, one that another case (other --set
     values) wrote, one whose results file lacks a variable asked for, or one without its

@@ -316,6 +316,7 @@ def _cli_process(*argv, cwd):
 
 @pytest.mark.parametrize("delay", [0.0, 0.4, 0.8])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.slow
 def test_signal_during_set_up(tmp_path, sig, delay):
     """Ctrl-C or SIGTERM while the grid is built (the 8 mm disk's set-up takes some
     3 s; gmsh's import sets SIGINT to its default action, which killed the process):
@@ -333,6 +334,7 @@ def test_signal_during_set_up(tmp_path, sig, delay):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_two_writers(tmp_path):
     """A run writing, a second started on the same results file: the second exits 2 and
     says why, touching nothing; the first completes with every output time."""

@@ -306,6 +306,7 @@ def test_pruned_images_give_the_same_grid(sample, l_m):
     np.testing.assert_array_equal(np.sort(a.boundary_node), np.sort(b.boundary_node))
 
 
+@pytest.mark.slow
 def test_node_sheet_along_the_base():
     """A sheet of nodes 0.1 mm above a disk's base (the seed's restrained layer): the
     sheet lies in its plane, l_m apart and saturated in it (every point of the plane at

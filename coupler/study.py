@@ -82,44 +82,30 @@ def _final_value(ds, cfg: dict, metric: dict) -> float:
     return float(np.reshape(a, -1)[0])
 
 
-def _gardner_rms(ds, cfg: dict, metric: dict) -> float:
-    """RMS difference of the final saturation to Ogata–Banks' series for Gardner's soil
-    (``flow.analytic.gardner_infiltration``), parameters read from the run's case."""
-    from flow.analytic import gardner_infiltration
-
-    fl = cfg["flow"]
-    cap, kr = fl["capillary_pressure"], fl["relative_permeability"]
-    if cap["model"] != "exponential" or kr["model"] != "power_law" or kr["n_l"] != 1:
-        raise CaseError("metric.kind", "gardner_rms needs an exponential retention and "
-                                       "k_r = S* (power_law, n_l = 1)")
-    S_lr = cap["S_lr"]
-    bcs = fl["boundaries"]
-    top = next(b for b in bcs.values() if b["surface"] == "top")
-    z = ds["x"].values[:, 2]
-    length = float(cfg["grid"]["length"])
-    t = float(ds["time"].values[-1])
-    se = lambda s: (s - S_lr) / (1 - S_lr)  # noqa: E731
-    exact = gardner_infiltration(length - z, t, k=fl["material"]["permeability"],
-                                 porosity=fl["material"]["porosity"], S_lr=S_lr,
-                                 alpha=cap["alpha"], se_initial=se(fl["initial"]["saturation"]),
-                                 se_surface=se(top["saturation"]))
-    S = ds["saturation"].isel(time=-1).values
-    return float(np.sqrt(np.mean((S - exact) ** 2)))
-
-
 @dataclass(frozen=True)
 class Metric:
-    """What a study measures in a results file: ``fn(ds, case_config, metric_section)``."""
+    """What a study measures in a results file: ``fn(ds, case_config, metric_section)``,
+    a function or a ``"module:function"`` string imported when first used (a component
+    package's own measures, which the coupler does not import)."""
 
-    fn: Callable[[Any, dict, dict], float]
+    target: Callable[[Any, dict, dict], float] | str
     doc: str
+
+    @property
+    def fn(self) -> Callable[[Any, dict, dict], float]:
+        if callable(self.target):
+            return self.target
+        import importlib
+
+        module, _, name = self.target.partition(":")
+        return getattr(importlib.import_module(module), name)
 
 
 METRICS: dict[str, Metric] = {
     "final_value": Metric(_final_value, "a variable at the last (or a given) output "
                                         "time: global, scalar, or at a probe; components "
                                         "by index"),
-    "gardner_rms": Metric(_gardner_rms, "RMS error of the saturation against the exact "
+    "gardner_rms": Metric("flow.analytic:gardner_rms", "RMS error of the saturation against the exact "
                                         "Gardner-soil infiltration (Ogata & Banks 1961)"),
 }
 

@@ -23,7 +23,7 @@ from scipy.special import erfc, erfcx
 
 from . import properties as pr
 
-__all__ = ["gardner_infiltration", "mcwhorter_sunada", "terzaghi"]
+__all__ = ["gardner_infiltration", "gardner_rms", "mcwhorter_sunada", "terzaghi"]
 
 
 def gardner_infiltration(depth, t, k=1e-12, porosity=0.4, S_lr=0.1, alpha=2.0447785e-4,
@@ -83,3 +83,29 @@ def terzaghi(depth, t, load, E, M, k, mu, height, alpha=1.0, terms=400):
     depth = np.atleast_1d(np.asarray(depth, dtype=float))
     return (4 * p0 / ((2 * m + 1) * np.pi) * np.sin(a * depth / height)
             * np.exp(-a * a * cv * t / height ** 2)).sum(0), p0
+
+
+def gardner_rms(ds, cfg: dict, metric: dict) -> float:
+    """RMS difference of the final saturation to Ogata–Banks' series for Gardner's soil
+    (:func:`gardner_infiltration`), parameters read from the run's case: the study
+    metric ``gardner_rms`` (:data:`coupler.study.METRICS`)."""
+    from coupler.schema import CaseError
+
+    fl = cfg["flow"]
+    cap, kr = fl["capillary_pressure"], fl["relative_permeability"]
+    if cap["model"] != "exponential" or kr["model"] != "power_law" or kr["n_l"] != 1:
+        raise CaseError("metric.kind", "gardner_rms needs an exponential retention and "
+                                       "k_r = S* (power_law, n_l = 1)")
+    S_lr = cap["S_lr"]
+    bcs = fl["boundaries"]
+    top = next(b for b in bcs.values() if b["surface"] == "top")
+    z = ds["x"].values[:, 2]
+    length = float(cfg["grid"]["length"])
+    t = float(ds["time"].values[-1])
+    se = lambda s: (s - S_lr) / (1 - S_lr)  # noqa: E731
+    exact = gardner_infiltration(length - z, t, k=fl["material"]["permeability"],
+                                 porosity=fl["material"]["porosity"], S_lr=S_lr,
+                                 alpha=cap["alpha"], se_initial=se(fl["initial"]["saturation"]),
+                                 se_surface=se(top["saturation"]))
+    S = ds["saturation"].isel(time=-1).values
+    return float(np.sqrt(np.mean((S - exact) ** 2)))

@@ -25,7 +25,7 @@ from coupler.schema import CaseError, Key, Section, Variants
 
 from .constitutive import relperm_from, relperm_options, retention_from, retention_options
 from .fv import Connections, Controls, LinearSolver, System, TimeStepper
-from .variables import CONTRACT
+from coupler.fields import CONTRACT
 
 __all__ = ["FiniteVolumeFlow", "boundary_schema", "common_schema", "BoundarySet"]
 

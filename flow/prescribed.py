@@ -23,7 +23,7 @@ from coupler.expressions import Expression
 from coupler.interface import Component, StepReport
 from coupler.schema import CaseError, Key, Section
 
-from .variables import CONTRACT
+from coupler.fields import CONTRACT
 
 __all__ = ["PrescribedFlow"]
 
@@ -85,9 +85,14 @@ class PrescribedFlow(Component):
 
     @staticmethod
     def _read(path, grid):
-        from coupler.results import open_results
+        import xarray as xr
 
-        ds = open_results(path)
+        try:
+            with xr.open_dataset(path, engine="h5netcdf") as opened:
+                ds = opened.load()
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise CaseError("flow.from_file", f"{path} is not a results file that can be "
+                                              f"read ({type(exc).__name__})") from None
         missing = [n for n in _FIELDS if n not in ds]
         if missing:
             raise CaseError("flow.from_file", f"{path} has no {', '.join(missing)}")

@@ -34,7 +34,7 @@ from coupler.interface import Component, StepReport, Variable
 from coupler.schema import CaseError, Key, Section
 
 from . import elements as el
-from flow.variables import CONTRACT
+from coupler.fields import CONTRACT
 
 from .softening import SawTooth
 

@@ -1,5 +1,8 @@
-"""The fields every flow component offers, under the results contract's names."""
-from coupler.interface import Variable
+"""The field contract: the fields every flow component offers and mechanics reads, under
+the results contract's names. Part of the base layer that components import."""
+from __future__ import annotations
+
+from .interface import Variable
 
 SATURATION = Variable("saturation", "1", "liquid saturation")
 GAS_PRESSURE = Variable("gas_pressure", "Pa", "gas pressure")
@@ -10,3 +13,6 @@ PERMEABILITY = Variable("permeability", "m2", "absolute permeability of the conn
 
 #: the fields of the results contract and the two that mechanics feeds back
 CONTRACT = (SATURATION, GAS_PRESSURE, LIQUID_PRESSURE, POROSITY, PERMEABILITY)
+
+__all__ = ["SATURATION", "GAS_PRESSURE", "LIQUID_PRESSURE", "POROSITY", "PERMEABILITY",
+           "CONTRACT"]

@@ -16,6 +16,9 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.path import Path as _Path
 
+from .interface import FractureEvents
+from .schema import CaseError
+
 __all__ = ["plan_view", "merge_cracks", "mean_crack_spacing", "crack_network", "surface_elements",
            "crack_summary", "run_settings", "CrackMonitor", "CRACK_SCALARS"]
 
@@ -232,11 +235,13 @@ class CrackMonitor:
         self.setup = setup
         self.result: dict[str, float] = {}
         self._sat_a = self._mean_saturation()
-        if cfg.get("stop_at_initiation"):
-            setup.mechanics.stop_at_initiation = True
-        if cfg["crack_surface"] is not None:
-            setup.mechanics.initiation_elements = surface_elements(setup.grid,
-                                                                   cfg["crack_surface"])
+        if not isinstance(setup.mechanics, FractureEvents):
+            raise CaseError("post.cracks", f"mechanics model {setup.mechanics.model!r} "
+                                           f"has no fracture events")
+        surface = None if cfg["crack_surface"] is None else \
+            surface_elements(setup.grid, cfg["crack_surface"])
+        if surface is not None or cfg.get("stop_at_initiation"):
+            setup.mechanics.watch_initiation(surface, bool(cfg.get("stop_at_initiation")))
 
     def _mean_saturation(self) -> float:
         flow = self.setup.flow
@@ -254,7 +259,7 @@ class CrackMonitor:
         """
         mech, g = self.setup.mechanics, self.setup.grid
         eps = mech.normal_strain(u)
-        use = ~mech.inert
+        use = mech.measured_elements()
         n = g.normal[use]
         w = np.sqrt(g.area[use] * g.length[use])
         pairs = [(a, b) for a in range(g.dim) for b in range(a, g.dim)]
@@ -265,7 +270,7 @@ class CrackMonitor:
     def after_step(self, t_a: float, dt: float) -> None:
         """Call after each coupling step from ``t_a`` to ``t_a + dt``."""
         sat_b = self._mean_saturation()
-        first = getattr(self.setup.mechanics, "initiation", None)
+        first = self.setup.mechanics.first_crack()
         if first is not None and "crack_initiation_time" not in self.result:
             t_e, u_e = first
             lam = min(max((t_e - t_a) / dt, 0.0), 1.0) if dt > 0 else 1.0
@@ -291,14 +296,12 @@ class CrackMonitor:
     def finish(self) -> tuple[dict, dict]:
         """The scalars, and the :func:`crack_summary` of the final pattern."""
         mech, g = self.setup.mechanics, self.setup.grid
-        broken = mech.get_value("damage") >= self.cfg["crack_damage"]
-        contact = getattr(mech, "interface", None)
-        if contact is not None:      # a slipped contact layer is not a crack
-            broken &= np.asarray(contact) < 0
+        # a slipped contact layer is not a crack
+        broken = (mech.get_value("damage") >= self.cfg["crack_damage"]) & mech.crack_elements()
         summary = crack_summary(g, broken, self.cfg["pixels"], self.cfg["line_spacing"],
                                 self.cfg["crack_surface"])
         out = dict(self.result)
-        out.update({"fracture_events": len(mech.events),
+        out.update({"fracture_events": mech.fracture_event_count(),
                     "mean_crack_spacing": summary["spacing"],
                     "crack_segments": summary["segments"],
                     "crack_network_fraction": summary["largest_fraction"],

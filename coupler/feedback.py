@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .interface import CrackCompliance, FractureCells
 from .schema import CaseError, Key, Section
 
 __all__ = ["Feedback", "feedback_schema", "feeds_back"]
@@ -107,17 +108,16 @@ class Feedback:
         if "crack_opening" not in mech.output_var_names:
             raise CaseError("coupling.crack_flow", f"mechanics model {mech.model!r} has no "
                                                    f"crack_opening")
-        if not hasattr(flow, "set_fractures") or \
-                flow.config["fractures"]["facets"] == "none":
+        if not isinstance(flow, FractureCells) or not flow.fracture_cells_enabled():
             raise CaseError("coupling.crack_flow", "needs flow.fractures.facets: cracks or "
                                                    "dfn (a finite-volume flow model)")
-        fc = flow.fractures
+        present = flow.fracture_apertures()
         self.b0 = np.zeros(flow.grid.n_elements)          # initial (DFN) apertures
-        if fc is not None:
-            self.b0[fc.element] = fc.aperture
+        if present is not None:
+            self.b0[present[0]] = present[1]
         self.cells = self.b0 > 0
         self.compliance = cfg["crack_flow"]["compliance"]
-        if self.compliance and not hasattr(mech, "crack_compliance"):
+        if self.compliance and not isinstance(mech, CrackCompliance):
             raise CaseError("coupling.crack_flow.compliance", f"mechanics model "
                                                               f"{mech.model!r} gives no "
                                                               f"crack compliance")
@@ -137,8 +137,9 @@ class Feedback:
             s, p_ref = self.mech.crack_compliance(e)
             self.flow.set_fractures(e, b, compliance=s, reference_pressure=p_ref)
             return
-        fc = self.flow.fractures
-        if fc is not None and np.array_equal(fc.element, e) and np.array_equal(fc.aperture, b):
+        present = self.flow.fracture_apertures()
+        if present is not None and np.array_equal(present[0], e) \
+                and np.array_equal(present[1], b):
             return
         self.flow.set_fractures(e, b)
 

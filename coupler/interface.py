@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import Any, Callable, ClassVar, Mapping
+from typing import Any, Callable, ClassVar, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Variable", "StepReport", "Component"]
+__all__ = ["Variable", "StepReport", "Component", "FractureCells", "CrackCompliance",
+           "FractureEvents"]
 
 
 @dataclass(frozen=True)
@@ -191,3 +192,59 @@ class Component(abc.ABC):
             ds[name] = xr.Variable(v.dims, self.get_value(name),
                                    {"units": v.units, "long_name": v.long_name})
         return ds
+
+
+# ------------------------------------------------------------ capabilities
+# What a component offers beyond the interface, declared: the coupler checks
+# ``isinstance(component, FractureCells)`` and calls only these methods, never reaching
+# into a component's attributes.
+
+
+@runtime_checkable
+class FractureCells(Protocol):
+    """A flow component that carries flow in fracture cells on grid facets, which the
+    coupler may grow as cracks open (``coupling.crack_flow``)."""
+
+    def fracture_cells_enabled(self) -> bool:
+        """Whether the case gave it fracture cells (``flow.fractures``)."""
+
+    def fracture_apertures(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(elements, apertures [m])`` of the present fracture cells, or None."""
+
+    def set_fractures(self, elements, aperture, compliance=None,
+                      reference_pressure=None) -> None:
+        """Fracture cells on the facets ``elements`` with hydraulic ``aperture`` [m]."""
+
+
+@runtime_checkable
+class CrackCompliance(Protocol):
+    """A mechanics component that says how its cracks open under their fluid."""
+
+    def crack_compliance(self, elements) -> tuple[np.ndarray, np.ndarray]:
+        """``dw/dp`` [m/Pa] of the facets ``elements`` and the pressure [Pa] each
+        carried in the last update."""
+
+
+@runtime_checkable
+class FractureEvents(Protocol):
+    """A mechanics component whose elements break in events, with the crack measures'
+    needs: the first crack, an initiation filter, the strains, the elements that count."""
+
+    def fracture_event_count(self) -> int:
+        """Fracture events so far."""
+
+    def first_crack(self) -> tuple[float, np.ndarray] | None:
+        """``(time [s], displacements)`` at the first crack, or None."""
+
+    def watch_initiation(self, elements: np.ndarray | None, stop: bool) -> None:
+        """Count as initiation only a break of ``elements`` (a mask; None: any), and with
+        ``stop`` end the step at it."""
+
+    def normal_strain(self, u: np.ndarray | None = None) -> np.ndarray:
+        """Total normal strain of every element for the displacements ``u``."""
+
+    def measured_elements(self) -> np.ndarray:
+        """Mask of the elements that are material (not between two held nodes)."""
+
+    def crack_elements(self) -> np.ndarray:
+        """Mask of the elements whose break is a crack (not a slipped contact layer)."""

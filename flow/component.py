@@ -324,6 +324,14 @@ class FiniteVolumeFlow(Component):
         if self.fractures is not None:
             self.system.roundoff_cells = np.arange(grid.n_nodes) >= self.fractures.n_matrix
 
+    # ----------------------------------------------- capabilities (FractureCells)
+    def fracture_cells_enabled(self) -> bool:
+        return self.config["fractures"]["facets"] != "none"
+
+    def fracture_apertures(self) -> tuple[np.ndarray, np.ndarray] | None:
+        fc = self.fractures
+        return None if fc is None else (fc.element.copy(), fc.aperture.copy())
+
     def set_fractures(self, elements, aperture, compliance=None,
                       reference_pressure=None) -> None:
         """Fracture cells on the facets ``elements`` (grid element indices) with

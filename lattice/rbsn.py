@@ -791,6 +791,23 @@ class RBSN(Component):
             vals.append(block.ravel())
         return np.concatenate(vals)[self.bc_keep]
 
+    # ----------------------------------------------- capabilities (FractureEvents)
+    def fracture_event_count(self) -> int:
+        return len(self.events)
+
+    def first_crack(self) -> tuple[float, np.ndarray] | None:
+        return self.initiation
+
+    def watch_initiation(self, elements: np.ndarray | None, stop: bool) -> None:
+        self.initiation_elements = None if elements is None else np.asarray(elements)
+        self.stop_at_initiation = bool(stop)
+
+    def measured_elements(self) -> np.ndarray:
+        return ~self.inert
+
+    def crack_elements(self) -> np.ndarray:
+        return self.interface < 0
+
     def normal_strain(self, u: np.ndarray | None = None) -> np.ndarray:
         """Total normal strain ``δ_n / h`` of every element (eigenstrain included) for
         the displacements ``u`` (grid DOF order; default the current state)."""

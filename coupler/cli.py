@@ -6,6 +6,7 @@
                  [--max-wall SECONDS]
     coupler validate CASE.yaml [--set key=value ...]
     coupler info OUT.nc
+    coupler check OUT.nc [OUT2.nc ...]
     coupler plot OUT.nc [OUT2.nc ...] [-o OUT.png] [--kind auto|fields|cracks|load]
                  [--var NAME ...] [--probe NAME ...]
     coupler export OUT.nc -o OUT.xdmf
@@ -99,6 +100,10 @@ def _parser() -> argparse.ArgumentParser:
                         "(load–displacement, one curve per file); auto picks")
     q.add_argument("--var", action="append", default=[], help="variable(s) to plot")
     q.add_argument("--probe", action="append", default=[], help="probe(s) to plot")
+
+    q = sub.add_parser("check", help="check results or grid files against the results "
+                                     "contract (names, dimensions, units, ranges)")
+    q.add_argument("file", type=Path, nargs="+")
 
     q = sub.add_parser("export", help="export a results or grid file for ParaView (XDMF)")
     q.add_argument("file", type=Path)
@@ -272,6 +277,19 @@ def _cmd_plot(args) -> int:
     return EXIT_OK
 
 
+def _cmd_check(args) -> int:
+    from .contract import check_file
+
+    bad = 0
+    for path in args.file:
+        problems = check_file(path)
+        for p in problems:
+            print(f"{path}: {p}")
+        bad += len(problems)
+        print(f"{path}: {'ok' if not problems else f'{len(problems)} problem(s)'}")
+    return EXIT_FAILED if bad else EXIT_OK
+
+
 def _cmd_export(args) -> int:
     from .export import export_xdmf
     from .outputs import check_output
@@ -354,7 +372,7 @@ def _cmd_study(args) -> int:
 
 
 _COMMANDS = {"study": _cmd_study, "run": _cmd_run, "validate": _cmd_validate, "info": _cmd_info,
-             "plot": _cmd_plot, "export": _cmd_export, "grid": _cmd_grid,
+             "plot": _cmd_plot, "export": _cmd_export, "grid": _cmd_grid, "check": _cmd_check,
              "schema": _cmd_schema}
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from coupler.contract import check_file
 from coupler.results import open_results
 from tests.conftest import MINIMAL_CASE, ROOT
 
@@ -30,7 +31,8 @@ def test_run_writes_contract(write_case, cli, tmp_path):
     np.testing.assert_allclose(ds["saturation"].values[-1], 1.0, rtol=1e-14)
     for name in ("saturation", "gas_pressure", "liquid_pressure", "x", "volume", "area"):
         assert "long_name" in ds[name].attrs and "units" in ds[name].attrs
-    if CHECK.is_file():
+    assert check_file(out) == []            # the project's own contract check
+    if CHECK.is_file():                      # and the shared tool, where it is beside us
         r = subprocess.run([sys.executable, CHECK, out], capture_output=True, text=True)
         assert r.returncode == 0, r.stdout + r.stderr
 

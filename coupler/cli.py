@@ -261,9 +261,8 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-    from .plotting import plot_files
-
     from .outputs import check_output
+    from .plotting import plot_files
     from .schema import CaseError
 
     out = args.output or args.file[0].with_suffix(".png")

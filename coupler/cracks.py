@@ -240,8 +240,7 @@ class CrackMonitor:
                                            f"has no fracture events")
         surface = None if cfg["crack_surface"] is None else \
             surface_elements(setup.grid, cfg["crack_surface"])
-        if surface is not None or cfg.get("stop_at_initiation"):
-            setup.mechanics.watch_initiation(surface, bool(cfg.get("stop_at_initiation")))
+        setup.mechanics.watch_initiation(surface, bool(cfg.get("stop_at_initiation")))
 
     def _mean_saturation(self) -> float:
         flow = self.setup.flow

@@ -177,10 +177,6 @@ class OutputLock:
         self.path = lock_path(self.results)
         self._fd: int | None = None
 
-    @property
-    def held(self) -> bool:
-        return self._fd is not None
-
     def acquire(self) -> "OutputLock":
         self.path.parent.mkdir(parents=True, exist_ok=True)
         while True:

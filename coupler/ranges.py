@@ -38,11 +38,6 @@ class FieldRangeError(RuntimeError):
     """An expression field that left its key's allowed range during a run."""
 
 
-def _bounded(spec: Key) -> bool:
-    return any(b is not None for b in (spec.minimum, spec.maximum, spec.exclusive_minimum,
-                                       spec.exclusive_maximum))
-
-
 @dataclass(frozen=True)
 class _Field:
     path: str
@@ -73,7 +68,7 @@ class FieldRanges:
         paths) are checked elsewhere."""
         fields = []
         for path, spec, value in keys_of_type(config, schema, "expression"):
-            if path in skip or not _bounded(spec) or isinstance(value, (int, float)):
+            if path in skip or not spec.bounded or isinstance(value, (int, float)):
                 continue
             expr = Expression(value, names=spec.names)
             if not expr.is_constant:
@@ -111,13 +106,7 @@ def _out_of_range(f: _Field, points: np.ndarray, t: float) -> str | None:
     with np.errstate(all="ignore"):
         value = f.expr.on_points(pts, t, **extra)
     spec = f.spec
-    bad = ~np.isfinite(value)
-    for bound, op in ((spec.minimum, np.less), (spec.exclusive_minimum, np.less_equal)):
-        if bound is not None:
-            bad |= op(value, bound)
-    for bound, op in ((spec.maximum, np.greater), (spec.exclusive_maximum, np.greater_equal)):
-        if bound is not None:
-            bad |= op(value, bound)
+    bad = spec.outside(value)
     if not bad.any():
         return None
     k = int(np.argmax(bad))

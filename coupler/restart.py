@@ -22,7 +22,6 @@ goes on from).
 from __future__ import annotations
 
 import hashlib
-import io
 import json
 import os
 import threading

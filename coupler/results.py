@@ -25,6 +25,7 @@ import numpy as np
 
 from . import __version__
 from .interface import Variable
+from .outputs import HDF5_SIGNATURE
 from .schema import CaseError
 
 __all__ = ["ResultsWriter", "ResultsFileError", "open_results"]
@@ -224,7 +225,7 @@ def open_results(path):
         head = f.read(8)
     if not head:
         raise ResultsFileError(path, "is empty (0 bytes): not a results file")
-    if head != b"\x89HDF\r\n\x1a\n":
+    if head != HDF5_SIGNATURE:
         raise ResultsFileError(path, f"is not a NetCDF-4/HDF5 file (it begins with "
                                      f"{head!r}); `coupler run` writes NetCDF-4")
     try:

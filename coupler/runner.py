@@ -430,9 +430,7 @@ def _run_locked(case, output, progress, setup, resume, max_steps, max_wall) -> R
                 break
             if wrote or restarts.due():
                 restarts.save()
-    except Exception as exc:  # any failure of a component ends the run, results kept
-        status, message = _ended(exc, t, restarts, writer)
-    except KeyboardInterrupt as exc:
+    except (Exception, KeyboardInterrupt) as exc:   # a failure or a stop: results kept
         status, message = _ended(exc, t, restarts, writer)
     finally:
         if monitor is not None and writer.n_times:

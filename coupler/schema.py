@@ -96,6 +96,27 @@ class Key:
     def required(self) -> bool:
         return self.default is REQUIRED
 
+    @property
+    def bounded(self) -> bool:
+        """Whether the key has a range."""
+        return any(b is not None for b in (self.minimum, self.maximum,
+                                           self.exclusive_minimum, self.exclusive_maximum))
+
+    def outside(self, value):
+        """Where ``value`` (a number or an array) is outside the key's range or not
+        finite: a bool, or a bool array of its shape."""
+        import numpy as np
+
+        value = np.asarray(value, dtype=float)
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(value)
+            for bound, op in ((self.minimum, np.less), (self.exclusive_minimum, np.less_equal),
+                              (self.maximum, np.greater),
+                              (self.exclusive_maximum, np.greater_equal)):
+                if bound is not None:
+                    bad |= op(value, bound)
+        return bad if bad.ndim else bool(bad)
+
     def range_text(self) -> str:
         lo = hi = None
         lo_b, hi_b = "[", "]"
@@ -287,11 +308,7 @@ def _unit_text(unit: str) -> str:
 def _check_range(value: float, spec: Key, path: str, where: str = "") -> None:
     if not math.isfinite(value):
         raise CaseError(path, f"{where}gives {value!r}, not a finite number")
-    bad = ((spec.minimum is not None and value < spec.minimum)
-           or (spec.maximum is not None and value > spec.maximum)
-           or (spec.exclusive_minimum is not None and value <= spec.exclusive_minimum)
-           or (spec.exclusive_maximum is not None and value >= spec.exclusive_maximum))
-    if bad:
+    if spec.outside(value):
         raise CaseError(path, f"{where}{value:g}{_unit_text(spec.unit)} is outside "
                               f"{spec.range_text()}")
 

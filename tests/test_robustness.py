@@ -190,7 +190,9 @@ def test_other_outputs_are_checked_too(write_case, cli, refused, tmp_path):
 
 @pytest.fixture
 def small_mount(tmp_path):
-    """A 256 kB tmpfs (root may mount one: the CI machine is root); None otherwise."""
+    """A 256 kB tmpfs (root may mount one: the CI machine is root); where mounting is
+    not allowed the test is skipped, and the probe-write test above still covers the
+    refusal."""
     where = tmp_path / "mnt"
     where.mkdir()
     done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(where)],
@@ -211,6 +213,24 @@ def test_full_and_read_only_devices_refused(write_case, cli, small_mount):
     subprocess.run(["mount", "-o", "remount,ro", str(small_mount)], check=True)
     code, _, err = cli("run", path, "-o", small_mount / "out.nc")
     assert code == 2 and "read-only" in err, err
+
+
+@pytest.mark.parametrize("err,words", [("ENOSPC", "device is full"),
+                                       ("EROFS", "read-only"), ("EDQUOT", "quota")])
+def test_a_device_that_refuses_the_probe_write(write_case, refused, monkeypatch, err, words):
+    """The same check without a mount (which needs root): the probe write fails with
+    each errno, and the run is refused before set-up, naming -o."""
+    import errno
+
+    real = os.write
+
+    def failing(fd, data):
+        if os.fstat(fd).st_size == 0 and len(data) == 1 << 16:   # the probe's write
+            raise OSError(getattr(errno, err), os.strerror(getattr(errno, err)))
+        return real(fd, data)
+    path = write_case()
+    monkeypatch.setattr(os, "write", failing)
+    refused("run", path, "-o", path.parent / "out.nc", words=("-o:", words))
 
 
 def test_non_utf8_case_file(refused, tmp_path):

@@ -22,7 +22,7 @@ from _common import write_result
 from geometry import Sample, random_grid
 from lattice import elements as el
 from lattice._dolfinx import LatticeAssembler
-from lattice.solver import LinearSolver, rigid_body_modes
+from lattice.solver import LatticeSolver, rigid_body_modes
 from petsc4py import PETSc
 
 
@@ -67,7 +67,7 @@ def run(n_target: int, direct_max_dofs: int = 100_000) -> dict:
            "t_baij_to_aij_s": t_convert}
     do_direct = grid.n_nodes * nd <= direct_max_dofs
     if do_direct:
-        direct = LinearSolver("direct")
+        direct = LatticeSolver("direct")
         t0 = time.perf_counter()
         direct.set_operator(K, rows)
         out["t_factor_s"] = time.perf_counter() - t0
@@ -76,7 +76,7 @@ def run(n_target: int, direct_max_dofs: int = 100_000) -> dict:
         out["t_direct_solve_s"] = time.perf_counter() - t0
     else:
         out["t_factor_s"] = out["t_direct_solve_s"] = out["t_fracture_event_s"] = float("nan")
-    cg = LinearSolver("cg", rtol=1e-8)
+    cg = LatticeSolver("cg", rtol=1e-8)
     t0 = time.perf_counter()
     modes = np.array([asm.from_grid(m.reshape(-1, nd)) for m in rigid_body_modes(grid.x, nd)])
     cg.set_operator(K, rows, modes)

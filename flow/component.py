@@ -26,7 +26,7 @@ from coupler.schema import CaseError
 from coupler.fields import CONTRACT
 
 from .constitutive import relperm_from, retention_from
-from .fv import Connections, Controls, LinearSolver, System, TimeStepper
+from .fv import Connections, Controls, FlowSolver, System, TimeStepper
 from .options import _KINDS, EVAPORATION, FIXED, FLUX, boundary_schema, common_schema
 
 __all__ = ["FiniteVolumeFlow", "boundary_schema", "common_schema", "BoundarySet",
@@ -209,7 +209,7 @@ class FiniteVolumeFlow(Component):
                                growing=config["fractures"]["facets"] == "cracks")
         self.eq = self.equations_class(self, porosity, k_cell)
         s = config["solver"]
-        solver = LinearSolver(s["type"], s["preconditioner"], s["rtol"])
+        solver = FlowSolver(s["type"], s["preconditioner"], s["rtol"])
         self.system = System(self.eq, self.conn, solver, np.array(self.floors))
         if self.fractures is not None:
             self.system.roundoff_cells = np.arange(grid.n_nodes) >= self.fractures.n_matrix

@@ -12,7 +12,7 @@ The machinery that the Richards and two-phase components share (PHYSICS.md §2):
   and once with the downstream-end, so that no Python loop runs over cells or
   connections. ``1 + n_var`` property evaluations and ``1 + 2 n_var`` flux evaluations
   make one Jacobian.
-- :class:`LinearSolver`: sparse LU by default (the Jacobian is non-symmetric, from
+- :class:`FlowSolver`: sparse LU by default (the Jacobian is non-symmetric, from
   upstream weighting, and LU never fails to converge): scipy's SuperLU for small
   systems, PETSc's MUMPS for large ones; PETSc GMRES with ILU(0) or hypre BoomerAMG as
   the iterative option for large grids.
@@ -29,7 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["Connections", "System", "LinearSolver", "TimeStepper", "ConvergenceFailure",
+__all__ = ["Connections", "System", "FlowSolver", "TimeStepper", "ConvergenceFailure",
            "StepStats", "take"]
 
 
@@ -104,7 +104,7 @@ class StepStats:
     iterations: int = 0
 
 
-class LinearSolver:
+class FlowSolver:
     """Solves the Newton systems ``J dx = −R``.
 
     ``direct`` uses scipy's SuperLU for small systems (at most ``small`` unknowns:
@@ -179,7 +179,7 @@ class System:
     ``sources(t)`` (n, ncomp) [kg s⁻¹] and ``perturbation(x, state)`` (n, nvar).
     """
 
-    def __init__(self, equations, conn: Connections, solver: LinearSolver,
+    def __init__(self, equations, conn: Connections, solver: FlowSolver,
                  floors: np.ndarray):
         self.eq = equations
         self.conn = conn

@@ -27,7 +27,8 @@ from coupler.expressions import Expression
 from coupler.interface import Component, StepReport, Variable
 from coupler.schema import CaseError, Key, Section
 
-from .rbsn import FLOW_INPUTS, RBSN, pore_pressure
+from .loading import pore_pressure
+from .rbsn_keys import FLOW_INPUTS, SCHEMA as RBSN_SCHEMA
 
 __all__ = ["Continuum"]
 
@@ -63,7 +64,7 @@ class Continuum(Component):
             "poissons_ratio": Key("number", "Poisson's ratio ν (0: the lattice's)",
                                   default=0.0, minimum=0.0, exclusive_maximum=0.5),
         }, optional=False),
-        "coupling": RBSN.schema["coupling"],   # the lattice's keys: one case runs either
+        "coupling": RBSN_SCHEMA["coupling"],   # the lattice's keys: one case runs either
         "initial_stress": Key("number", "initial isotropic stress, tension positive",
                               default=0.0, unit="Pa"),
         "supports": Key("mapping", "named face supports", default={}, item=_support()),

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["LinearSolver", "rigid_body_modes"]
+__all__ = ["LatticeSolver", "rigid_body_modes"]
 
 
 def rigid_body_modes(x: np.ndarray, ndof: int) -> np.ndarray:
@@ -42,7 +42,7 @@ def rigid_body_modes(x: np.ndarray, ndof: int) -> np.ndarray:
     return np.array([mm.ravel() for mm in modes])
 
 
-class LinearSolver:
+class LatticeSolver:
     """Factor (or precondition) a constrained stiffness matrix once, solve many times.
 
     Parameters

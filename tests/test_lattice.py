@@ -9,13 +9,14 @@ energy balance W_ext = G_F × crack area (seed §2.2.2, Fig. 2).
 import numpy as np
 import pytest
 
+from coupler.expressions import Expression
 from coupler import load_case, load_text, prepare, run
 from coupler.results import open_results
 from geometry import Sample, random_grid
 from lattice import elements as el
 from lattice._dolfinx import LatticeAssembler
 from lattice.softening import SawTooth
-from lattice.solver import LinearSolver, rigid_body_modes
+from lattice.solver import LatticeSolver, rigid_body_modes
 from tests.conftest import CASES
 
 
@@ -88,7 +89,7 @@ def test_patch_test(lattice):
     U[:, dim:] = [W[2, 1], W[0, 2], W[1, 0]] if dim == 3 else [W[1, 0]]
     bnodes = np.unique(g.boundary_node)
     rows = (bnodes[:, None] * nd + np.arange(nd)).ravel()
-    solver = LinearSolver("direct")
+    solver = LatticeSolver("direct")
     solver.set_operator(K, asm.perm[rows])
     u = asm.to_grid(solver.solve(np.zeros(g.n_nodes * nd), U.ravel()[rows]))
     assert np.abs(u - U).max() <= 1e-10 * np.abs(U).max()
@@ -241,7 +242,11 @@ def test_uniaxial_tension_2d_energy(tmp_path):
         assert F.max() == pytest.approx(3e6 * 0.75 * area, rel=0.15)
         broken = m.get_value("damage") >= 1.0
         assert broken.any()
-        assert len(m.events) == int(m.tooth.sum())
+        reached = {}                                 # one tooth per event, in order
+        for _, e, tooth, *_ in m.events:
+            assert tooth == reached.get(e, 0) + 1
+            reached[e] = tooth
+        assert set(reached) == set(np.flatnonzero(m.get_value("damage") > 0))
 
 
 @pytest.mark.slow
@@ -284,9 +289,9 @@ def test_progress_reports_the_fracture_events_inside_a_step(cli, monkeypatch, tm
     with a heartbeat every event and no rate limit, one status line per event, as many
     as the run's total of broken elements, at simulated times that never go back."""
     import coupler.cli
-    import lattice.rbsn
+    import lattice.step
 
-    monkeypatch.setattr(lattice.rbsn, "_BEAT_EVERY", 1)
+    monkeypatch.setattr(lattice.step, "BEAT_EVERY", 1)
     monkeypatch.setattr(coupler.cli._PlainProgress, "note_interval", 0.0)
     code, _, err = cli("run", CASES / "uniaxial_tension_3d.yaml", "-o", tmp_path / "t.nc",
                        "--progress", "plain", "--set", "grid.l_m=0.009",
@@ -357,7 +362,7 @@ def test_woodbury_updates_equal_refactorisation(lattice):
     fresh factorisation of the changed matrix (to 1e-9), until max_rank forces one."""
     from petsc4py import PETSc
 
-    from lattice.solver import LinearSolver
+    from lattice.solver import LatticeSolver
 
     g, R, B, asm = lattice
     nd = el.ndof_per_node(g.dim)
@@ -367,7 +372,7 @@ def test_woodbury_updates_equal_refactorisation(lattice):
     rows = asm.perm[(g.boundary_nodes("bottom")[:, None] * nd + np.arange(nd)).ravel()]
     f = np.random.default_rng(1).standard_normal(g.n_nodes * nd)
     bc = np.zeros(rows.size)
-    wood, fresh = LinearSolver("direct", max_rank=60), LinearSolver("direct")
+    wood, fresh = LatticeSolver("direct", max_rank=60), LatticeSolver("direct")
     wood.set_operator(K, rows)
     edofs = (g.element_nodes[:, :, None] * nd + np.arange(nd)).reshape(-1, 2 * nd)
     rng = np.random.default_rng(2)
@@ -399,7 +404,8 @@ def test_woodbury_fracture_matches_refactorising_run():
         m = setup.mechanics
         p = np.array([q[1:] for q in m.path])
         work = np.sum(0.5 * (p[1:, 1] + p[:-1, 1]) * np.diff(p[:, 0]))
-        out[mode] = ([(e[1], e[2]) for e in m.events], work, m.solver.factorisations)
+        out[mode] = ([(e[1], e[2]) for e in m.events], work,
+                     m.solver_statistics()["factorisations"])
     (ea, wa, fa), (eb, wb, fb) = out["refactor"], out["woodbury"]
     # up to the last element to lose its last tooth, when the crack is complete
     last = max(k for k, e in enumerate(ea) if e[1] == 10)
@@ -442,11 +448,17 @@ def test_contact_layer_slips_at_its_strength_and_dissipates_its_energy(l_m):
     setup = prepare(_shear_box(l_m, tau, slip))
     run(setup.case, _tmp(f"shear{l_m}.nc"), setup=setup)
     m, g = setup.mechanics, setup.grid
-    contact = m.interface >= 0
+    contact = ~m.crack_elements()
     on = np.zeros(g.n_nodes, bool)
-    on[m.support_dofs["base"][0]] = True
+    on[g.boundary_nodes("bottom")] = True
+    on &= g.x[:, 2] < l_m / 2
     np.testing.assert_array_equal(contact, on[g.element_nodes].sum(axis=1) == 1)
-    assert (m.teeth[contact] == 10).all() and (m.teeth[~contact] == m.sawtooth.teeth).all()
+    teeth = {}                          # the contact's own 10 teeth, one per event
+    for _, e, tooth, *_ in m.events:
+        assert tooth == teeth.get(e, 0) + 1
+        teeth[e] = tooth
+    assert sorted(teeth) == list(np.flatnonzero(contact))
+    assert set(teeth.values()) == {10}
     area = float(g.area[contact].sum())
     path = np.array(m.path)
     u, F = path[:, 1], path[:, 2]
@@ -468,7 +480,7 @@ def test_peeling_contact_lifts_off_at_its_strength_and_holds_under_compression()
     setup = prepare(_shear_box(0.004, tau, slip, 'uz: "1.0e-5 * t"', "peel"))
     run(setup.case, _tmp("peel.nc"), setup=setup)
     m, g = setup.mechanics, setup.grid
-    contact = m.interface >= 0
+    contact = ~m.crack_elements()
     area = float(g.area[contact].sum())
     path = np.array(m.path)
     u, F = path[:, 1], path[:, 2]
@@ -547,10 +559,8 @@ def test_compliant_layer_adds_its_compliance(grid, bottom):
         run(setup.case, _tmp("pressed.nc"), setup=setup)
         compliance[key] = 1.0e-5 / -setup.mechanics.get_value("load")
     m, g = setup.mechanics, setup.grid
-    contact = m.layer >= 0
-    held = np.zeros(g.n_nodes, bool)
-    held[m.support_dofs["base"][0]] = True
-    np.testing.assert_array_equal(contact, held[g.element_nodes].sum(axis=1) == 1)
+    held = Expression(bottom).on_points(g.x, 0.0) > 0        # the base's nodes
+    contact = held[g.element_nodes].sum(axis=1) == 1          # the layer's elements
     i, j = g.element_nodes[contact].T
     axis = (g.x[j] - g.x[i]) * np.where(held[i], 1.0, -1.0)[:, None]
     axis /= np.linalg.norm(axis, axis=1)[:, None]

@@ -1,0 +1,157 @@
+"""The fracture-event engine's element state and search (seed §2.2.2).
+
+Each element sits on a tooth of its saw-tooth table (:mod:`lattice.softening`): tooth 0
+is intact, ``teeth`` fully broken. For the current stiffness the response is affine in
+the load factor λ, so each element's stress ratio ``ρ = σ_R / σ̂`` (Eqs. 3–4) reaches 1
+at a root of a quadratic; :func:`next_critical` finds the smallest, and
+:meth:`FractureState.advance` moves that element to its next tooth.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import elements as el
+
+__all__ = ["FractureState", "stress_measure", "next_critical"]
+
+
+@dataclass
+class FractureState:
+    """Saw-tooth state of every element (m of them).
+
+    Attributes
+    ----------
+    tooth : (m,) int, the tooth each element is on (0 intact).
+    teeth : (m,) int, teeth to full fracture.
+    table_f, table_k : (m, teeth + 1) strength [Pa] and stiffness factor of each tooth,
+        filled when an element first breaks.
+    contact : (m,) int, the contact layer of each element (-1: none, a material element).
+    peel : (m,) bool, contacts that fail only under tension.
+    """
+    tooth: np.ndarray
+    teeth: np.ndarray
+    table_f: np.ndarray
+    table_k: np.ndarray
+    contact: np.ndarray
+    peel: np.ndarray
+
+    @classmethod
+    def intact(cls, m: int, teeth: int, contact: np.ndarray, contact_laws) -> FractureState:
+        """Every element intact; material elements with ``teeth`` teeth, contact layer
+        elements with their layer's (``contact_laws``: (SawTooth, peel) per layer)."""
+        n_teeth = np.full(m, teeth)
+        peel = np.zeros(m, bool)
+        for k, (law, peels) in enumerate(contact_laws):
+            n_teeth[contact == k] = law.teeth
+            peel[contact == k] = peels
+        width = int(n_teeth.max()) + 1
+        return cls(np.zeros(m, dtype=np.int64), n_teeth, np.zeros((m, width)),
+                   np.ones((m, width)), contact, peel)
+
+    def open(self, elements: np.ndarray) -> None:
+        """Start ``elements`` (bool mask) fully broken (open DFN fractures)."""
+        self.tooth[elements] = self.teeth[elements]
+        self.table_k[elements, self.teeth[elements]] = 0.0
+
+    def factor(self) -> np.ndarray:
+        """(m,) stiffness factor of the present tooth (1 intact, 0 broken)."""
+        return self.table_k[np.arange(self.tooth.size), self.tooth]
+
+    def strength(self, tensile: np.ndarray) -> np.ndarray:
+        """(m,) strength σ̂ [Pa] of the present tooth (``tensile`` on tooth 0; infinite
+        once through the teeth)."""
+        out = np.where(self.tooth == 0, tensile,
+                       self.table_f[np.arange(self.tooth.size), self.tooth])
+        return np.where(self.tooth >= self.teeth, np.inf, out)
+
+    def advance(self, e: int, force, springs, tensile, energy, grid, law, cmin) -> float:
+        """Move element ``e`` to its next tooth; returns its old stiffness factor.
+
+        On its first break the element's table is built from its strength ``tensile``,
+        fracture energy ``energy``, the normal spring ``springs[e, 0]`` and the force
+        ``force[e]`` (its projection c = F_n / F_R ≥ ``cmin`` sets the length over which
+        the crack opens), with the saw-tooth ``law``.
+        """
+        old = self.factor()[e]
+        if self.tooth[e] == 0:
+            fr = np.linalg.norm(force[e, :grid.dim])
+            contact = self.contact[e] >= 0
+            c = 1.0 if contact else max(abs(force[e, 0]) / fr if fr > 0 else 1.0, cmin)
+            f_tab, k_tab = law.table(tensile[[e]], energy[[e]],
+                                     springs[[e], 0] * grid.length[[e]] / grid.area[[e]],
+                                     grid.length[[e]] * c)
+            n = f_tab.shape[1]
+            self.table_f[e, :n], self.table_k[e, :n] = f_tab[0], k_tab[0]
+            self.table_k[e, n:] = 0.0
+        self.tooth[e] += 1
+        return old
+
+
+def stress_measure(force, grid, cmin: float, state: FractureState) -> np.ndarray:
+    """σ_R of Eqs. 3–4 for the material; ``|F| / A`` for the contact layers, whatever
+    the sign of F_n for a cohesive contact (it slides under compression as well), only
+    under tension for a peeling one (0 under compression)."""
+    out = el.resultant_stress(force, grid.area, grid.dim, cmin)
+    c = state.contact >= 0
+    if c.any():
+        F = force[c, :grid.dim]
+        load = np.sqrt(np.einsum("ma,ma->m", F, F)) / grid.area[c]
+        out[c] = np.where(state.peel[c] & (F[:, 0] <= 0), 0.0, load)
+    return out
+
+
+def _quadratics(Fa, dF, A, cmin, contact):
+    aa = np.einsum("ma,ma->m", dF, dF)
+    ab = np.einsum("ma,ma->m", Fa, dF)
+    ac = np.einsum("ma,ma->m", Fa, Fa)
+    quads = [(aa, 2.0 * ab - A * dF[:, 0], ac - A * Fa[:, 0], "projected")]
+    if cmin > 0:
+        quads.append((aa, 2.0 * ab, ac - (A * cmin) ** 2, "capped"))
+    if contact.any():
+        quads.append((aa, 2.0 * ab, ac - A ** 2, "contact"))    # |F| = A τ_k, any F_n
+    return quads
+
+
+def next_critical(sa, sb, strength, lam0, grid, cmin: float,
+                  state: FractureState) -> tuple[float, int]:
+    """Smallest λ in (λ0, 1] where some element reaches ρ = 1, and that element (-1:
+    none), for forces ``sa`` at λ = 0 and ``sb`` at λ = 1.
+
+    With c = F_n / F_R ≥ c_min, ρ = 1 is ``|F|² = σ̂ A F_n`` (quadratic in λ); with
+    c < c_min it is ``|F| = σ̂ A c_min`` with ``F_n > 0`` (also quadratic after
+    squaring). Roots of both are candidates, kept where their own regime holds.
+    """
+    dim = grid.dim
+    live = np.isfinite(strength)
+    Fa = np.where(live[:, None], sa[:, :dim], 0.0)
+    dF = np.where(live[:, None], (sb - sa)[:, :dim], 0.0)
+    A = grid.area * np.where(live, strength, 0.0)
+    contact = state.contact >= 0
+    best, who = np.inf, -1
+    for a, b, c, regime in _quadratics(Fa, dF, A, cmin, contact):
+        disc2 = b * b - 4 * a * c
+        with np.errstate(divide="ignore", invalid="ignore"):
+            disc = np.sqrt(np.maximum(disc2, 0.0))
+            q = -0.5 * (b + np.copysign(disc, b))
+            r1 = np.where(a > 0, q / a, np.where(b != 0, -c / b, np.inf))
+            r2 = np.where(q != 0, c / q, np.inf)
+        for r in (r1, r2):
+            ok = live & np.isfinite(r) & (r > lam0) & (r <= 1.0 + 1e-12) & (disc2 >= 0)
+            lam = np.where(ok, r, 0.0)
+            F = Fa + lam[:, None] * dF
+            fn = F[:, 0]
+            fr = np.linalg.norm(F, axis=1)
+            if regime == "contact":
+                ok &= contact & (~state.peel | (fn > 0))
+            else:
+                ok &= (fn > 0) & ~contact
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    cc = np.where(fr > 0, fn / fr, 1.0)
+                ok &= (cc >= cmin) if regime == "projected" else (cc < cmin)
+            if ok.any():
+                k = np.flatnonzero(ok)[np.argmin(r[ok])]
+                if r[k] < best:
+                    best, who = float(r[k]), int(k)
+    return min(best, 1.0), who

@@ -7,7 +7,8 @@ command's signal handling start before numpy, the case schema and the runner loa
 __version__ = "0.1.0"
 
 _LAZY = {"Case": "case", "CaseError": "schema", "load_case": "case", "load_text": "case",
-         "RunOutcome": "runner", "prepare": "runner", "run": "runner"}
+         "RunOutcome": "runner", "prepare": "runner", "run": "runloop",
+         "RunFailed": "runloop", "StopToken": "runloop"}
 
 __all__ = ["__version__", *_LAZY]
 

@@ -209,7 +209,7 @@ def _cmd_run(args) -> int:
     from .case import load_case
     from .outputs import OutputLock, check_output
     from .restart import load, restart_path
-    from .runner import case_inputs
+    from .runloop import case_inputs
 
     case = load_case(args.case, args.set)
     out = _output_path(case, args.output)
@@ -223,7 +223,8 @@ def _cmd_run(args) -> int:
 
 def _run_locked(args, case, out, lock) -> int:
     from .restart import restart_path
-    from .runner import SilentProgress, prepare, run
+    from .runloop import RunFailed, StopToken, run
+    from .runner import SilentProgress, prepare
 
     mode = args.progress
     if mode == "auto":
@@ -243,9 +244,14 @@ def _run_locked(args, case, out, lock) -> int:
         print(f"note: {restart_path(out)} of an earlier run is replaced (--resume goes on "
               f"from it instead)", file=sys.stderr, flush=True)
     progress = {"bar": _BarProgress, "plain": _PlainProgress, "none": SilentProgress}[mode]()
-    with _signals_as_interrupt():
-        outcome = run(case, out, progress=progress, setup=setup, resume=args.resume,
-                      lock=lock, max_steps=args.max_steps, max_wall=args.max_wall)
+    stop = StopToken()
+    try:
+        with _signals_as_interrupt(stop):
+            outcome = run(case, out, progress=progress, setup=setup, resume=args.resume,
+                          lock=lock, max_steps=args.max_steps, max_wall=args.max_wall,
+                          stop=stop)
+    except RunFailed as exc:     # the component's failure: results kept, exit 1
+        outcome = exc.outcome
     done = outcome.status in ("completed", "stopped")
     print(f"{outcome.status}: {outcome.message}; results: {out}",
           file=sys.stdout if done else sys.stderr)
@@ -307,7 +313,7 @@ def _cmd_grid(args) -> int:
     from .case import load_case
     from .grids import build_grid
     from .outputs import check_output
-    from .runner import case_inputs
+    from .runloop import case_inputs
     from .schema import CaseError
 
     case = load_case(args.case, args.set)
@@ -356,10 +362,13 @@ def _cmd_study(args) -> int:
         print(f"{args.case}: ok ({len(study.runs)} runs; dataset "
               f"{study.directory / (study.name + '.nc')}, chart {study.chart})")
         return EXIT_OK
-    with _signals_as_interrupt():
+    from .runloop import StopToken
+
+    stop = StopToken()
+    with _signals_as_interrupt(stop):
         try:
             ds = run_study(study, progress=lambda m: print(m, file=sys.stderr, flush=True),
-                           resume=args.resume)
+                           resume=args.resume, stop=stop)
         except KeyboardInterrupt:
             print(f"interrupted; the runs done are in {study.directory} (go on with "
                   f"--resume)", file=sys.stderr)
@@ -377,23 +386,20 @@ _COMMANDS = {"study": _cmd_study, "run": _cmd_run, "validate": _cmd_validate, "i
 
 # ------------------------------------------------------------------ progress
 @contextlib.contextmanager
-def _signals_as_interrupt():
+def _signals_as_interrupt(stop):
     """Ctrl-C (SIGINT) and SIGTERM stop a run at the end of its coupling step (or
     between two fracture events of a long one), as an interruption with its results
-    file closed and a restart file written: the signal only asks
-    (:func:`coupler.runner.request_stop`), so that it never lands inside a results
-    write or a progress line. A second signal interrupts at once."""
-    from .runner import clear_stop, request_stop
-
+    file closed and a restart file written: the signal only asks (``stop``, the run's
+    :class:`coupler.runloop.StopToken`), so that it never lands inside a results write
+    or a progress line. A second signal interrupts at once."""
     asked = []
 
     def handler(signum, frame):
         asked.append(signum)
         if len(asked) > 1:
             raise KeyboardInterrupt
-        request_stop()
+        stop.request()
 
-    clear_stop()
     try:
         previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     except ValueError:  # not in the main thread
@@ -404,7 +410,6 @@ def _signals_as_interrupt():
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
-        clear_stop()
 
 
 class _PlainProgress:

@@ -277,15 +277,16 @@ def _slug(text: str) -> str:
 
 
 def run_study(study: Study, progress: Callable[[str], None] = print,
-              resume: bool = False):
+              resume: bool = False, stop=None):
     """Run every run of ``study``; return the dataset (also written, with the chart).
 
     With ``resume``, runs already in the study's dataset with a finite wall time are
-    taken from it, not run again.
+    taken from it, not run again. ``stop`` (a :class:`coupler.runloop.StopToken`) stops
+    the run in progress and the study with it.
     """
     from .case import load_case
     from .results import open_results
-    from .runner import run
+    from .runloop import RunFailed, run
 
     out_dir = study.directory
     (out_dir / "runs").mkdir(parents=True, exist_ok=True)
@@ -297,7 +298,10 @@ def run_study(study: Study, progress: Callable[[str], None] = print,
     if study.config["study"]["warm_up"] and todo:
         r = todo[0]
         progress(f"warming up with {r.key} (untimed)")
-        run(load_case(r.case, r.overrides), out_dir / "runs" / "warm_up.nc")
+        try:
+            run(load_case(r.case, r.overrides), out_dir / "runs" / "warm_up.nc", stop=stop)
+        except RunFailed:              # its timed run records the failure
+            pass
     for k, r in enumerate(study.runs, 1):
         prev = done.get(r.resume_key)
         if prev is not None:
@@ -306,7 +310,10 @@ def run_study(study: Study, progress: Callable[[str], None] = print,
             continue
         res = out_dir / "runs" / f"{_slug(r.series)}__{_slug(r.label)}.nc"
         t0 = time.perf_counter()
-        outcome = run(load_case(r.case, r.overrides), res)
+        try:
+            outcome = run(load_case(r.case, r.overrides), res, stop=stop)
+        except RunFailed as exc:       # a method that fails here is a point of the map
+            outcome = exc.outcome
         wall = time.perf_counter() - t0
         value = np.nan
         if outcome.status == "completed":

@@ -292,7 +292,7 @@ class CouplingStep:
                 lat.safe_point(self.state.as_dict)
             ua, ub, sa, sb = self._current()
             strength = lat.fracture.strength(self.tensile)
-            s = self._place(ua, ub, sa, sb)
+            self._place(ua, ub, sa, sb)
             if not np.isfinite(self.tensile).any():
                 break
             s_solid = self.solid(sa, sb, st.lam, st.dp)
@@ -311,7 +311,7 @@ class CouplingStep:
                 break
             if advance:
                 st.lam = lam_next
-                s = self._place(ua, ub, sa, sb)
+                self._place(ua, ub, sa, sb)
                 s_solid = self.solid(sa, sb, st.lam, st.dp)
             if self._initiates(e):
                 return True

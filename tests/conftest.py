@@ -43,3 +43,13 @@ def cli(capsys):
         out, err = capsys.readouterr()
         return code, out, err
     return _run
+
+
+def run_to_end(case, output, **options):
+    """:func:`coupler.run` that asserts the run completed (a stop fails the test, and a
+    failure raises); returns the outcome."""
+    from coupler import run
+
+    outcome = run(case, output, **options)
+    assert outcome.status == "completed", outcome.message
+    return outcome

@@ -1,5 +1,4 @@
 """Every case file validates and runs at reduced size, and checks its key numbers."""
-import math
 
 import numpy as np
 import pytest

@@ -13,7 +13,7 @@ from coupler.results import open_results
 from coupler.runner import coupled_step
 from flow import properties as pr
 from flow.analytic import terzaghi as analytic_terzaghi
-from tests.conftest import CASES
+from tests.conftest import CASES, run_to_end
 
 # ------------------------------------------------------------- consolidation
 PHI, CW, E, K, H, SIGMA = 0.3, 4.5e-10, 1.5e9, 1e-14, 1.0, 1e5
@@ -126,8 +126,8 @@ def test_lattice_driven_by_prescribed_flow_gives_the_coupled_stress(tmp_path):
 def test_iterated_equals_explicit_without_feedback(tmp_path):
     """With nothing fed back from mechanics, the iterated scheme is the explicit one."""
     over = ["time.end=172800"]
-    run(load_case(CASES / "swelling.yaml", over), tmp_path / "e.nc")
-    run(load_case(CASES / "swelling.yaml", over + ["coupling.scheme=iterated"]),
+    run_to_end(load_case(CASES / "swelling.yaml", over), tmp_path / "e.nc")
+    run_to_end(load_case(CASES / "swelling.yaml", over + ["coupling.scheme=iterated"]),
         tmp_path / "i.nc")
     np.testing.assert_array_equal(open_results(tmp_path / "e.nc")["stress"].values,
                                   open_results(tmp_path / "i.nc")["stress"].values)
@@ -174,8 +174,8 @@ def test_flow_column_under_a_3d_lattice_equals_3d_flow(tmp_path):
     """A laterally uniform scene: flow on a 20-cell column mapped by depth onto an
     80-node lattice gives the fields and stresses of flow on the 80 cells."""
     common = ["time.end=172800", _BOX, _BOX_SUPPORTS, "probes.P1=[0.005, 0.005, 0.0175]"]
-    run(load_case(CASES / "swelling.yaml", common), tmp_path / "full.nc")
-    run(load_case(CASES / "swelling.yaml", common + ["coupling.flow_column.cells=20"]),
+    run_to_end(load_case(CASES / "swelling.yaml", common), tmp_path / "full.nc")
+    run_to_end(load_case(CASES / "swelling.yaml", common + ["coupling.flow_column.cells=20"]),
         tmp_path / "col.nc")
     a, b = open_results(tmp_path / "full.nc"), open_results(tmp_path / "col.nc")
     assert b.sizes["node"] == 80 and "permeability" not in b

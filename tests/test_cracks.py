@@ -4,6 +4,7 @@ import pytest
 
 from coupler.cracks import mean_crack_spacing, plan_view
 from geometry import regular_grid
+from tests.conftest import run_to_end
 
 
 def _pattern(families, pair: bool = False):
@@ -142,13 +143,13 @@ def test_initiation_on_the_observed_surface(tmp_path):
     """A layer held at its base and shrinking, with a weak patch low in one corner: it
     first cracks there, out of sight. With ``crack_surface: top`` the initiation is the
     first fracture event on the top face, later; without it, the first event anywhere."""
-    from coupler import prepare, run
+    from coupler import prepare
     from coupler.cracks import surface_elements
 
     first = {}
     for surface in ("null", "top"):
         setup = prepare(_weak_corner_layer(surface))
-        run(setup.case, tmp_path / f"{surface}.nc", setup=setup)
+        run_to_end(setup.case, tmp_path / f"{surface}.nc", setup=setup)
         m, g = setup.mechanics, setup.grid
         top = surface_elements(g, "top")
         times = np.array([e[0] for e in m.events])
@@ -171,7 +172,7 @@ def test_stop_at_initiation_ends_the_run_at_the_first_crack(tmp_path):
 
     longer = ["time.end=8.0"]                    # the top face cracks in the sixth step
     full = prepare(_weak_corner_layer("top", overrides=longer))
-    run(full.case, tmp_path / "full.nc", setup=full)
+    run_to_end(full.case, tmp_path / "full.nc", setup=full)
     short = prepare(_weak_corner_layer("top", ", stop_at_initiation: true", longer))
     outcome = run(short.case, tmp_path / "short.nc", setup=short)
     assert outcome.status == "completed" and "stopped at crack initiation" in outcome.message

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from coupler import load_case, prepare, run
+from coupler import RunFailed, load_case, prepare, run
 from coupler.case import load_text
 from coupler.results import open_results
 from flow import properties as pr
@@ -367,7 +367,9 @@ def test_step_below_minimum_stops_the_run_with_results_kept(tmp_path, cli):
     case = load_case(CASES / "swelling_flow_column.yaml")
     setup = prepare(case)
     setup.flow.stepper.fail_hook = lambda t, h, it: t > 100000.0
-    out = run(case, tmp_path / "f.nc", setup=setup)
+    with pytest.raises(RunFailed, match="minimum") as failed:   # the API raises …
+        run(case, tmp_path / "f.nc", setup=setup)
+    out = failed.value.outcome                                    # … with what was kept
     assert out.status == "failed"
     assert "minimum" in out.message and "t = 86400" in out.message
     ds = open_results(tmp_path / "f.nc")

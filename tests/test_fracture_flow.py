@@ -68,7 +68,7 @@ def test_exchange_in_series_is_the_matrix_connection_it_replaces():
     transmissibility of the matrix connection ``a–b`` they replace (the gap itself
     costs nothing), for any aperture and a permeability varying in space."""
     s = _single(0.01, ["flow.material.permeability=1.0e-14 * (1 + 10 * x)"])
-    f, g = s.flow, s.grid
+    f = s.flow
     fc = f.fractures
     ref = _single(0.01, ["flow.material.permeability=1.0e-14 * (1 + 10 * x)",
                          "flow.fractures.facets=none"]).flow

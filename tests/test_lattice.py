@@ -17,7 +17,7 @@ from lattice import elements as el
 from lattice._dolfinx import LatticeAssembler
 from lattice.softening import SawTooth
 from lattice.solver import LatticeSolver, rigid_body_modes
-from tests.conftest import CASES
+from tests.conftest import CASES, run_to_end
 
 
 @pytest.fixture(scope="module", params=[3, 2], ids=["3d", "2d"])
@@ -123,7 +123,7 @@ mechanics:
   load_support: top
 """)
     setup = prepare(case)
-    run(case, _tmp("comp.nc"), setup=setup)
+    run_to_end(case, _tmp("comp.nc"), setup=setup)
     g, m = setup.grid, setup.mechanics
     gauge = g.x[g.boundary_nodes("top"), 2].mean() - g.x[g.boundary_nodes("bottom"), 2].mean()
     E_app = -m.get_value("load") / (0.04 * 0.04) / (8e-5 / gauge)
@@ -154,7 +154,7 @@ mechanics:
   supports: {walls: {surface: boundary}}
 """)
     setup = prepare(case)
-    run(case, _tmp("sw.nc"), setup=setup)
+    run_to_end(case, _tmp("sw.nc"), setup=setup)
     m, g = setup.mechanics, setup.grid
     target = -18e6 * 0.794 * 0.35
     np.testing.assert_allclose(m.get_value("normal_stress"), target, rtol=1e-6)
@@ -190,7 +190,7 @@ mechanics:
   supports: {{walls: {{surface: boundary}}}}
 """)
     setup = prepare(case)
-    run(case, _tmp(f"sw_{form}.nc"), setup=setup)
+    run_to_end(case, _tmp(f"sw_{form}.nc"), setup=setup)
     dS, n = 0.35, 5
     if form == "secant":
         target = -0.794 * 18e6 * (1 + 2 * dS) * dS
@@ -446,7 +446,7 @@ def test_contact_layer_slips_at_its_strength_and_dissipates_its_energy(l_m):
     done until the block slides free is G Σ A, the block's elastic energy returned."""
     tau, slip = 2.0e3, 1.0e-3
     setup = prepare(_shear_box(l_m, tau, slip))
-    run(setup.case, _tmp(f"shear{l_m}.nc"), setup=setup)
+    run_to_end(setup.case, _tmp(f"shear{l_m}.nc"), setup=setup)
     m, g = setup.mechanics, setup.grid
     contact = ~m.crack_elements()
     on = np.zeros(g.n_nodes, bool)
@@ -478,7 +478,7 @@ def test_peeling_contact_lifts_off_at_its_strength_and_holds_under_compression()
     climbs far beyond τ Σ A."""
     tau, slip = 2.0e3, 1.0e-3
     setup = prepare(_shear_box(0.004, tau, slip, 'uz: "1.0e-5 * t"', "peel"))
-    run(setup.case, _tmp("peel.nc"), setup=setup)
+    run_to_end(setup.case, _tmp("peel.nc"), setup=setup)
     m, g = setup.mechanics, setup.grid
     contact = ~m.crack_elements()
     area = float(g.area[contact].sum())
@@ -492,7 +492,7 @@ def test_peeling_contact_lifts_off_at_its_strength_and_holds_under_compression()
     for failure in ("cohesive", "peel"):
         setup = prepare(_shear_box(0.004, tau, slip, 'ux: "1.0e-5 * t", uz: -1.0e-4',
                                    failure))
-        run(setup.case, _tmp(f"press_{failure}.nc"), setup=setup)
+        run_to_end(setup.case, _tmp(f"press_{failure}.nc"), setup=setup)
         path = np.array(setup.mechanics.path)
         peaks[failure] = (path[:, 2].max(), path[-1, 2])
     assert abs(peaks["cohesive"][1]) < 1e-6 * peaks["cohesive"][0]    # slid free
@@ -556,9 +556,9 @@ def test_compliant_layer_adds_its_compliance(grid, bottom):
     compliance = {}
     for key in (None, k_i):
         setup = prepare(_pressed_block(grid, bottom, key))
-        run(setup.case, _tmp("pressed.nc"), setup=setup)
+        run_to_end(setup.case, _tmp("pressed.nc"), setup=setup)
         compliance[key] = 1.0e-5 / -setup.mechanics.get_value("load")
-    m, g = setup.mechanics, setup.grid
+    g = setup.grid
     held = Expression(bottom).on_points(g.x, 0.0) > 0        # the base's nodes
     contact = held[g.element_nodes].sum(axis=1) == 1          # the layer's elements
     i, j = g.element_nodes[contact].T
@@ -600,7 +600,7 @@ def test_layer_on_a_compliant_base_follows_the_shear_lag_solution():
     dz = H / nz
     setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.0, 1.0,
                            f", interface_stiffness: {k_i}")
-    run(setup.case, _tmp("shear_lag.nc"), setup=setup)
+    run_to_end(setup.case, _tmp("shear_lag.nc"), setup=setup)
     g = setup.grid
     sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
     along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
@@ -635,7 +635,7 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag():
 
     def bar(extra):
         setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.1, 0.05, extra)
-        run(setup.case, _tmp("slip_bar.nc"), setup=setup)
+        run_to_end(setup.case, _tmp("slip_bar.nc"), setup=setup)
         g = setup.grid
         sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
         along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
@@ -683,7 +683,7 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
                            f", tensile_strength: {ft}, fracture_energy: 1.0e-3, teeth: {teeth}",
                            f"solver: {{fracture_updates: {updates}, "
                            f"slip_check_every: {every}}}")
-    run(setup.case, _tmp(f"slip_cracks_{updates}_{teeth}_{every}.nc"), setup=setup)
+    run_to_end(setup.case, _tmp(f"slip_cracks_{updates}_{teeth}_{every}.nc"), setup=setup)
     g, m = setup.grid, setup.mechanics
     along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
     x = g.facet_centroid[along, 0]

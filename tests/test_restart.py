@@ -8,7 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupler import load_text, prepare, restart, run, runner
+from tests.conftest import run_to_end
+from coupler import load_text, prepare, restart, run
+from coupler import runloop as runner
 from coupler.post import describe
 from coupler.restart import restart_path
 from coupler.results import open_results
@@ -58,6 +60,7 @@ class _CutShort:
 
     def __init__(self, at: int, kill: bool):
         self.at, self.kill = at, kill
+        self.stop = runner.StopToken()
 
     def start(self, end):
         pass
@@ -66,7 +69,7 @@ class _CutShort:
         if f"{self.at} fracture events" in text:
             if self.kill:
                 raise _Killed
-            runner.request_stop()
+            self.stop.request()
 
     def step(self, *args):
         pass
@@ -94,28 +97,26 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
     uninterrupted run within 1e-9 (the lattice is factorised afresh where it resumes,
     not updated event by event)."""
     full = prepare(load_text(SLIDING_LAYER))
-    run(full.case, tmp_path / "full.nc", setup=full)
+    run_to_end(full.case, tmp_path / "full.nc", setup=full)
     ev = full.mechanics.events
     assert len(ev) > 50 and len({int(e[0]) for e in ev}) == 1     # one step's cascade
 
     out = tmp_path / "cut.nc"
     extra = ["output.restart_every=0"] if how == "killed" else []
     cut = prepare(load_text(SLIDING_LAYER, extra))
-    try:
-        if how == "killed":
-            with pytest.raises(_Killed):
-                run(cut.case, out, setup=cut, progress=_CutShort(50, kill=True))
-        else:
-            outcome = run(cut.case, out, setup=cut, progress=_CutShort(25, kill=False))
-            assert outcome.status == "interrupted" and "--resume" in outcome.message
-            assert "inside the coupling step from t = 2 s, after its fracture event 25" \
-                in outcome.message
-            text = describe(out)           # where it stands, read from the restart file
-            assert "restart file: cut.nc.restart" in text
-            assert ("inside the coupling step from t = 2 s (1 s), after its fracture event 25 "
-                    "(25 in the run)") in text
-    finally:
-        runner.clear_stop()
+    if how == "killed":
+        with pytest.raises(_Killed):
+            run(cut.case, out, setup=cut, progress=_CutShort(50, kill=True))
+    else:
+        shows = _CutShort(25, kill=False)
+        outcome = run(cut.case, out, setup=cut, progress=shows, stop=shows.stop)
+        assert outcome.status == "interrupted" and "--resume" in outcome.message
+        assert "inside the coupling step from t = 2 s, after its fracture event 25" \
+            in outcome.message
+        text = describe(out)           # where it stands, read from the restart file
+        assert "restart file: cut.nc.restart" in text
+        assert ("inside the coupling step from t = 2 s (1 s), after its fracture event 25 "
+                "(25 in the run)") in text
     state = restart.read(restart_path(out))
     inside = state["mechanics"]["in_step"]
     assert state["step_dt"] == 1.0 and inside["broken"] == (25 if how == "stopped" else 49)
@@ -159,16 +160,14 @@ def test_a_run_stopped_between_steps_resumes_exactly(tmp_path):
         def step(self, *args):
             self.n -= 1
             if self.n == 0:
-                runner.request_stop()
+                self.stop.request()
 
     longer = ["time.end=8.0"]
     full = prepare(_weak_corner_layer("top", overrides=longer))
-    run(full.case, tmp_path / "full.nc", setup=full)
+    run_to_end(full.case, tmp_path / "full.nc", setup=full)
     part = prepare(_weak_corner_layer("top", overrides=longer))
-    try:
-        outcome = run(part.case, tmp_path / "part.nc", setup=part, progress=StopAfter(5))
-    finally:
-        runner.clear_stop()
+    shows = StopAfter(5)
+    outcome = run(part.case, tmp_path / "part.nc", setup=part, progress=shows, stop=shows.stop)
     assert outcome.status == "interrupted" and outcome.n_outputs == 6
     assert "written at t = 5 s, between two coupling steps" in describe(tmp_path / "part.nc")
     again = prepare(_weak_corner_layer("top", overrides=longer))
@@ -187,10 +186,8 @@ def test_resume_refuses_a_missing_or_foreign_restart_file(tmp_path, write_case, 
     code, _, err = cli("run", case, "-o", out, "--resume", "--progress", "none")
     assert code == 2 and "no restart file" in err
     setup = prepare(load_text(SLIDING_LAYER, ["output.variables=[damage]"]))
-    try:
-        run(setup.case, out, setup=setup, progress=_CutShort(25, kill=False))
-    finally:
-        runner.clear_stop()
+    shows = _CutShort(25, kill=False)
+    run(setup.case, out, setup=setup, progress=shows, stop=shows.stop)
     assert restart_path(out).exists()
     code, _, err = cli("run", case, "-o", out, "--resume", "--set", "time.end=3.0",
                        "--progress", "none")

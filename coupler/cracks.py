@@ -14,7 +14,6 @@ normal (``s`` for lines normal to the cracks alone).
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.path import Path as _Path
 
 from .interface import FractureEvents
 from .schema import CaseError
@@ -38,6 +37,8 @@ def plan_view(grid, broken: np.ndarray, pixels: int = 800):
     h = size / pixels
     xs = lo[0] + (np.arange(pixels) + 0.5) * h
     ys = lo[1] + (np.arange(pixels) + 0.5) * h
+    from matplotlib.path import Path as _Path
+
     crack = np.zeros((pixels, pixels), bool)
     o = grid.facet_vertex_offsets
     for e in np.flatnonzero(broken):

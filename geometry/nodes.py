@@ -27,7 +27,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-import numba as nb
 import numpy as np
 
 from .grid import _DEFAULT_ALIASES_3D
@@ -54,86 +53,6 @@ class NodeSet:
     darts: int
     #: the seed
     seed: int
-
-
-@nb.njit(cache=True)
-def _cell_of(p, lo, h, shape):
-    idx = 0
-    for a in range(p.size):
-        k = int((p[a] - lo[a]) / h)
-        if k < 0:
-            k = 0
-        if k >= shape[a]:
-            k = shape[a] - 1
-        idx = idx * shape[a] + k
-    return idx
-
-
-@nb.njit(cache=True)
-def _hash_index(cell, offset, shape):
-    """Flat index of hash cell ``cell + offset``, or −1 outside the grid."""
-    idx = 0
-    for a in range(cell.size):
-        k = cell[a] + offset[a]
-        if k < 0 or k >= shape[a]:
-            return -1
-        idx = idx * shape[a] + k
-    return idx
-
-
-@nb.njit(cache=True)
-def _within_a_disk(corner, half, lval, pts, lpts, head, nxt, lo, h, shape, offsets):
-    """True if one node q has every point of the box ``corner + [0, 2 half]`` closer than
-    ``(lval + l_q) / 2`` (``half = 0``: the point itself, the insertion test)."""
-    dim = corner.size
-    cell = np.empty(dim, np.int64)
-    for a in range(dim):
-        k = int((corner[a] + half - lo[a]) / h)
-        cell[a] = min(max(k, 0), shape[a] - 1)
-    for o in range(offsets.shape[0]):            # neighbouring hash cells, nearest first
-        idx = _hash_index(cell, offsets[o], shape)
-        if idx < 0:
-            continue
-        q = head[idx]
-        while q >= 0:
-            d2 = 0.0
-            for a in range(dim):
-                d = abs(pts[q, a] - corner[a] - half) + half   # farthest point of the box
-                d2 += d * d
-            lim = 0.5 * (lval + lpts[q])
-            if d2 < lim * lim:
-                return True
-            q = nxt[q]
-    return False
-
-
-@nb.njit(cache=True)
-def _insert(cands, lcand, pts, lpts, npts, head, nxt, lo, h, shape, offsets):
-    """Accept candidates in the given order when no node is closer than (l_p + l_q) / 2."""
-    accepted = 0
-    for c in range(cands.shape[0]):
-        p = cands[c]
-        if _within_a_disk(p, 0.0, lcand[c], pts, lpts, head, nxt, lo, h, shape, offsets):
-            continue
-        pts[npts] = p
-        lpts[npts] = lcand[c]
-        idx = _cell_of(p, lo, h, shape)
-        nxt[npts] = head[idx]
-        head[idx] = npts
-        npts += 1
-        accepted += 1
-    return npts, accepted
-
-
-@nb.njit(cache=True, parallel=True)
-def _covered(cell_lo, size, lcell, pts, lpts, head, nxt, lo, h, shape, offsets):
-    """True for cells lying entirely within one node's exclusion disk."""
-    m, dim = cell_lo.shape
-    out = np.zeros(m, np.bool_)
-    for c in nb.prange(m):
-        out[c] = _within_a_disk(cell_lo[c], 0.5 * size, lcell[c], pts, lpts, head, nxt, lo,
-                                h, shape, offsets)
-    return out
 
 
 def _neighbour_offsets(dim: int, reach: int) -> np.ndarray:
@@ -173,6 +92,8 @@ def saturated_nodes(sample, l_m, seed: int = 0, margin: float = 0.3,
     h = lmin / np.sqrt(dim)
     shape = np.maximum(np.ceil((hi - lo) / h).astype(np.int64), 1)
     reach = int(np.ceil(lmax / h))
+    from . import _darts
+
     offsets = _neighbour_offsets(dim, reach)
     ncell = int(np.prod(shape))
     est = int(sample.volume / (0.3 * lmin ** dim)) + 16
@@ -208,7 +129,8 @@ def saturated_nodes(sample, l_m, seed: int = 0, margin: float = 0.3,
                                         cells[border, None, :] + 0.5 * size], axis=1)
             flat = probe_pts.reshape(-1, dim)
             lp = lfun(flat) * (1.0 - 1e-9)
-            pcov = _covered(flat, 0.0, lp, pts, lpts, head, nxt, lo, h, shape, offsets)
+            pcov = _darts.covered(flat, 0.0, lp, pts, lpts, head, nxt, lo, h, shape,
+                                  offsets)
             need = admissible(flat) & ~pcov
             done = ~need.reshape(border.size, -1).any(axis=1)
             keep = np.ones(cells.shape[0], bool)
@@ -230,10 +152,12 @@ def saturated_nodes(sample, l_m, seed: int = 0, margin: float = 0.3,
                 lpts = np.concatenate([lpts, np.empty(grow - cap)])
                 nxt = np.concatenate([nxt, np.full(grow - cap, -1, np.int64)])
                 cap = grow
-            npts, _ = _insert(cand, lfun(cand), pts, lpts, npts, head, nxt, lo, h, shape, offsets)
+            npts, _ = _darts.insert(cand, lfun(cand), pts, lpts, npts, head, nxt, lo, h,
+                                    shape, offsets)
             if cells.shape[0]:
                 lcell = lfun(cells + 0.5 * size) * (1.0 - 1e-9)
-                cov = _covered(cells, size, lcell, pts, lpts, head, nxt, lo, h, shape, offsets)
+                cov = _darts.covered(cells, size, lcell, pts, lpts, head, nxt, lo, h,
+                                     shape, offsets)
                 cells = cells[~cov]
         if _DEBUG:
             print('level', level, 'size', size / lmin, 'cells', cells.shape[0], 'nodes', npts)
@@ -244,7 +168,8 @@ def saturated_nodes(sample, l_m, seed: int = 0, margin: float = 0.3,
         offs = np.indices((2,) * dim).reshape(dim, -1).T * size
         cells = (cells[:, None, :] + offs[None]).reshape(-1, dim)
         lcell = lfun(cells + 0.5 * size) * (1.0 - 1e-9)
-        cov = _covered(cells, size, lcell, pts, lpts, head, nxt, lo, h, shape, offsets)
+        cov = _darts.covered(cells, size, lcell, pts, lpts, head, nxt, lo, h, shape,
+                             offsets)
         cells = cells[~cov]
     x = pts[:npts].copy()
     return NodeSet(x=x, l_m=lmin, min_distance=_min_distance(x),

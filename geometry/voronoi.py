@@ -21,9 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import Delaunay
 
-from . import _kernels
 from .grid import Grid
 
 __all__ = ["Images", "TessellationInfo", "voronoi_grid"]
@@ -83,7 +81,7 @@ def _best_neighbour_centre(cc, tri, p, bad, relative: bool):
     return best, best_err
 
 
-def _fix_flat(cc: np.ndarray, tri: Delaunay, p: np.ndarray) -> np.ndarray:
+def _fix_flat(cc: np.ndarray, tri, p: np.ndarray) -> np.ndarray:
     """Give flat simplices (cospherical vertices) the circumcentre of a neighbour on the
     same sphere, which is the Voronoi vertex they share."""
     bad = np.flatnonzero(~np.isfinite(cc[:, 0]))
@@ -122,6 +120,10 @@ _JITTER = 1e-8
 def _slab_incidences(pts, sel, core_lo, core_hi, axis, n, dim):
     """(edge key, circumcentre) of every simplex–edge incidence whose edge's first node
     is a real node in the core slab; None if a needed circumsphere leaves the slab."""
+    from scipy.spatial import Delaunay
+
+    from . import _kernels
+
     sub = pts[sel]
     if _JITTER:
         scale = np.ptp(sub, axis=0).max()
@@ -226,6 +228,8 @@ def voronoi_grid(nodes: np.ndarray, images: Images, surface_names, thickness: fl
         Threads for the Delaunay triangulation (Qhull releases the GIL); by default
         the number of cores for more than 8k points, else 1.
     """
+    from . import _kernels
+
     nodes = np.asarray(nodes, dtype=float)
     n, dim = nodes.shape
     pts = np.vstack([nodes, images.points])

@@ -60,15 +60,24 @@ class Stiffness:
     """
 
     def __init__(self, geometry: LatticeGeometry, solver_config) -> None:
-        from ._dolfinx import LatticeAssembler
         from .solver import LatticeSolver
 
         self.geometry = geometry
-        self.assembler = LatticeAssembler(geometry.grid)
+        self._assembler = None
         self.solver = LatticeSolver(solver_config["type"], solver_config["rtol"],
                                     solver_config["max_rank"])
         self.woodbury = (solver_config["fracture_updates"] == "woodbury"
                          and solver_config["type"] == "direct")
+
+    @property
+    def assembler(self):
+        """The dolfinx assembler, built on first use (``coupler validate`` never loads
+        dolfinx)."""
+        if self._assembler is None:
+            from ._dolfinx import LatticeAssembler
+
+            self._assembler = LatticeAssembler(self.geometry.grid)
+        return self._assembler
 
     @property
     def perm(self) -> np.ndarray:

@@ -2,13 +2,14 @@
 #   make run    set up (if needed), run the main case, write its results and figure
 #   make test   set up (if needed), run the test suite
 #   make check  the quick tier for work in progress: every test not marked slow
+#   make site   the documentation site (MkDocs) in site/
 VENV ?= .venv
 PY := $(VENV)/bin/python
 COUPLER := $(VENV)/bin/coupler
 MAIN_CASE ?= cases/swelling.yaml
 OUT ?= results
 
-.PHONY: setup run test check docs clean
+.PHONY: setup run test check docs site clean
 
 setup:
 	@bash scripts/setup.sh
@@ -32,5 +33,8 @@ check: setup
 docs: setup
 	$(COUPLER) schema --markdown > docs/cases.md
 
+site: setup docs
+	/usr/bin/python3 -m mkdocs build --strict
+
 clean:
-	rm -rf $(OUT) .pytest_cache
+	rm -rf $(OUT) .pytest_cache site

@@ -1,5 +1,5 @@
 # Steady flow through two intersecting fractures in a nearly impermeable block (seed
-# Fig. 4b/c, with flow: issue 9).
+# Fig. 4b/c, with flow).
 #
 # A 100 x 100 x 50 mm block on a random Voronoi grid (l_m = 5 mm). Fracture A, the plane
 # x = 50 mm, runs from the inlet face ymin to the outlet ymax; fracture B, the plane

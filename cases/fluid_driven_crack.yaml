@@ -1,4 +1,4 @@
-# A fluid-driven crack (issue 9): water injected at a constant rate into an open slit
+# A fluid-driven crack: water injected at a constant rate into an open slit
 # in a 2-D plate, until the slit breaks down and a crack grows from its tips.
 #
 # A 300 x 300 mm plate (1 m thick, plane, nu = 0 for the lattice with beta = 1) on a

@@ -5,7 +5,7 @@
 # alpha_s = 0.794 (5 MPa swelling stress for S 0.65 -> 1); porosity 0.389;
 # permeability 2.0e-21 m2; initial S = 0.65, gas pressure 0.1 MPa, isotropic stress
 # 0.12 MPa (compression); base held saturated at 0.5 MPa; no flow elsewhere; 25 C;
-# 10 days. Not in the seed, chosen here (PHYSICS.md §5):
+# 10 days. Not in the seed, chosen here (docs/theory.md §5):
 #   - retention: van Genuchten with k_rl = S^3, k_rg = (1 - S)^3, the form used for
 #     FEBEX-type bentonite compacted to about 1.6 g/cm3 in TOUGH and CODE_BRIGHT
 #     models (lambda near 0.18, P0 of tens of MPa). The seed's own table is lost, so

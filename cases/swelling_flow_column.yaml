@@ -1,4 +1,4 @@
-# Two-phase wetting of the 20 mm bentonite column of the swelling case (PHYSICS.md §5),
+# Two-phase wetting of the 20 mm bentonite column of the swelling case (docs/theory.md §5),
 # flow only, with coupling steps of one day.
 #
 # Seed data: φ = 0.389, k = 2e-21 m2, initial S = 0.65 and P_g = 0.1 MPa, base held

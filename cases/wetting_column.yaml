@@ -4,7 +4,7 @@
 # saturation follows the linear-diffusion solution for a column wetted at z = 0 and
 # closed at the top, with an effective moisture
 # diffusivity chosen so that the whole column saturates in about 9 days, as in the
-# seed's bentonite swelling test (PHYSICS.md §5). Gas pressure rises while trapped air
+# seed's bentonite swelling test (docs/theory.md §5). Gas pressure rises while trapped air
 # is compressed and relaxes as it dissolves: a smooth bump of 0.3 MPa at the top.
 case:
   name: wetting_column

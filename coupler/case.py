@@ -49,7 +49,7 @@ def _grid_options() -> dict:
                              unit="m", exclusive_minimum=0.0),
         }),
         "voronoi": ("A saturated random node set in a gmsh sample and its boundary-conforming "
-                    "Voronoi grid (PHYSICS.md §1), with reference fractures mapped onto it.", {
+                    "Voronoi grid (docs/theory.md §1), with reference fractures mapped onto it.", {
                         "sample": Variants("The sample geometry (gmsh).", "shape", _sample_options),
                         "l_m": Key("expression", "minimum distance between nodes; an "
                                                  "expression of x, y, z for a graded density",

@@ -34,7 +34,7 @@ def probe_series(ds, probe: str, name: str) -> np.ndarray:
 
 
 def fracture_series(ds) -> dict[str, np.ndarray]:
-    """Time series of the flow's fracture cells (issue 9), from a results dataset.
+    """Time series of the flow's fracture cells, from a results dataset.
 
     ``cells`` (nt,): number of fracture cells; ``pressure`` (nt,) [Pa]: the highest
     fracture-cell liquid pressure (the injection pressure when fluid is injected into

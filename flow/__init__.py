@@ -1,2 +1,3 @@
-"""Flow components on the shared grid: prescribed fields (now), Richards and
-TOUGH-style two-phase flow (the flow issue)."""
+"""Flow components on the shared grid (docs/theory.md §2): prescribed fields
+(``flow.model: prescribed``), Richards flow (``richards``) and TOUGH-style two-phase
+water–air flow (``two-phase``), on the finite-volume machinery of :mod:`flow.fv`."""

@@ -1,6 +1,6 @@
 """Capillary pressure and relative permeability laws, vectorised over cells.
 
-Small frozen classes, each a documented choice of PHYSICS.md §2; the case file picks one
+Small frozen classes, each a documented choice of docs/theory.md §2; the case file picks one
 by ``model`` (see :func:`retention_from` and :func:`relperm_from`). Saturation means
 liquid saturation ``S_l``; capillary pressure ``P_c = P_l − P_g ≤ 0`` (TOUGH's sign).
 

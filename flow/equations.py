@@ -1,5 +1,5 @@
 """Pieces every set of flow equations uses: permeability per cell and per connection,
-transmissibilities, and the upstream-weighted phase flux (PHYSICS.md §2).
+transmissibilities, and the upstream-weighted phase flux (docs/theory.md §2).
 
 ``F_β = T k_rβ ρ_β / μ_β |_upstream × (P_β,a − P_β,b − ρ̄_β g·(x_a − x_b))``, from a to b,
 ``T = A k_ab / (d_a + d_b)`` with ``k_ab`` the distance-weighted harmonic mean of the
@@ -33,7 +33,7 @@ class Equations:
     ``compliance`` (n,) [Pa⁻¹] and ``reference_pressure`` (n,) [Pa], when set, make the
     pore volume of each cell follow its liquid pressure,
     ``φ (1 + c (P_l − P_ref))``: the storage of a fracture cell whose aperture mechanics
-    widens with the pressure (the fixed-stress split of issue 9). ``None``: rigid pores.
+    widens with the pressure (a fixed-stress split). ``None``: rigid pores.
     """
 
     compliance: np.ndarray | None = None

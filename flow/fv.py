@@ -1,6 +1,6 @@
 """Integral finite differences on the shared grid, fully implicit, Newton on all cells.
 
-The machinery that the Richards and two-phase components share (PHYSICS.md §2):
+The machinery that the Richards and two-phase components share (docs/theory.md §2):
 
 - :class:`Connections`: TOUGH's CONNE data from a :class:`geometry.Grid`, interior
   connections and boundary facets, with the gravity term of each.

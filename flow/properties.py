@@ -1,4 +1,4 @@
-"""Water, air and vapour properties, isothermal (PHYSICS.md §2), vectorised.
+"""Water, air and vapour properties, isothermal (docs/theory.md §2), vectorised.
 
 Every function takes arrays of pressure [Pa] and a temperature ``T`` [K] and returns
 arrays. The correlations are the documented ones below; TOUGH2 uses IAPWS steam tables

@@ -1,6 +1,6 @@
 """Richards flow (``flow.model: richards``): liquid water only, gas at a constant pressure.
 
-The liquid-phase part of PHYSICS.md §2 with ``P_g`` fixed: mass of water per volume
+The liquid-phase part of docs/theory.md §2 with ``P_g`` fixed: mass of water per volume
 ``φ S_l(P_l − P_g) ρ_l(P_l)``, flux by Darcy with upstream relative permeability and
 gravity, primary variable ``P_l`` in every cell. For scenes that need no gas phase: a
 fraction of the cost of the two-phase model, on the same grid and interface.

@@ -1,6 +1,6 @@
 """TOUGH-style two-phase flow of water and air (``flow.model: two-phase``), isothermal.
 
-PHYSICS.md §2, after TOUGH2's EOS3/EOS4: components water and air, phases liquid and
+docs/theory.md §2, after TOUGH2's EOS3/EOS4: components water and air, phases liquid and
 gas; vapour in the gas with Kelvin's vapour-pressure lowering, air dissolved in the
 liquid by Henry's law, vapour–air diffusion in the gas and dissolved-air diffusion in
 the liquid (Millington–Quirk tortuosity ``τ = φ^(1/3) S^(7/3)``), gravity.

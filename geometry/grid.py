@@ -1,4 +1,4 @@
-"""The one grid shared by flow and mechanics (PHYSICS.md §1).
+"""The one grid shared by flow and mechanics (docs/theory.md §1).
 
 A :class:`Grid` is a set of nodes, each owning a cell (a Voronoi cell, or a box for a
 structured grid), and a set of connections: node pairs ``i–j`` with their common facet.

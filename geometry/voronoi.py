@@ -1,4 +1,4 @@
-"""Boundary-conforming Voronoi grids from a node set (PHYSICS.md §1).
+"""Boundary-conforming Voronoi grids from a node set (docs/theory.md §1).
 
 The nodes and their mirror images across the sample's boundary are triangulated by
 Qhull (``scipy.spatial.Delaunay``). Voronoi vertices are the circumcentres of the

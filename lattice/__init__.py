@@ -1,5 +1,4 @@
-"""Rigid-Body-Spring Network mechanics with fracture (PHYSICS.md §3).
-
-Not built yet: the RBSN component arrives with the lattice issue. Until then the
-registry offers ``mechanics.model: none`` only.
+"""Mechanics components (docs/theory.md §3): the Rigid-Body-Spring Network with
+saw-tooth fracture (``mechanics.model: rbsn``, :mod:`lattice.rbsn` and its parts) and
+the continuum check (``mechanics.model: continuum``, :mod:`lattice.continuum`).
 """

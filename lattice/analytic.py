@@ -1,4 +1,4 @@
-"""Closed-form fracture mechanics the lattice is checked against (issue 9).
+"""Closed-form fracture mechanics the lattice is checked against.
 
 A crack of half-length ``a`` in a plate of width ``W``, its faces loaded by a fluid at
 pressure ``p`` (gauge): by superposition its stress intensity is that of the same

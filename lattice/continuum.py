@@ -1,7 +1,7 @@
 """Continuum check of the lattice (``mechanics.model: continuum``): small-strain linear
 elasticity in dolfinx on a tetrahedral mesh of the sample.
 
-It carries the same loads as the RBSN (PHYSICS.md §4): the swelling eigenstrain
+It carries the same loads as the RBSN (docs/theory.md §4): the swelling eigenstrain
 ``ε_s = α_s ΔS`` (isotropic, Eq. 10), Biot's pore-pressure term ``α_p ΔP`` (Eqs. 5–9
 with the pore pressure of Eq. 6, 7 or 8) and an initial isotropic stress:
 ``σ = C : (ε(u) − ε_s I) + (σ₀ − α_p ΔP) I``, tension positive. Flow fields are

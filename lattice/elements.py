@@ -3,7 +3,7 @@
 A lattice element joins the rigid bodies of nodes i and j through a zero-size spring set
 at the facet centroid C. With the local frame R = [n; s; t] (rows), arms
 ``a_i = C − x_i``, ``a_j = C − x_j`` and the nodal DOFs ``[u_i, θ_i, u_j, θ_j]``,
-the relative displacement and rotation at C in the local frame are (PHYSICS.md §3)::
+the relative displacement and rotation at C in the local frame are (docs/theory.md §3)::
 
     δ = R [(u_j + θ_j × a_j) − (u_i + θ_i × a_i)],   φ = R (θ_j − θ_i)
 
@@ -133,7 +133,7 @@ def nodal_stress(grid, R: np.ndarray, s: np.ndarray,
     """Voronoi-cell average stress tensors (n, dim, dim) [Pa], tension positive.
 
     ``σ_i = (1/V_i) Σ_f sym((C_f − x_i) ⊗ F_f)`` with ``F_f`` the force on cell i across
-    facet f (PHYSICS.md §3). ``reactions`` (n, dim), the support reactions on the nodes,
+    facet f (docs/theory.md §3). ``reactions`` (n, dim), the support reactions on the nodes,
     act on each node's boundary facets in proportion to their areas (exact when a cell's
     boundary facets lie in one plane).
     """

@@ -118,7 +118,7 @@ class FluidLoading:
         dp = self.element_pore_pressure(inp, t) - p_ref
         q[:, 0] = damage_factor * (-springs[:, 0] * eigenstrain * g.length   # Eq. 11
                                    + g.area * (self.initial_stress - self.biot * dp))  # 5, 9
-        # fluid in a fracture cell pushes the faces apart over the facet (issue 9),
+        # fluid in a fracture cell pushes the faces apart over the facet,
         # gauged against the reference pore pressure, whatever the element's damage
         q[:, 0] -= self.fluid_push(inp, p_ref, t)
         return q

@@ -161,7 +161,7 @@ SCHEMA = {
                                            "when a step's events end; 1: after each "
                                            "(the cases); 2 halves the checks, their "
                                            "factorisations the main cost of a cracking "
-                                           "step (README, desiccation section)",
+                                           "step (docs/desiccation.md)",
                                 default=1, minimum=1),
     }),
     "max_events": Key("integer", "most fracture events in one coupling step",

@@ -77,7 +77,7 @@ def test_fractured_block(tmp_path):
 
 def test_swelling_column(tmp_path):
     """Confined column: one force, σ = −(E α_s ⟨ΔS⟩ + 0.12 MPa) − α_p ⟨ΔP⟩ (seed Eqs. 6,
-    9–11; PHYSICS.md §5), 5.12 MPa when saturated; α_p shifts it by the gas pressure."""
+    9–11; docs/theory.md §5), 5.12 MPa when saturated; α_p shifts it by the gas pressure."""
     res = {}
     for alpha in (0.0, 1.0):
         case = load_case(CASES / "swelling_column.yaml",

@@ -1,4 +1,4 @@
-"""Fracture cells on Voronoi facets (issue 9): the cubic law, exchange with the
+"""Fracture cells on Voronoi facets: the cubic law, exchange with the
 matrix, intersections.
 
 Every number comes from an analytical solution: the cubic law ``Q = b³ W Δp / (12 μ L)``

@@ -3,7 +3,7 @@ modulus, confined swelling, saw-tooth energy, fracture through softening.
 
 References: rigid-body invariance and the RBSN patch test (Bolander and Saito 1998:
 with β1 = β2 = 1 a uniform strain ε gives facet tractions E ε n and cell stresses
-E ε); confined swelling σ = −E α_s ΔS (seed Eqs. 10–11, PHYSICS.md §3); the fracture
+E ε); confined swelling σ = −E α_s ΔS (seed Eqs. 10–11, docs/theory.md §3); the fracture
 energy balance W_ext = G_F × crack area (seed §2.2.2, Fig. 2).
 """
 import numpy as np

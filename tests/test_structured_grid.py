@@ -28,7 +28,7 @@ def test_tiling_and_closure(size, cells):
 
 
 def test_column_is_the_swelling_grid():
-    """PHYSICS.md §5: 20 nodes and 19 elements over 20 mm, facet = cross section."""
+    """docs/theory.md §5: 20 nodes and 19 elements over 20 mm, facet = cross section."""
     g = column(0.02, 20, cross_section=4e-4)
     assert (g.n_nodes, g.n_elements) == (20, 19)
     np.testing.assert_allclose(g.area, 4e-4)

@@ -1,4 +1,4 @@
-"""``coupler study``: accuracy–cost studies (issue 8).
+"""``coupler study``: accuracy–cost studies.
 
 Checked against numbers known in advance: a prescribed saturation ramp
 S = 0.65 + 0.35 t / 86400 read at its end time (exact values, exact relative errors),

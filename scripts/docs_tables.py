@@ -1,0 +1,133 @@
+"""Tables of the recorded benchmarks (``benchmarks/results/*.json``) for the documentation.
+
+Used by the MkDocs hook (``on_page_markdown``, named in ``mkdocs.yml``): on a page, a
+line ``<!-- benchmark: NAME -->`` becomes the table of ``benchmarks/results/NAME.json``,
+with the machine it was measured on, so that the verification page shows the numbers
+the benchmarks wrote and none typed by hand. ``python scripts/docs_tables.py NAME``
+prints one table.
+"""
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+
+RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+MARKER = re.compile(r"^<!-- benchmark: ([a-z_]+) -->$", re.MULTILINE)
+
+
+def _days(seconds):
+    return seconds / 86400.0
+
+
+def _mm(metres):
+    return 1000.0 * metres
+
+
+def _pct(fraction):
+    return 100.0 * fraction
+
+
+#: per results file: the list of rows (key of the JSON document) and the columns,
+#: each (title, key in a row or a function of the row, format)
+TABLES = {
+    "fracture": ("runs", [
+        ("updates", "mode", "{}"), ("nodes", "nodes", "{:,}"), ("DOFs", "dofs", "{:,}"),
+        ("events", "events", "{}"), ("events/s", "events_per_s", "{:.3f}"),
+        ("factorisations", "factorisations", "{}")]),
+    "lattice": ("rows", [
+        ("nodes", "nodes", "{:,}"), ("elements", "elements", "{:,}"),
+        ("DOFs", "dofs", "{:,}"),
+        ("assembly AIJ [elements/s]", "assembly_elements_per_s", "{:.3g}"),
+        ("assembly BAIJ [elements/s]", "assembly_baij_elements_per_s", "{:.3g}"),
+        ("factorisation [s]", "t_factor_s", "{:.2f}"),
+        ("direct solve [s]", "t_direct_solve_s", "{:.3f}"),
+        ("CG + GAMG [s]", "t_cg_s", "{:.2f}"), ("CG iterations", "cg_iterations", "{}")]),
+    "flow": ("runs", [
+        ("cells", "cells", "{:,}"), ("solver", "solver", "{}"),
+        ("Newton iterations", "newton_iterations", "{}"),
+        ("properties [s/it]", lambda r: r["per_iteration_s"]["properties"], "{:.4f}"),
+        ("assembly [s/it]", lambda r: r["per_iteration_s"]["assembly"], "{:.3f}"),
+        ("linear solve [s/it]", lambda r: r["per_iteration_s"]["solve"], "{:.3f}"),
+        ("solve share [%]", lambda r: _pct(r["fraction_solve"]), "{:.0f}"),
+        ("mass balance error", "mass_balance_error", "{:.1e}")]),
+    "tessellation": ("rows", [
+        ("nodes", "nodes", "{:,}"), ("images", "images", "{:,}"),
+        ("connections", "connections", "{:,}"),
+        ("tessellation [s]", "t_tessellation_s", "{:.2f}"),
+        ("scipy Delaunay [s]", "t_delaunay_s", "{:.2f}"),
+        ("ratio", "ratio_to_delaunay", "{:.2f}"), ("volume error", "volume_error", "{:.1e}")]),
+    "desiccation": ("rows", [
+        ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
+        ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"),
+        ("initiation [d]", lambda r: _days(r["crack_initiation_time"]), "{:.2f}"),
+        ("S at initiation", "saturation_at_initiation", "{:.3f}"),
+        ("vertical strain [%]", lambda r: _pct(r["vertical_strain_at_initiation"]), "{:.2f}"),
+        ("spacing [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}"),
+        ("in one network [%]", lambda r: _pct(r["crack_network_fraction"]), "{:.0f}"),
+        ("events", "fracture_events", "{:.0f}"), ("wall [s]", "wall_time", "{:.0f}")]),
+    "desiccation_compliant": ("rows", [
+        ("case", "case", "{}"), ("nodes", "nodes", "{:,}"),
+        ("initiation [d]", lambda r: _days(r["crack_initiation_time"]), "{:.2f}"),
+        ("S at initiation", "saturation_at_initiation", "{:.3f}"),
+        ("vertical strain [%]", lambda r: _pct(r["vertical_strain_at_initiation"]), "{:.2f}"),
+        ("spacing [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}"),
+        ("in one network [%]", lambda r: _pct(r["crack_network_fraction"]), "{:.0f}"),
+        ("events", "fracture_events", "{:.0f}"), ("wall [s]", "wall_time", "{:.0f}")]),
+    "desiccation_compliant_mesh": ("rows", [
+        ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
+        ("nodes", "nodes", "{:,}"),
+        ("initiation [d]", lambda r: _days(r["crack_initiation_time"]), "{:.2f}"),
+        ("spacing, top face [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}"),
+        ("through the thickness [mm]", lambda r: _mm(r["through_thickness_spacing"]),
+         "{:.1f}"),
+        ("events", "fracture_events", "{:.0f}")]),
+}
+
+
+def _cell(row, key, fmt) -> str:
+    try:
+        value = key(row) if callable(key) else row[key]
+    except (KeyError, TypeError):
+        return "–"
+    if value is None:
+        return "–"
+    return fmt.format(value).replace(",", " ")
+
+
+def _machine(doc) -> str:
+    m = doc.get("machine")
+    if isinstance(m, dict):
+        return f"{m.get('cpus', '?')} cores, {m.get('platform', '')}, Python {m.get('python', '')}"
+    return str(m or "not recorded")
+
+
+def table(name: str, results: Path = RESULTS) -> str:
+    """The Markdown table of ``results/NAME.json``, with its machine."""
+    if name not in TABLES:
+        raise KeyError(f"no table for benchmark {name!r}; known: {', '.join(TABLES)}")
+    doc = json.loads((results / f"{name}.json").read_text())
+    rows_key, columns = TABLES[name]
+    lines = ["| " + " | ".join(c[0] for c in columns) + " |",
+             "| " + " | ".join("---" for _ in columns) + " |"]
+    for row in doc[rows_key]:
+        lines.append("| " + " | ".join(_cell(row, k, f) for _, k, f in columns) + " |")
+    extra = []
+    if "ratio_events_per_s" in doc:
+        extra.append(f"ratio of event rates {doc['ratio_events_per_s']:.1f}×, the event "
+                     f"sequence identical over the first {doc['compared_events']} events: "
+                     f"{doc['identical_sequence']}")
+    note = f"*`benchmarks/results/{name}.json`; measured on {_machine(doc)}"
+    note += ("; " + "; ".join(extra) if extra else "") + ".*"
+    return "\n".join(lines) + "\n\n" + note + "\n"
+
+
+def on_page_markdown(markdown: str, **_kwargs) -> str:
+    """MkDocs hook: each ``<!-- benchmark: NAME -->`` line becomes its table."""
+    return MARKER.sub(lambda m: table(m.group(1)), markdown)
+
+
+if __name__ == "__main__":
+    for name in sys.argv[1:] or TABLES:
+        print(f"## {name}\n\n{table(name)}")

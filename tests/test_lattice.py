@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from coupler.expressions import Expression
-from coupler import load_case, load_text, prepare, run
+from coupler import CaseError, RunFailed, load_case, load_text, prepare, run
+from coupler.ranges import FieldRangeError
 from coupler.results import open_results
 from geometry import Sample, random_grid
 from lattice import elements as el
@@ -103,7 +104,7 @@ def test_patch_test(lattice):
     assert np.abs(sigma[inner] - E * eps).max() <= 1e-10 * np.abs(E * eps).max()
 
 
-def test_modulus_from_compression():
+def test_modulus_from_compression(tmp_path):
     """A random prism compressed between its end layers of nodes: E within 2 %."""
     case = load_text("""
 grid:
@@ -123,21 +124,14 @@ mechanics:
   load_support: top
 """)
     setup = prepare(case)
-    run_to_end(case, _tmp("comp.nc"), setup=setup)
+    run_to_end(case, tmp_path / "comp.nc", setup=setup)
     g, m = setup.grid, setup.mechanics
     gauge = g.x[g.boundary_nodes("top"), 2].mean() - g.x[g.boundary_nodes("bottom"), 2].mean()
     E_app = -m.get_value("load") / (0.04 * 0.04) / (8e-5 / gauge)
     assert E_app == pytest.approx(20e9, rel=0.02)
 
 
-def _tmp(name):
-    import tempfile
-    from pathlib import Path
-
-    return Path(tempfile.mkdtemp()) / name
-
-
-def test_confined_swelling_stress():
+def test_confined_swelling_stress(tmp_path):
     """20 mm cube, S 0.65 → 1, α_s = 0.794, E = 18 MPa, held on every face:
     σ = −E α_s ΔS = −5.0022 MPa in every element and every interior cell."""
     case = load_text("""
@@ -154,7 +148,7 @@ mechanics:
   supports: {walls: {surface: boundary}}
 """)
     setup = prepare(case)
-    run_to_end(case, _tmp("sw.nc"), setup=setup)
+    run_to_end(case, tmp_path / "sw.nc", setup=setup)
     m, g = setup.mechanics, setup.grid
     target = -18e6 * 0.794 * 0.35
     np.testing.assert_allclose(m.get_value("normal_stress"), target, rtol=1e-6)
@@ -169,7 +163,7 @@ mechanics:
 
 
 @pytest.mark.parametrize("form", ["secant", "incremental"])
-def test_confined_swelling_with_saturation_dependent_modulus(form):
+def test_confined_swelling_with_saturation_dependent_modulus(form, tmp_path):
     """E = E0 (1 + 2 (S − 0.65)), S 0.65 → 1 in n = 5 equal steps, confined (the law
     held above 1 MPa, as a modulus must be positive over S in [0, 1]).
 
@@ -190,7 +184,7 @@ mechanics:
   supports: {{walls: {{surface: boundary}}}}
 """)
     setup = prepare(case)
-    run_to_end(case, _tmp(f"sw_{form}.nc"), setup=setup)
+    run_to_end(case, tmp_path / f"sw_{form}.nc", setup=setup)
     dS, n = 0.35, 5
     if form == "secant":
         target = -0.794 * 18e6 * (1 + 2 * dS) * dS
@@ -390,7 +384,7 @@ def test_woodbury_updates_equal_refactorisation(lattice):
 
 
 @pytest.mark.slow
-def test_woodbury_fracture_matches_refactorising_run():
+def test_woodbury_fracture_matches_refactorising_run(tmp_path):
     """2-D tension through complete fracture: the same events in the same order until
     the crack has crossed the prism, and the same work to 1e-9, with one factorisation
     per coupling step instead of one per event. (After separation the forces left are
@@ -400,7 +394,7 @@ def test_woodbury_fracture_matches_refactorising_run():
         case = load_case(CASES / "uniaxial_tension_2d.yaml",
                          [f"mechanics.solver.fracture_updates={mode}"])
         setup = prepare(case)
-        assert run(case, _tmp(f"wb_{mode}.nc"), setup=setup).status == "completed"
+        assert run(case, tmp_path / f"wb_{mode}.nc", setup=setup).status == "completed"
         m = setup.mechanics
         p = np.array([q[1:] for q in m.path])
         work = np.sum(0.5 * (p[1:, 1] + p[:-1, 1]) * np.diff(p[:, 0]))
@@ -439,14 +433,14 @@ mechanics:
 
 @pytest.mark.parametrize("l_m", [0.004, 0.003])
 @pytest.mark.slow
-def test_contact_layer_slips_at_its_strength_and_dissipates_its_energy(l_m):
+def test_contact_layer_slips_at_its_strength_and_dissipates_its_energy(l_m, tmp_path):
     """Direct shear of a block on a contact layer: every contact element (one node on
     the base, one free) carries at most τ A, so the peak shear force lies below τ Σ A;
     the saw-teeth dissipate G = τ w_c / 2 per unit area (linear softening), so the work
     done until the block slides free is G Σ A, the block's elastic energy returned."""
     tau, slip = 2.0e3, 1.0e-3
     setup = prepare(_shear_box(l_m, tau, slip))
-    run_to_end(setup.case, _tmp(f"shear{l_m}.nc"), setup=setup)
+    run_to_end(setup.case, tmp_path / f"shear{l_m}.nc", setup=setup)
     m, g = setup.mechanics, setup.grid
     contact = ~m.crack_elements()
     on = np.zeros(g.n_nodes, bool)
@@ -471,14 +465,14 @@ def test_contact_layer_slips_at_its_strength_and_dissipates_its_energy(l_m):
 
 
 @pytest.mark.slow
-def test_peeling_contact_lifts_off_at_its_strength_and_holds_under_compression():
+def test_peeling_contact_lifts_off_at_its_strength_and_holds_under_compression(tmp_path):
     """interface_failure: peel. Lifted by its top plate the block peels off: peak
     below τ Σ A, work G Σ A within 5 % (as a cohesive contact). Pressed down (0.1 mm)
     and sheared, a cohesive contact slides free but a peeling one holds: the shear force
     climbs far beyond τ Σ A."""
     tau, slip = 2.0e3, 1.0e-3
     setup = prepare(_shear_box(0.004, tau, slip, 'uz: "1.0e-5 * t"', "peel"))
-    run_to_end(setup.case, _tmp("peel.nc"), setup=setup)
+    run_to_end(setup.case, tmp_path / "peel.nc", setup=setup)
     m, g = setup.mechanics, setup.grid
     contact = ~m.crack_elements()
     area = float(g.area[contact].sum())
@@ -492,14 +486,14 @@ def test_peeling_contact_lifts_off_at_its_strength_and_holds_under_compression()
     for failure in ("cohesive", "peel"):
         setup = prepare(_shear_box(0.004, tau, slip, 'ux: "1.0e-5 * t", uz: -1.0e-4',
                                    failure))
-        run_to_end(setup.case, _tmp(f"press_{failure}.nc"), setup=setup)
+        run_to_end(setup.case, tmp_path / f"press_{failure}.nc", setup=setup)
         path = np.array(setup.mechanics.path)
         peaks[failure] = (path[:, 2].max(), path[-1, 2])
     assert abs(peaks["cohesive"][1]) < 1e-6 * peaks["cohesive"][0]    # slid free
     assert peaks["peel"][1] > 3 * tau * area                          # held
 
 
-def test_contact_layer_input_is_checked():
+def test_contact_layer_input_is_checked(tmp_path):
     def base(support):
         return load_text(f"""
 grid: {{type: voronoi, sample: {{shape: box, size: [0.02, 0.02, 0.01]}}, l_m: 0.004}}
@@ -511,15 +505,19 @@ mechanics:
   supports: {{base: {{surface: bottom, {support}}}}}
 """)
 
-    with pytest.raises(Exception, match="interface_slip"):
+    with pytest.raises(CaseError, match="interface_slip"):
         prepare(base("bond: interface, interface_strength: 1.0e3"))
-    with pytest.raises(Exception, match="only with bond: interface"):
+    with pytest.raises(CaseError, match="only with bond: interface"):
         prepare(base("interface_strength: 1.0e3"))
-    with pytest.raises(Exception, match="interface_stiffness"):
+    with pytest.raises(CaseError, match="interface_stiffness"):
         prepare(base("interface_stiffness: -1.0e6"))
-    with pytest.raises(Exception, match="interface_stiffness.*positive"):
-        setup = prepare(base("interface_stiffness: '1.0e6 * (S - 2)'"))
-        run(setup.case, _tmp("negative_layer.nc"), setup=setup)
+    with pytest.raises(CaseError, match="interface_stiffness"):   # negative for S < 0.5
+        prepare(base("interface_stiffness: '1.0e6 * (S - 0.5)'"))
+    setup = prepare(base("interface_stiffness: '1.0e6 * (0.5 - t)'"))   # from t = 0.5 s
+    with pytest.raises(RunFailed, match="interface_stiffness") as failed:
+        run(setup.case, tmp_path / "negative_layer.nc", setup=setup)
+    assert isinstance(failed.value.__cause__, FieldRangeError)
+    assert failed.value.outcome.n_outputs == 1       # the initial state kept
 
 
 def _pressed_block(grid, bottom, k_i=None):
@@ -546,7 +544,7 @@ mechanics:
      "z < 0.002"),
     ("{type: voronoi, sample: {shape: box, size: [0.03, 0.03, 0.02]}, l_m: 0.003, seed: 3}",
      "z < 0.0015")], ids=["regular", "voronoi-4mm", "voronoi-3mm"])
-def test_compliant_layer_adds_its_compliance(grid, bottom):
+def test_compliant_layer_adds_its_compliance(grid, bottom, tmp_path):
     """A layer of stiffness k_i per unit plan area in series with the block adds the
     compliance 1 / (k_i A_plan) to it (a spring in series): exact on a regular grid (the
     contacts are normal to the layer), within 2 % on random grids, where A_plan is the
@@ -556,7 +554,7 @@ def test_compliant_layer_adds_its_compliance(grid, bottom):
     compliance = {}
     for key in (None, k_i):
         setup = prepare(_pressed_block(grid, bottom, key))
-        run_to_end(setup.case, _tmp("pressed.nc"), setup=setup)
+        run_to_end(setup.case, tmp_path / "pressed.nc", setup=setup)
         compliance[key] = 1.0e-5 / -setup.mechanics.get_value("load")
     g = setup.grid
     held = Expression(bottom).on_points(g.x, 0.0) > 0        # the base's nodes
@@ -588,7 +586,7 @@ mechanics:
 """))
 
 
-def test_layer_on_a_compliant_base_follows_the_shear_lag_solution():
+def test_layer_on_a_compliant_base_follows_the_shear_lag_solution(tmp_path):
     """A bar 2L long, h thick above its held bottom row of cells, shrinking uniformly
     (α_s ΔS) on a compliant layer k_i: the one-dimensional shear-lag (membrane on an
     elastic foundation, ν = 0) gives σ(x) = E α_s ΔS (1 − cosh(x/λ) / cosh(L/λ)),
@@ -600,7 +598,7 @@ def test_layer_on_a_compliant_base_follows_the_shear_lag_solution():
     dz = H / nz
     setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.0, 1.0,
                            f", interface_stiffness: {k_i}")
-    run_to_end(setup.case, _tmp("shear_lag.nc"), setup=setup)
+    run_to_end(setup.case, tmp_path / "shear_lag.nc", setup=setup)
     g = setup.grid
     sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
     along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
@@ -615,7 +613,7 @@ def test_layer_on_a_compliant_base_follows_the_shear_lag_solution():
 
 
 @pytest.mark.slow
-def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag():
+def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(tmp_path):
     """A bar 2L long shrinking (α_s ΔS) on a base that it slides on under the shear
     stress τ_y (``interface_yield``): force balance over the slipping end zones,
     h dσ/dx = τ_y, gives σ = τ_y d / h at a distance d from a free end, up to the
@@ -635,7 +633,7 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag():
 
     def bar(extra):
         setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.1, 0.05, extra)
-        run_to_end(setup.case, _tmp("slip_bar.nc"), setup=setup)
+        run_to_end(setup.case, tmp_path / "slip_bar.nc", setup=setup)
         g = setup.grid
         sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
         along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
@@ -660,7 +658,7 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag():
 @pytest.mark.slow
 def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_long(updates,
                                                                                     teeth,
-                                                                                    every):
+                                                                                    every, tmp_path):
     """A brittle bar (f_t = E α_s ΔS / 2) shrinking on a base it slides on above τ_y:
     next to a crack or a free end the stress builds back as τ_y d / h, so it reaches
     f_t only L_s = f_t h / τ_y away (here 40 mm) and no crack forms nearer; a segment
@@ -683,7 +681,7 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
                            f", tensile_strength: {ft}, fracture_energy: 1.0e-3, teeth: {teeth}",
                            f"solver: {{fracture_updates: {updates}, "
                            f"slip_check_every: {every}}}")
-    run_to_end(setup.case, _tmp(f"slip_cracks_{updates}_{teeth}_{every}.nc"), setup=setup)
+    run_to_end(setup.case, tmp_path / f"slip_cracks_{updates}_{teeth}_{every}.nc", setup=setup)
     g, m = setup.grid, setup.mechanics
     along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
     x = g.facet_centroid[along, 0]

@@ -1,4 +1,6 @@
 """Structured grids: exact tiling, closed cells, TOUGH distances, facet moments."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -71,7 +73,7 @@ def test_grid_is_frozen():
     g = column(1.0, 3)
     with pytest.raises(ValueError):
         g.x[0, 0] = 5.0
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         g.dim = 2
 
 

@@ -27,7 +27,8 @@ from coupler.fields import CONTRACT
 
 from .constitutive import relperm_from, retention_from
 from .fv import Connections, Controls, FlowSolver, System, TimeStepper
-from .options import _KINDS, EVAPORATION, FIXED, FLUX, boundary_schema, common_schema
+from .options import (_KINDS, EVAPORATION, FIXED, FLUX, BoundaryKind, FlowOptions,
+                      boundary_schema, common_schema)
 
 __all__ = ["FiniteVolumeFlow", "boundary_schema", "common_schema", "BoundarySet",
            "FIXED", "EVAPORATION", "FLUX"]
@@ -36,8 +37,8 @@ __all__ = ["FiniteVolumeFlow", "boundary_schema", "common_schema", "BoundarySet"
 class BoundarySet:
     """The boundary conditions of a case, resolved to boundary facets.
 
-    ``kind`` (nb,) is 0 (closed), FIXED, EVAPORATION or FLUX; ``index`` (nb,) the
-    position of the facet's condition in ``names`` (-1 where closed).
+    ``kind`` (nb,) holds each facet's :class:`BoundaryKind` (CLOSED, FIXED, EVAPORATION,
+    FLUX); ``index`` (nb,) the position of its condition in ``names`` (-1 where closed).
     """
 
     def __init__(self, config: Mapping[str, Mapping], grid, path: str,
@@ -59,14 +60,14 @@ class BoundarySet:
                 which = "" if spec["cells"] == "all" else f"{spec['cells']} "
                 raise CaseError(f"{path}.{name}.surface",
                                 f"surface {spec['surface']!r} has no {which}facets")
-            free = facets[self.kind[facets] == 0]
+            free = facets[self.kind[facets] == BoundaryKind.CLOSED]
             self.kind[free] = _KINDS[spec["type"]]
             self.index[free] = k
             if spec["type"] == "flux":
                 for c in ("water", "air"):
                     spec[f"_{c}"] = _time_function(spec[c], f"{path}.{name}.{c}")
 
-    def facets(self, kind: int) -> np.ndarray:
+    def facets(self, kind: BoundaryKind) -> np.ndarray:
         return np.flatnonzero(self.kind == kind)
 
     def flux_rates(self, t: float, component: str) -> np.ndarray:
@@ -151,6 +152,7 @@ class FiniteVolumeFlow(Component):
         self.grid = grid             # the shared grid: what the coupler sees
         self.time = 0.0
         self.config = config
+        self.options = FlowOptions.read(config)
         self.fractures = None
         # the flow's own cells: the grid's, and a fracture cell on each fracture facet
         grid = self.flow_grid = self._with_fractures(grid, config["fractures"],
@@ -166,7 +168,7 @@ class FiniteVolumeFlow(Component):
                                 f"values {v.min():g} … {v.max():g} are out of range")
         if self.fractures is not None:
             fc = self.fractures
-            porosity[fc.n_matrix:] = config["fractures"]["porosity"]
+            porosity[fc.n_matrix:] = self.options.fracture_porosity
             k_cell[fc.n_matrix:] = fc.aperture ** 2 / 12.0
         try:
             self.retention = retention_from(config["capillary_pressure"])
@@ -199,24 +201,21 @@ class FiniteVolumeFlow(Component):
     def _build(self, porosity, k_cell) -> None:
         """Connections, boundaries, sources, equations and Newton system of the flow
         grid ``self.flow_grid`` with these cell porosities and permeabilities."""
-        config, grid, path = self.config, self.flow_grid, "flow"
-        self.conn = Connections.from_grid(grid, config["gravity"])
+        config, grid, path, opts = self.config, self.flow_grid, "flow", self.options
+        self.conn = Connections.from_grid(grid, opts.gravity)
         self.boundaries = BoundarySet(config["boundaries"], grid, f"{path}.boundaries",
-                                      n_matrix=self.grid.n_nodes,
-                                      growing=config["fractures"]["facets"] == "cracks")
+                                      n_matrix=self.grid.n_nodes, growing=opts.growing)
         self.sources = Sources(config["sources"], grid, self.components, f"{path}.sources",
-                               n_matrix=self.grid.n_nodes,
-                               growing=config["fractures"]["facets"] == "cracks")
+                               n_matrix=self.grid.n_nodes, growing=opts.growing)
         self.eq = self.equations_class(self, porosity, k_cell)
-        s = config["solver"]
-        solver = FlowSolver(s["type"], s["preconditioner"], s["rtol"])
+        solver = FlowSolver(opts.solver, opts.preconditioner, opts.rtol)
         self.system = System(self.eq, self.conn, solver, np.array(self.floors))
         if self.fractures is not None:
             self.system.roundoff_cells = np.arange(grid.n_nodes) >= self.fractures.n_matrix
 
     # ----------------------------------------------- capabilities (FractureCells)
     def fracture_cells_enabled(self) -> bool:
-        return self.config["fractures"]["facets"] != "none"
+        return self.options.fracture_facets != "none"
 
     def fracture_apertures(self) -> tuple[np.ndarray, np.ndarray] | None:
         fc = self.fractures
@@ -263,7 +262,7 @@ class FiniteVolumeFlow(Component):
             v_old[kept] = self.conn.volume[n + j[kept]]
             m_old[kept] = st.m[n + j[kept]]
         porosity = np.concatenate([eq.porosity[:n],
-                                   np.full(nf, self.config["fractures"]["porosity"])])
+                                   np.full(nf, self.options.fracture_porosity)])
         k_cell = np.concatenate([eq.k_cell[:n], b ** 2 / 12.0])
         self.fractures, self.flow_grid = fc, flow_grid
         self._build(porosity, k_cell)
@@ -306,7 +305,7 @@ class FiniteVolumeFlow(Component):
         return flow_grid
 
     def extra_variables(self) -> tuple[Variable, ...]:
-        if self.config["fractures"]["facets"] == "none":
+        if self.options.fracture_facets == "none":
             return ()
         return (Variable("fracture_liquid_pressure", "Pa", "liquid pressure of the fracture "
                          "cell on the facet (NaN where none)", location="element"),
@@ -381,8 +380,7 @@ class FiniteVolumeFlow(Component):
     def update(self, dt: float) -> StepReport:
         if dt <= 0:
             raise ValueError(f"dt must be > 0, got {dt}")
-        if not np.isfinite(self.stepper.controls.maximum) and self.config["time_stepping"][
-                "maximum"] is None:
+        if not np.isfinite(self.stepper.controls.maximum) and self.options.maximum_step is None:
             self.stepper.controls.maximum = dt
         self.stepper.between_steps = self._between_steps
         try:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Equations", "phase_flux", "series_conductance"]
+__all__ = ["MassBalance", "phase_flux", "series_conductance"]
 
 
 def phase_flux(T, grav, P_a, P_b, rho_a, rho_b, mob_a, mob_b):
@@ -27,8 +27,11 @@ def series_conductance(area, d_a, G_a, d_b, G_b):
         return np.where(den > 0, area * G_a * G_b / np.where(den > 0, den, 1.0), 0.0)
 
 
-class Equations:
-    """Per-cell porosity, cell and connection permeabilities, and transmissibilities.
+class MassBalance:
+    """The porous medium that every model's mass balance is written on: per-cell
+    porosity, cell and connection permeabilities, and the transmissibilities; a model
+    (:class:`flow.richards.RichardsEquations`, :class:`flow.twophase.TwoPhaseEquations`)
+    adds its accumulation and fluxes.
 
     ``compliance`` (n,) [Pa⁻¹] and ``reference_pressure`` (n,) [Pa], when set, make the
     pore volume of each cell follow its liquid pressure,

@@ -3,15 +3,62 @@ and relative permeability, boundaries, sources, time stepping, solver, fracture 
 (:func:`common_schema`; each model adds its initial state)."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+from enum import IntEnum
+
 from coupler.schema import Key, Section, Variants
 
 from .constitutive import relperm_options, retention_options
 
-__all__ = ["boundary_schema", "common_schema", "FIXED", "EVAPORATION", "FLUX"]
+__all__ = ["boundary_schema", "common_schema", "BoundaryKind", "FlowOptions", "FIXED",
+           "EVAPORATION", "FLUX"]
 
-#: boundary kinds: TOUGH's fixed-state cell, seed Eq. 15's evaporation, a mass flux
-FIXED, EVAPORATION, FLUX = 1, 2, 3
+
+class BoundaryKind(IntEnum):
+    """What a boundary facet does: nothing (closed), TOUGH's fixed-state cell, seed
+    Eq. 15's evaporation, a given mass flux."""
+    CLOSED = 0
+    FIXED = 1
+    EVAPORATION = 2
+    FLUX = 3
+
+
+FIXED, EVAPORATION, FLUX = BoundaryKind.FIXED, BoundaryKind.EVAPORATION, BoundaryKind.FLUX
 _KINDS = {"fixed": FIXED, "evaporation": EVAPORATION, "flux": FLUX}
+
+
+@dataclass(frozen=True)
+class FlowOptions:
+    """The settings of a finite-volume flow section that the physics reads during a
+    run, parsed once from the case (the rest is read at set-up).
+
+    Attributes
+    ----------
+    fracture_facets : ``none``, ``dfn`` or ``cracks`` (``fractures.facets``).
+    fracture_porosity : porosity of the fracture cells.
+    gravity : gravitational acceleration vector [m/s²] (``gravity``).
+    solver, preconditioner, rtol : the linear solver (``solver``).
+    maximum_step : largest time step [s] (None: the coupling step).
+    """
+    fracture_facets: str
+    fracture_porosity: float
+    gravity: object
+    solver: str
+    preconditioner: str
+    rtol: float
+    maximum_step: float | None
+
+    @classmethod
+    def read(cls, config) -> FlowOptions:
+        s = config["solver"]
+        return cls(config["fractures"]["facets"], float(config["fractures"]["porosity"]),
+                   config["gravity"], s["type"], s["preconditioner"], s["rtol"],
+                   config["time_stepping"]["maximum"])
+
+    @property
+    def growing(self) -> bool:
+        """Whether fracture cells appear on cracks during the run."""
+        return self.fracture_facets == "cracks"
 
 
 def boundary_schema() -> Section:

@@ -31,13 +31,13 @@ from coupler.schema import CaseError, Key, Section
 
 from . import properties as props
 from .component import EVAPORATION, FIXED, FLUX, FiniteVolumeFlow, _field, common_schema
-from .equations import Equations, phase_flux
+from .equations import MassBalance, phase_flux
 from .fv import take
 
 __all__ = ["RichardsFlow", "RichardsEquations"]
 
 
-class RichardsEquations(Equations):
+class RichardsEquations(MassBalance):
     """Water mass balance with ``P_l`` as the primary variable."""
 
     nvar = ncomp = 1

@@ -27,7 +27,7 @@ from coupler.schema import CaseError, Key, Section
 
 from . import properties as pr
 from .component import EVAPORATION, FIXED, FLUX, FiniteVolumeFlow, _field, common_schema
-from .equations import Equations, phase_flux, series_conductance
+from .equations import MassBalance, phase_flux, series_conductance
 from .fv import take
 
 __all__ = ["TwoPhaseFlow", "TwoPhaseEquations", "LIQUID", "TWO_PHASE", "GAS"]
@@ -36,7 +36,7 @@ LIQUID, TWO_PHASE, GAS = 0, 1, 2
 _S_NEW = 1e-6          # saturation of a phase when it appears
 
 
-class TwoPhaseEquations(Equations):
+class TwoPhaseEquations(MassBalance):
     """Mass balances of water and air (two equations per cell)."""
 
     nvar = ncomp = 2

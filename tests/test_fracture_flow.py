@@ -180,7 +180,7 @@ def test_growing_network_conserves_mass_and_reaches_the_dfn_solution():
     f, g = s.flow, s.grid
     A = np.flatnonzero(g.fracture == 0)
     both = np.flatnonzero(g.fracture >= 0)
-    assert f.fractures is None and np.isnan(f.get_value("fracture_liquid_pressure")).all()
+    assert f.fracture_apertures() is None and np.isnan(f.get_value("fracture_liquid_pressure")).all()
     f.update(10.0)
     m0 = f.mass()
     f.set_fractures(A, 0.5e-4)                   # fracture A opens
@@ -254,17 +254,18 @@ def test_a_crack_opening_mid_run_creates_fracture_cells(tmp_path):
         grow(elements, aperture, **storage)
         jumps.append(abs(f.mass()[0] / before[0] - 1))
     f.set_fractures = recorded
-    assert f.fractures is None                   # no crack, no fracture cell
+    assert f.fracture_apertures() is None        # no crack, no fracture cell
     counts = []
     for _ in range(20):
         coupled_step(s, 10.0)
-        counts.append(0 if f.fractures is None else f.fractures.n_fracture)
+        cells = f.fracture_apertures()
+        counts.append(0 if cells is None else cells[0].size)
     assert counts[-1] > 5 and np.all(np.diff(counts) >= 0), counts
     assert jumps and max(jumps) < 1e-14
     w = m.get_value("crack_opening")
-    fc = f.fractures
-    assert set(np.flatnonzero(w > 1e-6)) <= set(fc.element.tolist())
-    np.testing.assert_allclose(fc.aperture, np.maximum(w[fc.element], 1e-6), rtol=1e-12)
+    facets, aperture = f.fracture_apertures()
+    assert set(np.flatnonzero(w > 1e-6)) <= set(facets.tolist())
+    np.testing.assert_allclose(aperture, np.maximum(w[facets], 1e-6), rtol=1e-12)
     assert abs(f.mass_balance_error()[0]) < 1e-8
     # the same through the runner: fracture variables in the results, NaN off the crack
     assert run(load_text(GROWING), tmp_path / "g.nc").status == "completed"

@@ -29,6 +29,15 @@ def _pct(fraction):
     return 100.0 * fraction
 
 
+#: the columns of a desiccation disk's crack measures
+_DISK = [
+    ("initiation [d]", lambda r: _days(r["crack_initiation_time"]), "{:.2f}"),
+    ("S at initiation", "saturation_at_initiation", "{:.3f}"),
+    ("vertical strain [%]", lambda r: _pct(r["vertical_strain_at_initiation"]), "{:.2f}"),
+    ("spacing [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}"),
+    ("in one network [%]", lambda r: _pct(r["crack_network_fraction"]), "{:.0f}"),
+    ("events", "fracture_events", "{:.0f}"), ("wall [s]", "wall_time", "{:.0f}")]
+
 #: per results file: the list of rows (key of the JSON document) and the columns,
 #: each (title, key in a row or a function of the row, format)
 TABLES = {
@@ -60,21 +69,9 @@ TABLES = {
         ("ratio", "ratio_to_delaunay", "{:.2f}"), ("volume error", "volume_error", "{:.1e}")]),
     "desiccation": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
-        ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"),
-        ("initiation [d]", lambda r: _days(r["crack_initiation_time"]), "{:.2f}"),
-        ("S at initiation", "saturation_at_initiation", "{:.3f}"),
-        ("vertical strain [%]", lambda r: _pct(r["vertical_strain_at_initiation"]), "{:.2f}"),
-        ("spacing [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}"),
-        ("in one network [%]", lambda r: _pct(r["crack_network_fraction"]), "{:.0f}"),
-        ("events", "fracture_events", "{:.0f}"), ("wall [s]", "wall_time", "{:.0f}")]),
+        ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
     "desiccation_compliant": ("rows", [
-        ("case", "case", "{}"), ("nodes", "nodes", "{:,}"),
-        ("initiation [d]", lambda r: _days(r["crack_initiation_time"]), "{:.2f}"),
-        ("S at initiation", "saturation_at_initiation", "{:.3f}"),
-        ("vertical strain [%]", lambda r: _pct(r["vertical_strain_at_initiation"]), "{:.2f}"),
-        ("spacing [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}"),
-        ("in one network [%]", lambda r: _pct(r["crack_network_fraction"]), "{:.0f}"),
-        ("events", "fracture_events", "{:.0f}"), ("wall [s]", "wall_time", "{:.0f}")]),
+        ("case", "case", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
     "desiccation_compliant_mesh": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
         ("nodes", "nodes", "{:,}"),

@@ -2,16 +2,19 @@
 # Compare this checkout against another commit in one run, on the same machine:
 # bench_fracture.py at its default size (events/s, woodbury and refactor, alternating
 # A B A B), and the start-up of `coupler --help` and `coupler validate` of a column
-# case (median of five). Usage: benchmarks/compare_commits.sh OTHER_COMMIT [OUT.json]
+# case (median of five), this checkout's last commit (HEAD) against OTHER_COMMIT.
+# Usage: benchmarks/compare_commits.sh OTHER_COMMIT [OUT.json]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 other=${1:?give the commit to compare against}
 out=${2:-benchmarks/results/compare_commits.json}
 py=$(pwd)/.venv/bin/python
 work=$(mktemp -d)
-trap 'git worktree remove --force "$work/other" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
+trap 'git worktree remove --force "$work/other" >/dev/null 2>&1 || true
+      git worktree remove --force "$work/this" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
 git worktree add -q --detach "$work/other" "$other"
-here=$(pwd)
+git worktree add -q --detach "$work/this" HEAD     # this checkout's last commit
+here=$work/this
 declare -A dirs=([this]="$here" [other]="$work/other")
 for round in 1 2; do
   for which in other this; do
@@ -30,7 +33,7 @@ startup() {   # median of five wall times [s] of a command run in directory $1
 "$py" - "$work" "$out" "$other" "$(git rev-parse HEAD)" \
   "$(startup "$work/other" --help)" "$(startup "$here" --help)" \
   "$(cd "$work/other" && startup "$work/other" validate cases/swelling_column.yaml)" \
-  "$(startup "$here" validate cases/swelling_column.yaml)" <<'PY'
+  "$(cd "$here" && startup "$here" validate cases/swelling_column.yaml)" <<'PY'
 import json, sys
 from pathlib import Path
 work, out, other, this = Path(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4]

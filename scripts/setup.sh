@@ -8,7 +8,7 @@ VENV=${VENV:-.venv}
 DEBS=(python3-dolfinx python3-petsc4py python3-numba python3-gmsh python3-meshio
       python3-h5py python3-h5netcdf python3-xarray python3-scipy python3-yaml
       python3-pytest python3-matplotlib python3-rich python3-venv python3-wheel
-      python3-setuptools mkdocs
+      python3-setuptools mkdocs python3-jinja2 python3-packaging python3-psutil
       # an optimised BLAS/LAPACK: Debian's default is the reference BLAS, under which
       # MUMPS and CHOLMOD factorise a 60k-DOF lattice 7x slower (66 s against 8.7 s)
       libopenblas0-pthread)
@@ -36,6 +36,15 @@ if ! "$VENV/bin/python" -c "import coupler, flow, lattice, geometry" 2>/dev/null
    || [ ! -x "$VENV/bin/coupler" ]; then
   echo "setup: installing the project (editable, --no-deps)"
   "$VENV/bin/python" -m pip install -q --no-deps --no-build-isolation --disable-pip-version-check -e .
+fi
+
+# Pure-Python packages from PyPI, pinned and --no-deps (their dependencies are in the
+# list or Debian's): the BMI base class and its tester, TOUGH file reading and writing.
+PYPI=(bmipy==2.0 bmi-tester==0.5.10 model-metadata==0.8.2 standard-names==0.2.9
+      pytest-dependency==0.6.1 importlib-resources==7.1.0 toughio==1.15.1)
+if ! "$VENV/bin/python" -c "import bmipy, bmi_tester, model_metadata, standard_names, pytest_dependency, importlib_resources, toughio" 2>/dev/null; then
+  echo "setup: installing PyPI packages (--no-deps): ${PYPI[*]}"
+  "$VENV/bin/python" -m pip install -q --no-deps --disable-pip-version-check "${PYPI[@]}"
 fi
 
 "$VENV/bin/python" - <<'PY'

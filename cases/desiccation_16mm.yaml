@@ -3,7 +3,7 @@
 # sheet of nodes 0.1 mm above the base, on which the soil slides above a shear stress
 # τ_y. Calibration case (see below); cases/desiccation_8mm.yaml and _4mm.yaml are this
 # file but for the thickness, the node spacing and the times, as predictions. Full-size
-# figures: the README's desiccation section. The variant
+# figures: docs/desiccation.md. The variant
 # cases/desiccation_16mm_compliant.yaml (_8mm_compliant, _4mm_compliant) holds the volume
 # nodes below l_m / 2 through a calibrated compliant layer instead.
 #
@@ -21,7 +21,7 @@
 # - E(S): a soft silt's suction stiffening, 0.2 MPa at S = 1, 0.35 MPa at S = 0.9 and
 #   3 MPa at S = 0.6, linear in between, then × 2.4 for S ≥ 0.9 (the seed's factor);
 #   the level was calibrated so that the 16 mm disk's top face cracks first near mean
-#   saturation 0.924 (measured: see the README's table);
+#   saturation 0.924 (measured: see docs/desiccation.md);
 # - tensile strength f_t(S): 12 kPa at S = 1 rising to 40 kPa at S = 0.6 (wet silts
 #   and clays: a few kPa to a few tens of kPa);
 # - fracture energy G_F = 1 J/m2 (wet fine soils: 0.5–5 J/m2), linear softening in

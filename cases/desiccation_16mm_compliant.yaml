@@ -2,7 +2,7 @@
 # (seed §4, after the tests of Rodríguez et al. 2007), its volume nodes below l_m / 2
 # held through a calibrated compliant layer: a variant of cases/desiccation_16mm.yaml
 # (held by a sheet of nodes 0.1 mm up, sliding on the base: the seed's hold, the
-# cases of the README's summary table). Calibration case of this variant (see below);
+# cases of docs/desiccation.md). Calibration case of this variant (see below);
 # cases/desiccation_8mm_compliant.yaml and _4mm_compliant.yaml are the same scene,
 # unchanged but for the thickness and the node spacing, as predictions.
 #
@@ -20,7 +20,7 @@
 # - E(S): a soft silt's suction stiffening, 0.2 MPa at S = 1, 0.35 MPa at S = 0.9 and
 #   3 MPa at S = 0.6, linear in between, then × 2.4 for S ≥ 0.9 (the seed's factor);
 #   the level was calibrated so that the 16 mm disk's top face cracks first near mean
-#   saturation 0.924 (measured: see the README's table);
+#   saturation 0.924 (measured: see docs/desiccation.md);
 # - tensile strength f_t(S): 12 kPa at S = 1 rising to 40 kPa at S = 0.6 (wet silts
 #   and clays: a few kPa to a few tens of kPa);
 # - fracture energy G_F = 1 J/m2 (wet fine soils: 0.5–5 J/m2), linear softening in

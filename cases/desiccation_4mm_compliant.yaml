@@ -19,7 +19,7 @@
 # - E(S): a soft silt's suction stiffening, 0.2 MPa at S = 1, 0.35 MPa at S = 0.9 and
 #   3 MPa at S = 0.6, linear in between, then × 2.4 for S ≥ 0.9 (the seed's factor);
 #   the level was calibrated so that the 16 mm disk's top face cracks first near mean
-#   saturation 0.924 (measured: see the README's table);
+#   saturation 0.924 (measured: see docs/desiccation.md);
 # - tensile strength f_t(S): 12 kPa at S = 1 rising to 40 kPa at S = 0.6 (wet silts
 #   and clays: a few kPa to a few tens of kPa);
 # - fracture energy G_F = 1 J/m2 (wet fine soils: 0.5–5 J/m2), linear softening in
@@ -46,49 +46,19 @@
 # Flow runs on a 1-D column mapped by depth onto the 3-D lattice: drying is laterally
 # uniform and cracks do not carry flow in the seed's model (tests/test_desiccation.py
 # compares column flow with full 3-D flow on a reduced disk).
+
+extends: desiccation_16mm_compliant.yaml
+
 case:
   name: desiccation_4mm_compliant
   description: desiccation cracking of a 225 mm mining-waste disk, 4 mm thick, on a compliant base
-
 grid:
-  type: voronoi
-  sample: {shape: cylinder, radius: 0.1125, height: 0.004}
+  sample: {height: 0.004}
   l_m: 0.0025
-  seed: 1
-
 time:
-  end: 6.5e+05            # s, about 7.5 days
+  end: 6.5e5            # s, about 7.5 days
   step: 10800
   output_interval: 43200
-
-flow:
-  model: two-phase
-  material: {porosity: 0.45, permeability: 1.0e-15, temperature: 295.15}
-  capillary_pressure: {model: van_genuchten, P0: 5.0e4, lambda: 0.35}
-  relative_permeability: {model: van_genuchten_mualem, lambda: 0.35}
-  initial: {saturation: 1.0, liquid_pressure: 101325.0}
-  gravity: 0
-  boundaries:
-    top: {surface: top, type: evaporation, relative_humidity: 0.757,
-          resistance_length: 0.37, vapour_diffusivity: 2.83e-5}
-
 mechanics:
-  model: rbsn
-  material:
-    youngs_modulus: "interp(S, [0.6, 0.9, 1.0], [3.0e6, 0.35e6, 0.2e6]) * (1 + 1.4 * (S >= 0.9))"
-    tensile_strength: "interp(S, [0.6, 1.0], [40.0e3, 12.0e3])"
-    fracture_energy: 1.0
-    softening: linear
-    teeth: 2
-    min_projection: 1.0
-  coupling: {swelling_coefficient: 0.358, eigenstrain: incremental}
   supports:
-    base: {surface: bottom, nodes: "z < 0.00125", bond: unbreakable,
-           interface_stiffness: 6.4e6}   # z < l_m / 2
-
-coupling:
-  flow_column: {cells: 16}
-
-post:
-  cracks: true
-  crack_surface: top    # cracks as seen on the drying face: spacing and initiation
+    base: {nodes: z < 0.00125}

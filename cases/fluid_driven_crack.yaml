@@ -28,7 +28,7 @@
 #   does not reach the process zone raises it: 0.430 MPa if it entered past 1 um.
 # Before breakdown the pressure rises as Q t / (rho dV/dp), dV/dp close to Sneddon's
 # 2 pi a^2 / E' (the finite plate adds about 10 %).
-# Measured (scripts/fluid_driven_crack.py): see README, "Injection into a crack".
+# Measured (scripts/fluid_driven_crack.py): see docs/fluid_driven_crack.md.
 case:
   name: fluid_driven_crack
   description: injection into an open slit breaks it down and drives a crack

@@ -338,24 +338,88 @@ def _read_yaml(text: str):
         raise CaseError("", "YAML nested too deeply") from None
 
 
-def load_text(text: str, overrides: Iterable[str] = (), path: Path | None = None,
-              default_name: str = "case") -> Case:
-    """Parse, override and validate a case from YAML text."""
+def _parse(text: str, where: str = "") -> dict:
+    """The mapping of a case file's YAML text (``where``: the file, for messages)."""
     try:
         data = _read_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc)
-        raise CaseError("", f"YAML syntax error{where}: {problem}") from None
+        raise CaseError("", f"{where}YAML syntax error{at}: {problem}") from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise CaseError("", "a case file must be a mapping of sections (grid, time, flow, …)")
+        raise CaseError("", f"{where}a case file must be a mapping of sections (grid, "
+                            f"time, flow, …)")
+    return data
+
+
+#: the keys that choose a section's variant (``flow.model``, ``grid.type``, …)
+_VARIANT_KEYS = ("model", "type", "shape")
+
+
+def _same_variant(base: Mapping, override: Mapping) -> bool:
+    return all(override[k] == base[k] for k in _VARIANT_KEYS if k in override and k in base)
+
+
+def merged(base: Mapping, override: Mapping) -> dict:
+    """``override`` on top of ``base``: mappings merge key by key, anything else (a
+    number, a string, a list, null) replaces what the base has, and so does a section
+    that names another variant than the base's (another ``model``, ``type`` or
+    ``shape``: its keys are not the base's)."""
+    out = dict(base)
+    for key, value in override.items():
+        if (isinstance(value, dict) and isinstance(out.get(key), dict)
+                and _same_variant(out[key], value)):
+            out[key] = merged(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+#: The most files an ``extends`` chain may have (a longer one is almost surely a mistake)
+MAX_EXTENDS = 20
+
+
+def resolve_extends(data: dict, base_dir: Path, chain: tuple[Path, ...] = ()) -> dict:
+    """The case ``data`` with its ``extends: FILE`` base merged under it (recursively;
+    ``FILE`` relative to ``base_dir``, the directory of the file that names it). The
+    case name is not inherited: a case that does not name itself takes its file's name.
+    Cycles, missing bases and bases that are not case files are bad input."""
+    if "extends" not in data:
+        return data
+    ref = data.pop("extends")
+    if not isinstance(ref, str) or not ref.strip():
+        raise CaseError("extends", f"must be the path of a case file, not {ref!r}")
+    target = (base_dir / ref).resolve()
+    if target in chain:
+        cycle = " → ".join(p.name for p in (*chain, target))
+        raise CaseError("extends", f"cycle: {cycle}")
+    if len(chain) >= MAX_EXTENDS:
+        raise CaseError("extends", f"more than {MAX_EXTENDS} files in the chain")
+    if not target.is_file():
+        raise CaseError("extends", f"base case file not found: {target}")
+    try:
+        text = target.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError("extends", f"cannot read {target}: {exc}") from None
+    base = resolve_extends(_parse(text, f"{target.name}: "), target.parent, (*chain, target))
+    base = dict(base)
+    if isinstance(base.get("case"), dict):
+        base["case"] = {k: v for k, v in base["case"].items() if k != "name"}
+    return merged(base, data)
+
+
+def load_text(text: str, overrides: Iterable[str] = (), path: Path | None = None,
+              default_name: str = "case") -> Case:
+    """Parse, resolve ``extends``, override and validate a case from YAML text."""
+    data = _parse(text)
+    base_dir = path.parent if path else Path.cwd()
+    data = resolve_extends(data, base_dir, (path,) if path else ())
     overrides = tuple(overrides)
     for item in overrides:
         _apply_override(data, item)
-    base_dir = path.parent if path else Path.cwd()
     config = validate(data, case_schema(), base_dir=base_dir)
     _check_consistency(config)
     if config["case"]["name"] is None:

@@ -87,6 +87,9 @@ def _parser() -> argparse.ArgumentParser:
 
     q = sub.add_parser("validate", help="check a case file without running it")
     q.add_argument("case", type=Path)
+    q.add_argument("--resolved", action="store_true",
+                   help="print the case as it runs (extends, --set and defaults applied) "
+                        "as YAML")
     add_set(q)
 
     q = sub.add_parser("info", help="summarise a results or grid file")
@@ -189,8 +192,11 @@ def _cmd_validate(args) -> int:
 
     case = load_case(args.case, args.set)
     setup = prepare(case)
+    if args.resolved:
+        print(case.resolved_text, end="")
     comps = ", ".join(f"{c.kind}: {c.model}" for c in setup.components) or "none"
-    print(f"{args.case}: ok ({setup.grid.n_nodes} nodes, {setup.grid.n_elements} elements; "
+    print(f"{'# ' if args.resolved else ''}{args.case}: ok ({setup.grid.n_nodes} nodes, "
+          f"{setup.grid.n_elements} elements; "
           f"{comps}; {len(case.output_times())} output times to t = "
           f"{case.config['time']['end']:g} s)")
     for comp in setup.components:

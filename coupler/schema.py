@@ -439,6 +439,13 @@ def markdown(schema: Mapping[str, Any], title: str = "Case files") -> str:
              "variables `x`, `y`, `z` [m] and `t` [s], with `+ - * / ** %`, comparisons,",
              "`a if c else b` and the functions listed in `coupler.expressions.FUNCTIONS`.",
              "Any key can be overridden from the command line with `--set dotted.key=value`.",
+             "",
+             "A case may start from another: `extends: base.yaml` (a path relative to the",
+             "file) takes every key of the base, and the file's own keys on top (sections",
+             "merge key by key; a number, string, list or null replaces the base's, and so",
+             "does a section with another `model`, `type` or `shape` than the base's). The",
+             "case name is not inherited. `coupler validate --resolved` prints the case as",
+             "it runs.",
              ""]
     _md_keys(schema, "", lines)
     return "\n".join(lines).rstrip() + "\n"

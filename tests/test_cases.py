@@ -101,3 +101,24 @@ def test_swelling_column(tmp_path):
     szz1 = probe_series(one.assign(szz=one["stress"][..., 2, 2]), "P1", "szz")
     np.testing.assert_allclose(szz1 - szz, -(Pe - Pe[0]).mean(axis=1), rtol=1e-9, atol=1e-3)
     assert (szz1 - szz).min() < -1e4       # the trapped-air over-pressure shows
+
+
+def test_cases_that_extend_a_base_resolve_as_before():
+    """The shipped cases that repeat a base say so (``extends``), and every shipped case
+    resolves to the configuration it had when each was written out in full
+    (``tests/data/resolved_cases.json``, recorded from those files)."""
+    import json
+
+    from tests.conftest import ROOT
+
+    recorded = json.loads((ROOT / "tests" / "data" / "resolved_cases.json").read_text())
+    extending = []
+    for path in sorted(CASES.glob("*.yaml")):
+        config = load_case(path).config
+        as_json = json.loads(json.dumps(config, sort_keys=True, default=str))
+        assert as_json == recorded[path.name], path.name
+        if "extends:" in path.read_text():
+            extending.append(path.name)
+    assert set(extending) >= {"desiccation_8mm.yaml", "desiccation_4mm.yaml",
+                              "desiccation_8mm_compliant.yaml",
+                              "desiccation_4mm_compliant.yaml", "swelling_continuum.yaml"}

@@ -63,7 +63,11 @@ class _Hang(BaseException):
 
 
 def _load(path: Path) -> dict:
-    return yaml.safe_load(path.read_text())
+    """The case file's mapping with its ``extends`` base merged in (the mutants are
+    whole cases)."""
+    from coupler.case import resolve_extends
+
+    return resolve_extends(yaml.safe_load(path.read_text()), path.parent, (path.resolve(),))
 
 
 def _reduce(name: str, data: dict) -> dict:

@@ -19,6 +19,8 @@ time:
 
 flow:
   model: richards
+  primary_variable: pressure   # the map is of Newton on the pressure alone (the
+  #   default, switching to saturation in unsaturated cells, converges further)
   material: {porosity: 0.4, permeability: 1.0e-12}
   capillary_pressure: {model: van_genuchten, P0: 5.0e3, lambda: 0.5}
   relative_permeability: {model: van_genuchten_mualem, lambda: 0.5}

@@ -25,6 +25,7 @@ from coupler.schema import CaseError
 
 from coupler.fields import CONTRACT
 
+from . import properties as props
 from .constitutive import relperm_from, retention_from
 from .fv import Connections, Controls, FlowSolver, System, TimeStepper
 from .options import (_KINDS, EVAPORATION, FIXED, FLUX, BoundaryKind, FlowOptions,
@@ -32,6 +33,15 @@ from .options import (_KINDS, EVAPORATION, FIXED, FLUX, BoundaryKind, FlowOption
 
 __all__ = ["FiniteVolumeFlow", "boundary_schema", "common_schema", "BoundarySet",
            "FIXED", "EVAPORATION", "FLUX"]
+
+
+def _law(read, config, key: str, path: str):
+    """The constitutive law of section ``key`` (a table that is not monotonic, or such,
+    is bad input there)."""
+    try:
+        return read(config[key])
+    except ValueError as exc:
+        raise CaseError(f"{path}.{key}", str(exc)) from None
 
 
 class BoundarySet:
@@ -159,6 +169,7 @@ class FiniteVolumeFlow(Component):
                                                      f"{path}.fractures")
         mat = config["material"]
         self.T = float(mat["temperature"])
+        self.water = props.Water.read(config["fluid"])
         porosity = _field(mat, "porosity", grid, f"{path}.material")
         k_cell = _field(mat, "permeability", grid, f"{path}.material")
         for name, v in (("porosity", porosity), ("permeability", k_cell)):
@@ -170,11 +181,8 @@ class FiniteVolumeFlow(Component):
             fc = self.fractures
             porosity[fc.n_matrix:] = self.options.fracture_porosity
             k_cell[fc.n_matrix:] = fc.aperture ** 2 / 12.0
-        try:
-            self.retention = retention_from(config["capillary_pressure"])
-            self.relperm = relperm_from(config["relative_permeability"])
-        except ValueError as exc:
-            raise CaseError(f"{path}.capillary_pressure", str(exc)) from None
+        self.retention = _law(retention_from, config, "capillary_pressure", path)
+        self.relperm = _law(relperm_from, config, "relative_permeability", path)
         ts = config["time_stepping"]
         self.controls = Controls(initial=ts["initial"], maximum=ts["maximum"] or np.inf,
                                  minimum=ts["minimum"], grow=ts["grow"], cut=ts["cut"],

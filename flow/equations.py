@@ -46,6 +46,7 @@ class MassBalance:
         self.owner = owner
         self.conn = owner.conn
         self.T = owner.T
+        self.water = owner.water
         self.bset = owner.boundaries
         self.porosity = np.asarray(porosity, dtype=float).copy()
         self.k_cell = np.asarray(k_cell, dtype=float).copy()

@@ -118,6 +118,16 @@ def common_schema(initial: Section) -> dict:
             "temperature": Key("number", "temperature (isothermal)", default=298.15,
                                unit="K", minimum=273.16, maximum=373.0),
         }, optional=False),
+        "fluid": Section("Liquid water: the laws in temperature (the defaults) or constants, "
+                         "as benchmarks take them.", {
+            "density": Key("number", "constant density ρ at 1 atm (default: Kell's law in "
+                                     "T)", default=None, unit="kg/m3", exclusive_minimum=0.0),
+            "viscosity": Key("number", "constant viscosity μ (default: the Vogel law in T)",
+                             default=None, unit="Pa s", exclusive_minimum=0.0),
+            "compressibility": Key("number", "compressibility c_w, ρ × exp(c_w (P − 1 "
+                                             "atm)); 0: incompressible (default 4.5e-10)",
+                                   default=None, unit="1/Pa", minimum=0.0),
+        }),
         "capillary_pressure": Variants("Capillary pressure law.", "model", retention_options),
         "relative_permeability": Variants("Relative permeability law.", "model",
                                           relperm_options),

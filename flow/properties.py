@@ -12,13 +12,15 @@ few tens of MPa.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 __all__ = [
     "R", "M_WATER", "M_AIR", "saturated_vapour_pressure", "liquid_density",
     "liquid_viscosity", "air_viscosity", "vapour_viscosity", "gas_viscosity",
     "vapour_air_diffusivity", "kelvin_factor", "dissolved_air_mass_fraction",
-    "WATER_COMPRESSIBILITY",
+    "WATER_COMPRESSIBILITY", "Water",
 ]
 
 #: universal gas constant [J mol⁻¹ K⁻¹]
@@ -54,6 +56,39 @@ def liquid_density(P, T, compressibility: float = WATER_COMPRESSIBILITY) -> np.n
     rho0 = ((999.83952 + 16.945176 * t - 7.9870401e-3 * t**2 - 46.170461e-6 * t**3
              + 105.56302e-9 * t**4 - 280.54253e-12 * t**5) / (1.0 + 16.879850e-3 * t))
     return rho0 * np.exp(compressibility * (np.asarray(P, dtype=float) - 101325.0))
+
+
+@dataclass(frozen=True)
+class Water:
+    """Liquid water: Kell's density and the Vogel viscosity in T (None), or constants,
+    as benchmarks take them (OpenGeoSys and most: ρ = 1000 kg m⁻³, μ = 1e-3 Pa s).
+
+    ``compressibility`` [Pa⁻¹] makes ``ρ = ρ(T) exp(c (P − P_atm))``; 0 is
+    incompressible water.
+    """
+    density_value: float | None = None
+    viscosity_value: float | None = None
+    compressibility: float = WATER_COMPRESSIBILITY
+
+    @classmethod
+    def read(cls, config) -> Water:
+        """From a flow section's ``fluid`` keys."""
+        c = config["compressibility"]
+        return cls(config["density"], config["viscosity"],
+                   WATER_COMPRESSIBILITY if c is None else float(c))
+
+    def density(self, P, T) -> np.ndarray:
+        """[kg m⁻³] at pressure ``P`` [Pa] and ``T`` [K]."""
+        if self.density_value is None:
+            return liquid_density(P, T, self.compressibility)
+        return self.density_value * np.exp(self.compressibility
+                                           * (np.asarray(P, dtype=float) - 101325.0))
+
+    def viscosity(self, T) -> np.ndarray:
+        """[Pa s] at ``T`` [K]."""
+        if self.viscosity_value is None:
+            return liquid_viscosity(T)
+        return np.full(np.shape(T), self.viscosity_value)
 
 
 def liquid_viscosity(T) -> np.ndarray:

@@ -2,8 +2,15 @@
 
 The liquid-phase part of docs/theory.md §2 with ``P_g`` fixed: mass of water per volume
 ``φ S_l(P_l − P_g) ρ_l(P_l)``, flux by Darcy with upstream relative permeability and
-gravity, primary variable ``P_l`` in every cell. For scenes that need no gas phase: a
-fraction of the cost of the two-phase model, on the same grid and interface.
+gravity. For scenes that need no gas phase: a fraction of the cost of the two-phase
+model, on the same grid and interface.
+
+Primary variable (``primary_variable``): ``switching`` (the default) takes, as TOUGH's
+EOS9 does, the liquid pressure ``P_l`` in saturated cells and the saturation ``S_l`` in
+unsaturated ones, switching between Newton iterations (a step converges only when no
+cell switched in its last iteration): a saturated cell of incompressible water has no
+storage in ``P_l`` and the retention curve no slope at full saturation, where a
+pressure-only Newton stalls; ``pressure`` takes ``P_l`` in every cell.
 
 >>> from geometry import column
 >>> from coupler.case import load_text
@@ -34,7 +41,20 @@ from .component import EVAPORATION, FIXED, FLUX, FiniteVolumeFlow, _field, commo
 from .equations import MassBalance, phase_flux
 from .fv import take
 
-__all__ = ["RichardsFlow", "RichardsEquations"]
+__all__ = ["RichardsFlow", "RichardsEquations", "PRESSURE", "SATURATION"]
+
+#: cell states: the primary variable is the liquid pressure [Pa], or the saturation
+PRESSURE, SATURATION = 1, 2
+#: a saturation cell whose S passes 1 + _TO_PRESSURE becomes a pressure cell, and a
+#: pressure cell whose S falls below 1 − _TO_SATURATION a saturation cell: between them
+#: a cell keeps its state (hysteresis against chattering)
+_TO_PRESSURE = 1e-9
+_TO_SATURATION = 1e-6
+#: a pressure cell that turns unsaturated starts at no less than 1 − this: Newton's
+#: first pressure drop in a saturated region is hydrostatic, far past the new state
+_FIRST_DRYING = 1e-3
+#: the largest change of a cell's saturation in one Newton iteration
+_MAX_DS = 0.2
 
 
 class RichardsEquations(MassBalance):
@@ -46,7 +66,8 @@ class RichardsEquations(MassBalance):
         super().__init__(owner, porosity, k_cell)
         self.P_gas = owner.P_gas
         self.ret, self.kr = owner.retention, owner.relperm
-        self.mu = float(props.liquid_viscosity(self.T))
+        self.switching = owner.config["primary_variable"] == "switching"
+        self.mu = float(self.water.viscosity(self.T))
         self.p_sat = float(props.saturated_vapour_pressure(self.T))
         self._exterior()
 
@@ -91,10 +112,19 @@ class RichardsEquations(MassBalance):
         return float(self.ret.capillary_pressure(np.array([S]))[0])
 
     def properties(self, x, state):
-        P = x[:, 0]
-        Pc = P - self.P_gas
-        S = self.ret.saturation(Pc)
-        rho = props.liquid_density(P, self.T)
+        v = x[:, 0]
+        by_s = (state == SATURATION) if state is not None else np.zeros(v.shape, bool)
+        if by_s.any():
+            S_var = np.clip(np.where(by_s, v, 1.0), self.ret.S_lr + 1e-12, 1.0)
+            Pc_s = self.ret.capillary_pressure(S_var)
+            P = np.where(by_s, self.P_gas + Pc_s, v)
+            Pc = P - self.P_gas
+            S = np.where(by_s, np.minimum(v, 1.0), self.ret.saturation(Pc))
+        else:
+            P = v
+            Pc = P - self.P_gas
+            S = self.ret.saturation(Pc)
+        rho = self.water.density(P, self.T)
         return {"P": P, "Pc": Pc, "S": S, "rho": rho, "mob": self.kr.liquid(S) * rho / self.mu}
 
     def accumulation(self, p):
@@ -128,10 +158,33 @@ class RichardsEquations(MassBalance):
         return out
 
     def perturbation(self, x, state):
-        return 1.5e-8 * np.maximum(np.abs(x), 1e4)
+        eps = 1.5e-8 * np.maximum(np.abs(x), 1e4)
+        if state is not None:
+            eps[state == SATURATION] = -1e-8      # towards drier: S = 1 stays inside
+        return eps
 
     def update(self, x, state, dx):
-        return x + dx, state, False
+        """The Newton update, then the switches: a saturation cell past S = 1 takes
+        the pressure of full saturation, a pressure cell whose saturation falls below 1
+        takes that saturation."""
+        if not self.switching:
+            return x + dx, state, False
+        by_s = state == SATURATION
+        dx = dx.copy()
+        dx[by_s, 0] = np.clip(dx[by_s, 0], -_MAX_DS, _MAX_DS)
+        x = x + dx
+        state = state.copy()
+        v = x[:, 0]
+        S_lo = self.ret.S_lr + 1e-9
+        v[by_s] = np.maximum(v[by_s], S_lo)
+        wet = by_s & (v > 1.0 + _TO_PRESSURE)
+        S_of_P = self.ret.saturation(np.where(by_s, 0.0, v - self.P_gas))
+        dry = ~by_s & (S_of_P < 1.0 - _TO_SATURATION)
+        v[wet] = self.P_gas + self._pc_of(1.0)
+        state[wet] = PRESSURE
+        v[dry] = np.maximum(S_of_P[dry], max(1.0 - _FIRST_DRYING, S_lo))
+        state[dry] = SATURATION
+        return x, state, bool(wet.any() or dry.any())
 
     def output(self, p, name):
         S = p["S"]
@@ -163,6 +216,11 @@ class RichardsFlow(FiniteVolumeFlow):
         }, optional=False)),
         "gas_pressure": Key("number", "the constant gas pressure", default=101325.0,
                             unit="Pa", exclusive_minimum=0.0),
+        "primary_variable": Key("string", "switching: liquid pressure in saturated cells, "
+                                          "saturation in unsaturated ones, as TOUGH's EOS9 "
+                                          "(robust at full saturation, with incompressible "
+                                          "water); pressure: liquid pressure in every cell",
+                                default="switching", choices=("switching", "pressure")),
     }
 
     def initialize(self, config, grid) -> None:
@@ -179,11 +237,16 @@ class RichardsFlow(FiniteVolumeFlow):
             raise CaseError(path, "give exactly one of saturation and liquid_pressure")
         if cfg["liquid_pressure"] is not None:
             P = _field(cfg, "liquid_pressure", grid, path)
+            S = self.retention.saturation(P - self.P_gas)
         else:
             S = _field(cfg, "saturation", grid, path)
             if S.min() <= self.retention.S_lr:
                 raise CaseError(f"{path}.saturation", "at or below the residual saturation")
             P = self.P_gas + self.retention.capillary_pressure(S)
-        return P[:, None].copy(), np.ones(grid.n_nodes, dtype=np.int64)
-
-
+        state = np.full(grid.n_nodes, PRESSURE, dtype=np.int64)
+        x = P.astype(float).copy()
+        if self.config["primary_variable"] == "switching":
+            dry = S < 1.0 - _TO_SATURATION
+            state[dry] = SATURATION
+            x[dry] = S[dry]
+        return x[:, None], state

@@ -49,10 +49,10 @@ class TwoPhaseEquations(MassBalance):
         self.vapour_diffusion = bool(o["vapour_diffusion"])
         self.D_l = float(o["liquid_diffusivity"])
         T = self.T
-        self.mu_l = float(pr.liquid_viscosity(T))
+        self.mu_l = float(self.water.viscosity(T))
         self.p_sat = float(pr.saturated_vapour_pressure(T))
         self.RT = pr.R * T
-        rho_ref = float(pr.liquid_density(1e5, T))
+        rho_ref = float(self.water.density(1e5, T))
         self.rh_max = float(pr.kelvin_factor(self.ret.capillary_pressure(np.array([0.0]))[0],
                                              rho_ref, T))
         self._exterior()
@@ -147,7 +147,7 @@ class TwoPhaseEquations(MassBalance):
         Pc = np.where(liq, 0.0, self.ret.capillary_pressure(S_l))
         P_g = x0
         P_l = np.where(liq, x0, x0 + Pc)
-        rho_l = pr.liquid_density(P_l, self.T)
+        rho_l = self.water.density(P_l, self.T)
         P_v = np.where(gas, x1 * self.p_sat,
                        self.p_sat * pr.kelvin_factor(Pc, rho_l, self.T))
         P_v = np.minimum(P_v, 0.999 * P_g)

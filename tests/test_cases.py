@@ -106,7 +106,8 @@ def test_swelling_column(tmp_path):
 def test_cases_that_extend_a_base_resolve_as_before():
     """The shipped cases that repeat a base say so (``extends``), and every shipped case
     resolves to the configuration it had when each was written out in full
-    (``tests/data/resolved_cases.json``, recorded from those files)."""
+    (``tests/data/resolved_cases.json``, recorded from those files; keys added to the
+    schema since appear there with their defaults)."""
     import json
 
     from tests.conftest import ROOT

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 
 from coupler.bmi import FlowBmi, MechanicsBmi
 from coupler.results import open_results
@@ -25,8 +26,12 @@ ADAPTERS = [("FlowBmi", "wetting_column.yaml", "prescribed"),
 @pytest.mark.parametrize("adapter,case,model", ADAPTERS)
 def test_bmi_tester_passes(tmp_path, adapter, case, model):
     """``cd DIR && bmi-test coupler.bmi:ADAPTER --root-dir . --config-file CASE`` (DIR
-    holding the case file alone) passes every stage of bmi-tester 0.5."""
-    shutil.copy(CASES / case, tmp_path / case)
+    holding the case file and the base it extends) passes every stage of bmi-tester
+    0.5."""
+    name = case
+    while name:
+        shutil.copy(CASES / name, tmp_path / name)
+        name = yaml.safe_load((CASES / name).read_text()).get("extends")
     r = subprocess.run([str(BMI_TEST), f"coupler.bmi:{adapter}", "--root-dir", ".",
                         "--config-file", case], cwd=tmp_path, capture_output=True,
                        text=True, timeout=600)

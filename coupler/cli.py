@@ -108,9 +108,23 @@ def _parser() -> argparse.ArgumentParser:
                                      "contract (names, dimensions, units, ranges)")
     q.add_argument("file", type=Path, nargs="+")
 
-    q = sub.add_parser("export", help="export a results or grid file for ParaView (XDMF)")
+    q = sub.add_parser("export", help="export a results or grid file for ParaView (XDMF) "
+                                      "or TOUGH (MESH, INCON)")
     q.add_argument("file", type=Path)
-    q.add_argument("-o", "--output", type=Path, required=True, help="output .xdmf file")
+    q.add_argument("-o", "--output", type=Path, required=True,
+                   help="output .xdmf file, or the TOUGH MESH file")
+    q.add_argument("--format", choices=("xdmf", "tough"), default="xdmf")
+    q.add_argument("--time", type=float, default=None,
+                   help="tough: also write OUTPUT.incon from the results at this time [s] "
+                        "(the nearest output time)")
+
+    q = sub.add_parser("import-tough", help="a case file and a grid file from the flow "
+                                            "part of a TOUGH deck")
+    q.add_argument("deck", type=Path, help="TOUGH input file (with ELEME/CONNE, or a MESH "
+                                           "file beside it)")
+    q.add_argument("-o", "--output", type=Path, required=True, help="the case file to write")
+    q.add_argument("--eos", choices=("eos9", "eos3", "eos4"), default=None,
+                   help="the deck's equation of state (default: from MULTI)")
 
     q = sub.add_parser("grid", help="build a case's grid and write it (.nc or .xdmf)")
     q.add_argument("case", type=Path)
@@ -306,12 +320,44 @@ def _cmd_export(args) -> int:
     from .outputs import check_output
     from .schema import CaseError
 
+    if args.format == "tough":
+        return _export_tough(args)
     if args.output.suffix.lower() != ".xdmf":
         raise CaseError("-o", f"export writes XDMF: give a .xdmf file, not {args.output}")
     check_output(args.output, [args.file], replaces=("XML",))
     check_output(args.output.with_suffix(".h5"), [args.file])
     export_xdmf(args.file, args.output)
     print(f"wrote {args.output} (+ {args.output.with_suffix('.h5').name})")
+    return EXIT_OK
+
+
+def _export_tough(args) -> int:
+    from .outputs import check_output
+    from .results import open_results
+    from .tough import export_mesh
+
+    open_results(args.file).close()          # a clear message for a file that is not one
+    check_output(args.output, [args.file], replaces=("TOUGH",))
+    if args.time is not None:
+        check_output(args.output.with_suffix(".incon"), [args.file], replaces=("TOUGH",))
+    written = export_mesh(args.file, args.output, args.time)
+    print("wrote " + ", ".join(str(p) for p in written))
+    return EXIT_OK
+
+
+def _cmd_import_tough(args) -> int:
+    from .outputs import check_output
+    from .schema import CaseError
+    from .tough import import_deck
+
+    if not args.deck.is_file():
+        raise CaseError("DECK", f"file not found: {args.deck}")
+    check_output(args.output, [args.deck], replaces=("imported case",))
+    check_output(args.output.with_suffix(".grid.nc"), [args.deck])
+    report = import_deck(args.deck, args.output, args.eos)
+    print(f"wrote {report.case} and {report.grid} (flow.model {report.model})")
+    for note in report.notes:
+        print(f"  not carried over: {note}")
     return EXIT_OK
 
 
@@ -387,6 +433,7 @@ def _cmd_study(args) -> int:
 
 _COMMANDS = {"study": _cmd_study, "run": _cmd_run, "validate": _cmd_validate, "info": _cmd_info,
              "plot": _cmd_plot, "export": _cmd_export, "grid": _cmd_grid, "check": _cmd_check,
+             "import-tough": _cmd_import_tough,
              "schema": _cmd_schema}
 
 

@@ -42,7 +42,8 @@ def _same(a: Path, b: Path) -> bool:
 
 #: The first bytes of the kinds of file a command may replace.
 SIGNATURES = {"NetCDF/HDF5": (HDF5_SIGNATURE,), "PNG": (b"\x89PNG",), "PDF": (b"%PDF",),
-              "XML": (b"<?xml", b"<Xdmf", b"<svg")}
+              "XML": (b"<?xml", b"<Xdmf", b"<svg"), "TOUGH": (b"ELEME", b"INCON"),
+              "imported case": (b"# Imported by `c",)}
 
 
 def check_output(path, inputs: Iterable[Path] = (), key: str = "-o",

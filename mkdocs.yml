@@ -23,6 +23,7 @@ nav:
       - Coupling: coupling.md
       - Accuracy against cost: studies.md
       - Errors and exit codes: errors.md
+      - Working with other tools: interop.md
   - Cases:
       - The cases: case_list.md
       - Case-file reference: cases.md

@@ -23,7 +23,6 @@ set-up nothing has been written). ``docs/errors.md`` lists what each failure pri
 from __future__ import annotations
 
 import argparse
-import contextlib
 import signal
 import sys
 import time as _time
@@ -152,7 +151,7 @@ def main(argv=None) -> int:
 
     SIGTERM is Ctrl-C from the first instant: during set-up either ends the command with
     exit 130 and a message (a run in progress has its own handling,
-    :func:`_signals_as_interrupt`)."""
+    :func:`coupler.progress.signals_as_interrupt`)."""
     try:
         previous = signal.signal(signal.SIGTERM, _terminate)
     except ValueError:                   # not in the main thread
@@ -263,10 +262,12 @@ def _run_locked(args, case, out, lock) -> int:
     elif restart_path(out).exists() and mode != "none":
         print(f"note: {restart_path(out)} of an earlier run is replaced (--resume goes on "
               f"from it instead)", file=sys.stderr, flush=True)
-    progress = {"bar": _BarProgress, "plain": _PlainProgress, "none": SilentProgress}[mode]()
+    from .progress import BarProgress, PlainProgress, signals_as_interrupt
+
+    progress = {"bar": BarProgress, "plain": PlainProgress, "none": SilentProgress}[mode]()
     stop = StopToken()
     try:
-        with _signals_as_interrupt(stop):
+        with signals_as_interrupt(stop):
             outcome = run(case, out, progress=progress, setup=setup, resume=args.resume,
                           lock=lock, max_steps=args.max_steps, max_wall=args.max_wall,
                           stop=stop)
@@ -417,7 +418,9 @@ def _cmd_study(args) -> int:
     from .runloop import StopToken
 
     stop = StopToken()
-    with _signals_as_interrupt(stop):
+    from .progress import signals_as_interrupt
+
+    with signals_as_interrupt(stop):
         try:
             ds = run_study(study, progress=lambda m: print(m, file=sys.stderr, flush=True),
                            resume=args.resume, stop=stop)
@@ -435,96 +438,6 @@ _COMMANDS = {"study": _cmd_study, "run": _cmd_run, "validate": _cmd_validate, "i
              "plot": _cmd_plot, "export": _cmd_export, "grid": _cmd_grid, "check": _cmd_check,
              "import-tough": _cmd_import_tough,
              "schema": _cmd_schema}
-
-
-# ------------------------------------------------------------------ progress
-@contextlib.contextmanager
-def _signals_as_interrupt(stop):
-    """Ctrl-C (SIGINT) and SIGTERM stop a run at the end of its coupling step (or
-    between two fracture events of a long one), as an interruption with its results
-    file closed and a restart file written: the signal only asks (``stop``, the run's
-    :class:`coupler.runloop.StopToken`), so that it never lands inside a results write
-    or a progress line. A second signal interrupts at once."""
-    asked = []
-
-    def handler(signum, frame):
-        asked.append(signum)
-        if len(asked) > 1:
-            raise KeyboardInterrupt
-        stop.request()
-
-    try:
-        previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    except ValueError:  # not in the main thread
-        yield
-        return
-    try:
-        yield
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
-
-
-class _PlainProgress:
-    """One line per output time on stderr (for logs and pipes), and a component's status
-    line at most every ``note_interval`` seconds of wall time in between (a coupling step
-    with thousands of fracture events can take many minutes)."""
-
-    note_interval = 30.0
-
-    def start(self, end):
-        self.end = end
-        self.t0 = self._last = _time.perf_counter()
-        self.newton = self.broken = self.cuts = 0
-
-    def note(self, t, text):
-        now = _time.perf_counter()
-        if now - self._last >= self.note_interval:
-            self._last = now
-            print(f"t = {t:.6g} s of {self.end:.6g} s ({100 * t / self.end:5.1f} %), {text}, "
-                  f"{now - self.t0:.1f} s wall", file=sys.stderr, flush=True)
-
-    def step(self, t, dt, flow, mech, n_outputs, wrote):
-        self.newton += flow.newton_iterations + mech.newton_iterations
-        self.broken += mech.broken_elements
-        self.cuts += flow.cuts + mech.cuts
-        if wrote:
-            print(f"t = {t:.6g} s of {self.end:.6g} s ({100 * t / self.end:5.1f} %), "
-                  f"dt = {dt:.3g} s, newton = {self.newton}, cuts = {self.cuts}, "
-                  f"broken = {self.broken}, output {n_outputs - 1} written, "
-                  f"{_time.perf_counter() - self.t0:.1f} s wall", file=sys.stderr, flush=True)
-            self._last = _time.perf_counter()
-
-    def finish(self, outcome):
-        pass
-
-
-class _BarProgress(_PlainProgress):
-    """A rich progress bar: simulated time of end time, step, Newton, broken elements."""
-
-    def start(self, end):
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-        super().start(end)
-        self._bar = Progress(TextColumn("[bold]t[/] {task.completed:.4g}/{task.total:.4g} s"),
-                             BarColumn(), TextColumn("{task.fields[info]}"),
-                             TimeElapsedColumn(), transient=False)
-        self._bar.start()
-        self._task = self._bar.add_task("run", total=end, info="")
-
-    def step(self, t, dt, flow, mech, n_outputs, wrote):
-        self.newton += flow.newton_iterations + mech.newton_iterations
-        self.broken += mech.broken_elements
-        self.cuts += flow.cuts + mech.cuts
-        self._bar.update(self._task, completed=t,
-                         info=f"dt {dt:.3g} s · newton {self.newton} · cuts {self.cuts} · "
-                              f"broken {self.broken} · outputs {n_outputs}")
-
-    def note(self, t, text):
-        self._bar.update(self._task, completed=t, info=text)
-
-    def finish(self, outcome):
-        self._bar.stop()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -133,6 +133,11 @@ class Component(abc.ABC):
     def update(self, dt: float) -> StepReport:
         """Advance the state by ``dt`` [s]."""
 
+    def start(self) -> None:
+        """Acquire what the run needs that ``initialize`` leaves for later (solver
+        libraries, MPI): called once before a run opens its output files, since an MPI
+        start may fork helper processes that inherit open files and their locks."""
+
     def finalize(self) -> None:
         """Release resources; the component is not used afterwards."""
 

@@ -158,6 +158,8 @@ class _Session:
         state = restart.load(self.rpath, case) if resume else None
         if state is None:
             self.rpath.unlink(missing_ok=True)   # an earlier run's: this one starts afresh
+        for comp in setup.components:      # MPI and solver libraries before any file
+            comp.start()
         attrs = {"case_name": case.name, "case": case.resolved_text,
                  "case_source": case.source_text, "overrides": " ".join(case.overrides)}
         self.writer = _start_results(output, setup, self.variables, attrs, state,

@@ -117,6 +117,11 @@ class RBSN(Component):
         self.stop_at_initiation = False       # end the step at the first crack (its state)
         self._resume = None                   # the state inside a step to finish (restore)
 
+    def start(self) -> None:
+        """Build the dolfinx assembler (dolfinx and MPI load here, not in
+        ``initialize``: ``coupler validate`` needs neither)."""
+        self.stiffness.assembler
+
     def _intact(self) -> FractureState:
         contact = np.full(self.grid.n_elements, -1)
         for k, layer in enumerate(self.supports.contacts):

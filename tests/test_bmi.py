@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from coupler.bmi import FlowBmi, MechanicsBmi
+from coupler.bmi import FlowBmi, MechanicsBmi  # noqa: F401 (named in ADAPTERS)
 from coupler.results import open_results
 from tests.conftest import CASES, ROOT
 

@@ -102,13 +102,11 @@ def spec_at(data: dict, path: tuple):
         if isinstance(spec, Section):
             container = spec.keys
         elif isinstance(spec, Variants):
-            here = node.get(key) if isinstance(node, dict) and depth < len(path) else None
             options = spec.options()
             sub = node.get(key) if isinstance(node, dict) else None
             choice = (sub or {}).get(spec.selector, spec.default) if isinstance(sub, dict) \
                 else spec.default
             container = options[choice][1] if choice in options else None
-            del here
         else:
             container = None
         node = node.get(key) if isinstance(node, dict) else None

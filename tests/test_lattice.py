@@ -282,11 +282,11 @@ def test_progress_reports_the_fracture_events_inside_a_step(cli, monkeypatch, tm
     """A step with many fracture events reports them as it goes (``--progress plain``):
     with a heartbeat every event and no rate limit, one status line per event, as many
     as the run's total of broken elements, at simulated times that never go back."""
-    import coupler.cli
+    import coupler.progress
     import lattice.step
 
     monkeypatch.setattr(lattice.step, "BEAT_EVERY", 1)
-    monkeypatch.setattr(coupler.cli._PlainProgress, "note_interval", 0.0)
+    monkeypatch.setattr(coupler.progress.PlainProgress, "note_interval", 0.0)
     code, _, err = cli("run", CASES / "uniaxial_tension_3d.yaml", "-o", tmp_path / "t.nc",
                        "--progress", "plain", "--set", "grid.l_m=0.009",
                        "--set", "time.output_interval=30")

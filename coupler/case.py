@@ -78,6 +78,16 @@ def _grid_options() -> dict:
                         "fracture_file": Key("file", "more fractures from a CSV or JSON file "
                                                      "(see geometry.dfn.read_fractures)",
                                              default=None),
+                        "conforming_fractures": Key(
+                            "bool", "Case 2 of the seed (§2.4): node pairs across each "
+                                       "fracture so that the facets between them lie on it "
+                                       "(planar fractures that keep apart, constant l_m); "
+                                       "false: Case 1, the facets the connections crossing "
+                                       "the fracture own", default=False),
+                        "conforming_offset": Key(
+                            "number", "conforming_fractures: the pair nodes lie "
+                                      "offset × l_m on either side", default=0.25,
+                            exclusive_minimum=0.0, maximum=0.5),
                     }),
         "file": ("A grid file written by `coupler grid` (NetCDF).", {
             "path": Key("file", "path of the grid file, relative to the case file"),

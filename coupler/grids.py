@@ -152,13 +152,25 @@ def _voronoi(cfg):
             return _e.on_points(p, 0.0)
     fractures = make_fractures(cfg, sample.dim)
     sheets = [(v["surface"], v["offset"]) for v in cfg["sheets"].values()]
+    conforming = None
+    if cfg["conforming_fractures"]:
+        if not fractures:
+            raise CaseError("grid.conforming_fractures", "the grid has no fractures")
+        if not lm.is_constant:
+            raise CaseError("grid.conforming_fractures", "needs a constant l_m")
+        names = list(cfg["fractures"]) + [f"file {k}" for k in
+                                          range(len(fractures) - len(cfg["fractures"]))]
+        conforming = (names, cfg["conforming_offset"])
     try:
         grid, _ = random_grid(sample, l_m, seed=cfg["seed"], margin=cfg["margin"],
-                              fractures=fractures, thickness=cfg["thickness"], sheets=sheets)
+                              fractures=fractures, thickness=cfg["thickness"], sheets=sheets,
+                              conforming=conforming)
     except ValueError as exc:
-        if not sheets or "sheet" not in str(exc):
-            raise
-        raise CaseError("grid.sheets", str(exc)) from None
+        if sheets and "sheet" in str(exc):
+            raise CaseError("grid.sheets", str(exc)) from None
+        if conforming and "fracture" in str(exc):
+            raise CaseError("grid.conforming_fractures", str(exc)) from None
+        raise
     return grid
 
 

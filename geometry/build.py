@@ -28,7 +28,7 @@ class GridReport:
 
 def random_grid(sample, l_m, seed: int = 0, margin: float = 0.3,
                 fractures: Sequence = (), thickness: float = 1.0,
-                sheets: Sequence = ()) -> tuple[Grid, GridReport]:
+                sheets: Sequence = (), conforming=None) -> tuple[Grid, GridReport]:
     """A saturated random node set in ``sample``, its clipped Voronoi grid, and the DFN.
 
     Parameters
@@ -49,8 +49,21 @@ def random_grid(sample, l_m, seed: int = 0, margin: float = 0.3,
         ``offset`` [m] inside each named planar face (:func:`geometry.nodes.sheet_nodes`),
         added to the volume's nodes. The offset must be below half the volume nodes'
         ``margin * l_m``, so that the sheet's cells are thin slabs along the face.
+    conforming : (names, offset) or None
+        Fracture-conforming nodes (the seed's Case 2, :mod:`geometry.conforming`): node
+        pairs ``offset × l_m`` on either side of each fracture (named ``names``), the
+        volume nodes kept out of a slab about them.
     """
-    nodes = saturated_nodes(sample, l_m, seed=seed, margin=margin)
+    if conforming is not None:
+        from .conforming import conforming_pairs
+
+        names, offset = conforming
+        pairs = conforming_pairs(sample, fractures, names, l_m, offset, seed=seed,
+                                 margin=margin)
+        nodes = saturated_nodes(pairs.region, l_m, seed=seed, margin=margin)
+        nodes = replace(nodes, x=np.vstack([nodes.x, pairs.pairs]))
+    else:
+        nodes = saturated_nodes(sample, l_m, seed=seed, margin=margin)
     lmax = float(np.max(l_m(nodes.x))) if callable(l_m) else float(l_m)
     if sheets:
         extra = []

@@ -1,0 +1,89 @@
+"""Fracture-conforming grids (the seed's Case 2): node pairs across each fracture, so
+that the Voronoi facets between them lie on it."""
+import numpy as np
+import pytest
+
+from coupler import CaseError, load_text
+from coupler.grids import build_grid
+from flow import properties as pr
+from tests.test_fracture_flow import MU, _single, _steady
+
+BOX_2D = """
+grid:
+  type: voronoi
+  sample: {{shape: box, size: [0.1, 0.06]}}
+  l_m: {l_m}
+  seed: 2
+  conforming_fractures: true
+  fractures:
+{fractures}
+time: {{end: 1.0, step: 1.0}}
+flow: {{model: prescribed}}
+"""
+
+
+def _marked(grid):
+    m = np.flatnonzero(grid.fracture >= 0)
+    return grid.facet_centroid[m], grid.normal[m], grid.area[m]
+
+
+@pytest.mark.parametrize("l_m", [0.005, 0.0035])
+def test_a_2d_trace_is_tiled_by_the_facets_between_the_pairs(l_m):
+    """A trace across a 2-D box: every marked facet on the trace (centroid to 1e-10
+    l_m, normal to 1e-10), their length the trace's to 1e-6, the box tiled to 1e-15."""
+    text = BOX_2D.format(l_m=l_m, fractures="    F: {type: segment, a: [-0.01, 0.025], "
+                                            "b: [0.11, 0.025]}")
+    grid = build_grid(load_text(text).config["grid"])
+    c, n, a = _marked(grid)
+    assert np.abs(c[:, 1] - 0.025).max() <= 1e-10 * l_m
+    assert np.abs(np.abs(n[:, 1]) - 1.0).max() <= 1e-10
+    assert a.sum() == pytest.approx(0.1, rel=1e-6)
+    assert grid.volume.sum() == pytest.approx(0.006, rel=1e-15)
+
+
+def test_an_inclined_plane_in_a_box_is_exact():
+    """A vertical plane at 18° to the box's faces: on the plane to 1e-10 l_m, its
+    normal to 1e-10, its area in the box to 1e-6."""
+    text = BOX_2D.format(l_m=0.008, fractures="    F: {type: polygon, vertices: "
+                         "[[0.03, -0.01, -0.01], [0.07, 0.11, -0.01], [0.07, 0.11, 0.06], "
+                         "[0.03, -0.01, 0.06]]}").replace("size: [0.1, 0.06]",
+                                                          "size: [0.1, 0.1, 0.05]")
+    grid = build_grid(load_text(text).config["grid"])
+    c, n, a = _marked(grid)
+    normal = np.array([0.12, -0.04, 0.0]) / np.hypot(0.12, 0.04)
+    assert np.abs((c - [0.05, 0.05, 0.0]) @ normal).max() <= 1e-10 * 0.008
+    assert np.abs(np.abs(n @ normal) - 1.0).max() <= 1e-10
+    assert a.sum() == pytest.approx(0.05 * np.hypot(0.1, 0.04 / 1.2), rel=1e-6)
+    assert grid.volume.sum() == pytest.approx(0.1 * 0.1 * 0.05, rel=1e-15)
+
+
+def test_the_cubic_law_through_a_conforming_fracture():
+    """The single fracture of cases/dfn_flow.yaml at l_m = 10 mm: Case 1 (the facets the
+    crossing connections own) is 5.0 % low, Case 2 within 0.5 % of b³ W Δp / (12 μ L);
+    the marked area is the fracture's, 0.1 × 0.05 m², to 1e-6."""
+    rho = float(pr.liquid_density(1.7e5, 298.15))
+    exact = rho * (1e-4) ** 3 * 0.05 * 1e5 / (12 * MU * 0.1)
+    errors = {}
+    for conforming in (False, True):
+        setup = _single(0.01, [f"grid.conforming_fractures={str(conforming).lower()}"])
+        if conforming:
+            c, n, a = _marked(setup.grid)
+            assert a.sum() == pytest.approx(0.005, rel=1e-6)
+            assert np.abs(c[:, 0] - 0.05).max() <= 1e-10 * 0.01
+        f = _steady(setup)
+        errors[conforming] = float(f.get_value("rate_inlet_water")) / exact - 1
+    assert errors[False] == pytest.approx(-0.05, abs=0.01)
+    assert abs(errors[True]) < 0.005, errors
+
+
+def test_intersecting_or_graded_conforming_fractures_are_refused():
+    """Two crossing fractures, and a graded l_m: bad input naming what is wrong."""
+    text = BOX_2D.format(l_m=0.005, fractures=(
+        "    F: {type: segment, a: [-0.01, 0.025], b: [0.11, 0.025]}\n"
+        "    G: {type: segment, a: [0.05, -0.01], b: [0.05, 0.07]}"))
+    with pytest.raises(CaseError, match="fractures F and G meet"):
+        build_grid(load_text(text).config["grid"])
+    graded = BOX_2D.format(l_m='"0.004 + 0.01 * x"', fractures=(
+        "    F: {type: segment, a: [-0.01, 0.025], b: [0.11, 0.025]}"))
+    with pytest.raises(CaseError, match="constant l_m"):
+        build_grid(load_text(graded).config["grid"])

@@ -54,6 +54,7 @@ def random_grid(sample, l_m, seed: int = 0, margin: float = 0.3,
         pairs ``offset × l_m`` on either side of each fracture (named ``names``), the
         volume nodes kept out of a slab about them.
     """
+    slab = 0.0
     if conforming is not None:
         from .conforming import conforming_pairs
 
@@ -62,6 +63,7 @@ def random_grid(sample, l_m, seed: int = 0, margin: float = 0.3,
                                  margin=margin)
         nodes = saturated_nodes(pairs.region, l_m, seed=seed, margin=margin)
         nodes = replace(nodes, x=np.vstack([nodes.x, pairs.pairs]))
+        slab = max(pairs.half_widths)      # the cells about a fracture reach this far
     else:
         nodes = saturated_nodes(sample, l_m, seed=seed, margin=margin)
     lmax = float(np.max(l_m(nodes.x))) if callable(l_m) else float(l_m)
@@ -79,7 +81,7 @@ def random_grid(sample, l_m, seed: int = 0, margin: float = 0.3,
         nodes = replace(nodes, x=np.vstack([nodes.x, *extra]))   # spacing figures: volume
     # a cell reaches at most the covering radius of the whole sample from its node:
     # below (1 + margin) l_m for a saturated set; images within that reach close it
-    reach = (1.0 + margin) * lmax * 1.05
+    reach = max((1.0 + margin) * lmax, slab + 2.0 * margin * lmax) * 1.05
     images = sample.images(nodes.x, reach)
     scale = thickness if sample.dim == 2 else 1.0
     grid, info = voronoi_grid(nodes.x, images, sample.surface_names, thickness=thickness,

@@ -17,9 +17,11 @@ usual mapper (:func:`geometry.dfn.map_fractures`) marks them, as it marks the zi
 facets of Case 1.
 
 Exact away from the fracture's edge (a fracture that ends inside the sample has an edge
-of facets cut at the nearest pair cells) and where the sample's faces it meets are
-normal to it (their mirror images keep the pairs symmetric). Fractures whose slabs meet
-(intersections) are refused: each would break the other's symmetry.
+of facets cut at the nearest pair cells). Two fractures may cross at a right angle:
+the sites of each are then mirror-symmetric about the other's plane (the sample
+symmetric about it too), those at ±d from the crossing line shared, so that the node
+set is symmetric about both planes and both stay exact. Fractures that meet at another
+angle, or a fracture met by two others, are refused with a message naming them.
 """
 from __future__ import annotations
 
@@ -167,34 +169,184 @@ class ConformingNodes:
     region: object               # the sample less the slabs (a sample for the darts)
 
 
+class _Band:
+    """A part of a fracture's plane (a :class:`_OnFracture`) near a crossing
+    fracture ``partner``: ``lo ≤ w ≤ hi`` and within ``hi`` of the partner, ``w = (p −
+    c)·axis`` the coordinate across the crossing line; with ``outside`` the part
+    farther than ``lo`` from the partner."""
+
+    def __init__(self, region: _OnFracture, partner: FractureSurface, centre, axis,
+                 lo: float, hi: float = np.inf, outside: bool = False):
+        self.region, self.partner, self.centre, self.axis = region, partner, centre, axis
+        self.lo, self.hi, self.outside = lo, hi, outside
+        self.dim, self.bbox, self.volume = region.dim, region.bbox, region.volume
+
+    def signed_distance(self, uv) -> np.ndarray:
+        uv = np.atleast_2d(np.asarray(uv, float))
+        p = self.region.surface.lift(uv)
+        near = self.partner.distance(p)
+        if self.outside:
+            band = near - self.lo
+        else:
+            w = (p - self.centre) @ self.axis
+            band = np.minimum(np.minimum(w - self.lo, self.hi - w), self.hi - near)
+        return np.minimum(self.region.signed_distance(uv), band)
+
+
+class _OnLine:
+    """The intersection line of two fractures inside the sample, as a 1-D sample."""
+
+    def __init__(self, sample, a: FractureSurface, b: FractureSurface, centre, direction):
+        self.sample, self.a, self.b = sample, a, b
+        self.centre, self.direction = centre, direction
+        corners = np.array(np.meshgrid(*np.asarray(sample.bbox).T)).reshape(sample.dim, -1).T
+        u = (corners - centre) @ direction
+        self.dim, self.bbox = 1, np.array([[u.min()], [u.max()]])
+        self.volume = float(u.max() - u.min())
+
+    def lift(self, u) -> np.ndarray:
+        return self.centre + np.atleast_2d(u)[:, :1] * self.direction
+
+    def signed_distance(self, u) -> np.ndarray:
+        p = self.lift(u)
+        ext = [s.extent_distance((p - s.origin) @ s.basis.T) for s in (self.a, self.b)]
+        return np.minimum(self.sample.signed_distance(p), np.minimum(*ext))
+
+
+def _crossing(a: FractureSurface, b: FractureSurface):
+    """A point of the line where two perpendicular fracture planes cross, and its
+    direction (3-D; in 2-D the crossing point and None)."""
+    na, nb = a.normal, b.normal
+    if na.size == 2:
+        M = np.stack([na, nb])
+        return np.linalg.solve(M, [na @ a.origin, nb @ b.origin]), None
+    e = np.cross(na, nb)
+    e /= np.linalg.norm(e)
+    M = np.stack([na, nb, e])
+    return np.linalg.solve(M, [na @ a.origin, nb @ b.origin, e @ a.origin]), e
+
+
+def _meets(a: FractureSurface, b: FractureSurface, sample, reach: float) -> bool:
+    """Whether ``b`` comes within ``reach`` of the part of ``a`` in the sample."""
+    region = _OnFracture(sample, a)
+    lo, hi = region.bbox
+    step = reach / 2.0
+    axes = [np.arange(lo[k] + 0.5 * step, hi[k], step) for k in range(region.dim)]
+    test = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, region.dim)
+    test = test[region.signed_distance(test) >= 0.0]
+    return bool(test.size) and bool(np.any(b.distance(a.lift(test)) < reach))
+
+
+def _partners(surfaces, sample, l_m: float) -> dict:
+    """Each fracture's crossing partner; ValueError for fractures that meet at an angle
+    other than 90°, parallel ones too close, or a fracture met by more than one."""
+    partner = {}
+    for i, a in enumerate(surfaces):
+        for j in range(i + 1, len(surfaces)):
+            b = surfaces[j]
+            if not _meets(a, b, sample, 2.5 * l_m):
+                continue
+            cos = abs(float(a.normal @ b.normal))
+            if cos > 1e-9:
+                angle = np.degrees(np.arccos(min(cos, 1.0)))
+                raise ValueError(f"fractures {a.name} and {b.name} meet or come within "
+                                 f"2.5 l_m of each other at {angle:.3g}° (their normals): "
+                                 f"conforming fractures may cross only at right angles "
+                                 f"(use Case 1, the default, for others)")
+            for k in (i, j):
+                if k in partner:
+                    raise ValueError(f"fracture {surfaces[k].name} meets two others: a "
+                                     f"conforming fracture may cross one other at most")
+            partner[i], partner[j] = j, i
+    return partner
+
+
+def _row_positions(sample, a, b, l_m: float, d: float, margin: float, seed: int):
+    """The sites two crossing fractures share: at ±d from their crossing line, along it
+    (3-D: a saturated set on the line; 2-D: the crossing point)."""
+    c, e = _crossing(a, b)
+    if e is None:
+        return c[None], c
+    line = _OnLine(sample, a, b, c, e)
+    u = saturated_nodes(line, l_m, seed=seed, margin=margin).x
+    return line.lift(u), c
+
+
+#: sites within this many l_m of a crossing fracture are mirror-symmetric about it
+#: (they are what that fracture's facets see: its slab is about 1.05 l_m wide)
+_SYMMETRIC_BAND = 2.5
+
+
+def _sites(sample, s: FractureSurface, l_m, d, margin, seed, partner=None, rows=None):
+    """Sites on fracture ``s`` (points of its plane): a saturated set, or with a
+    crossing ``partner`` the shared rows at ±d from the crossing line and a saturated
+    set mirrored about the partner's plane (where the sample is not symmetric about
+    it, mirrored only in a band beside the partner, free beyond)."""
+    region = _OnFracture(sample, s)
+    if partner is None:
+        return s.lift(saturated_nodes(region, l_m, seed=seed, margin=margin).x), region
+    points, c = rows
+    w = partner.normal                       # in s's plane, across the crossing line
+    row = np.vstack([points + d * w, points - d * w])
+    gap = d + (1.0 - margin) * l_m
+    half = s.lift(saturated_nodes(_Band(region, partner, c, w, gap), l_m, seed=seed,
+                                  margin=margin).x)
+    mirrored = half - 2.0 * ((half - c) @ w)[:, None] * w
+    if np.all(region.signed_distance((mirrored - s.origin) @ s.basis.T) >= 0.0):
+        out = np.vstack([row, half, mirrored])    # the sample is symmetric about partner
+    else:
+        # symmetric only in a band beside the partner; beyond it, free
+        top = _SYMMETRIC_BAND * l_m
+        band = s.lift(saturated_nodes(_Band(region, partner, c, w, gap, top), l_m,
+                                      seed=seed, margin=margin).x)
+        mirrored = band - 2.0 * ((band - c) @ w)[:, None] * w
+        far = _Band(region, partner, c, w, top + (1.0 - 2.0 * margin) * l_m, outside=True)
+        beyond = s.lift(saturated_nodes(far, l_m, seed=seed + 1, margin=margin).x)
+        out = np.vstack([row, band, mirrored, beyond])
+    uv = (out - s.origin) @ s.basis.T
+    return out[region.signed_distance(uv) >= 0.0], region
+
+
 def conforming_pairs(sample, fractures, names, l_m: float, offset: float, seed: int = 0,
                      margin: float = 0.3) -> ConformingNodes:
     """The node pairs of every fracture (``offset`` × ``l_m`` from it) and the region
-    left to the volume nodes; ValueError for fractures whose slabs meet."""
+    left to the volume nodes. Two fractures may cross at a right angle: the sites of
+    each are then mirror-symmetric about the other, and those at ±d from the crossing
+    line shared (four nodes around each point of the line, on both fractures' facets).
+    ValueError for fractures that meet at another angle, or a fracture met by two."""
     if callable(l_m):
         raise ValueError("conforming fractures need a constant l_m")
     d = offset * l_m
     surfaces = [FractureSurface.of(f, n) for f, n in zip(fractures, names)]
-    pairs, widths = [], []
+    partner = _partners(surfaces, sample, l_m)
+    rows = {}
+    for i, j in partner.items():
+        if i < j:
+            rows[i] = rows[j] = _row_positions(sample, surfaces[i], surfaces[j], l_m, d,
+                                               margin, seed + 7 * (i + 1))
+    nodes, widths = [], []
     for k, s in enumerate(surfaces):
-        sites = saturated_nodes(_OnFracture(sample, s), l_m, seed=seed + 104729 * (k + 1),
-                                margin=margin)
-        if sites.x.shape[0] == 0:
+        other = surfaces[partner[k]] if k in partner else None
+        sites, region = _sites(sample, s, l_m, d, margin, seed + 104729 * (k + 1), other,
+                               rows.get(k))
+        if sites.shape[0] == 0:
             raise ValueError(f"fracture {s.name}: no node pair fits in the sample")
-        p = s.lift(sites.x)
-        pairs.append((p + d * s.normal, p - d * s.normal))
-        reach = _coverage(_OnFracture(sample, s), sites.x, l_m, seed)
+        nodes += [sites + d * s.normal, sites - d * s.normal]
+        reach = _coverage(region, (sites - s.origin) @ s.basis.T, l_m, seed)
         widths.append(_SLAB_FACTOR * np.hypot(reach, d))
-    for a in range(len(surfaces)):
-        for b in range(a + 1, len(surfaces)):
-            pa = np.vstack(pairs[a])
-            if np.any(surfaces[b].distance(pa) < widths[b] + d):
-                raise ValueError(f"fractures {surfaces[a].name} and {surfaces[b].name} "
-                                 f"meet or come within a slab's width of each other: "
-                                 f"conforming fractures must keep apart (use Case 1, "
-                                 f"the default, for intersecting fractures)")
-    plus = np.vstack([p for p, _ in pairs])
-    minus = np.vstack([m for _, m in pairs])
+    for i, j in partner.items():
+        if widths[j] > (_SYMMETRIC_BAND - margin) * l_m:
+            raise ValueError(f"fracture {surfaces[j].name}'s slab ({widths[j]:.3g} m) "
+                             f"reaches past the band of {surfaces[i].name}'s sites that "
+                             f"is symmetric about it: the two cannot both be exact here")
+    pairs = _unique(np.vstack(nodes), 1e-9 * l_m)
     # the volume nodes keep margin × l_m from the slab as from any face
     region = _AwayFrom(sample, surfaces, [max(w - margin * l_m, 0.0) for w in widths])
-    return ConformingNodes(np.vstack([plus, minus]), surfaces, widths, region)
+    return ConformingNodes(pairs, surfaces, widths, region)
+
+
+def _unique(x: np.ndarray, tol: float) -> np.ndarray:
+    """``x`` without repeated points (the shared nodes around a crossing line)."""
+    key = np.round(x / tol).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    return x[np.sort(first)]

@@ -3,9 +3,12 @@ that the Voronoi facets between them lie on it."""
 import numpy as np
 import pytest
 
-from coupler import CaseError, load_text
+import yaml
+
+from coupler import CaseError, load_case, load_text, prepare
 from coupler.grids import build_grid
 from flow import properties as pr
+from tests.conftest import CASES
 from tests.test_fracture_flow import MU, _single, _steady
 
 BOX_2D = """
@@ -76,14 +79,80 @@ def test_the_cubic_law_through_a_conforming_fracture():
     assert abs(errors[True]) < 0.005, errors
 
 
-def test_intersecting_or_graded_conforming_fractures_are_refused():
-    """Two crossing fractures, and a graded l_m: bad input naming what is wrong."""
+def _network_split(q):
+    """Outflow shares of cases/dfn_flow.yaml's outlets (ymax, xmin, xmax) against the
+    resistor network of the fractures' b³ conductances, C_A : C_B : C_B."""
+    cA, cB = 1e-4 ** 3, 0.8e-4 ** 3
+    split = np.array([-q["out_ymax"], -q["out_xmin"], -q["out_xmax"]]) / q["inlet"]
+    return split / (np.array([cA, cB, cB]) / (cA + 2 * cB)) - 1
+
+
+def _rates(setup):
+    f = _steady(setup)
+    assert abs(f.mass_balance_error()[0]) < 1e-8
+    return {b: float(f.get_value(f"rate_{b}_water"))
+            for b in ("inlet", "out_ymax", "out_xmin", "out_xmax")}
+
+
+@pytest.mark.parametrize("l_m", [0.01, 0.005])
+def test_two_fractures_crossing_at_right_angles_stay_exact(l_m):
+    """cases/dfn_flow.yaml's two perpendicular fractures, conforming: each tiled
+    exactly (on its plane to 1e-10 l_m, its area 0.005 m² to 1e-6) through their
+    crossing, and the outflows split as the resistor network within 1 % (Case 1 at
+    l_m = 10 mm: 7–10 %)."""
+    setup = prepare(load_case(CASES / "dfn_flow.yaml", [f"grid.l_m={l_m}",
+                                                        "grid.conforming_fractures=true"]))
+    g = setup.grid
+    for fid, axis in ((0, 0), (1, 1)):
+        m = g.fracture_crossings[g.fracture_crossings[:, 1] == fid, 0]
+        assert g.area[m].sum() == pytest.approx(0.005, rel=1e-6)
+        assert np.abs(g.facet_centroid[m, axis] - 0.05).max() <= 1e-10 * l_m
+    assert np.abs(_network_split(_rates(setup))).max() < 0.01
+
+
+def test_two_traces_crossing_in_2d_split_as_the_network():
+    """The 2-D variant (two perpendicular traces across a 0.1 m square, the same
+    boundaries) at l_m = 5 mm: within 1 % of the resistor network (Case 1: up to 15 %)."""
+    data = yaml.safe_load((CASES / "dfn_flow.yaml").read_text())
+    data["grid"].update(sample={"shape": "box", "size": [0.1, 0.1]}, l_m=0.005,
+                        conforming_fractures=True, fractures={
+                            "A": {"type": "segment", "a": [0.05, -0.01], "b": [0.05, 0.11]},
+                            "B": {"type": "segment", "a": [-0.01, 0.05], "b": [0.11, 0.05]}})
+    data["probes"] = {"junction": [0.05, 0.05]}
+    setup = prepare(load_text(yaml.safe_dump(data), path=CASES / "dfn_flow.yaml"))
+    assert np.abs(_network_split(_rates(setup))).max() < 0.01
+
+
+def test_oblique_or_graded_conforming_fractures_are_refused():
+    """Two fractures crossing at 63°, and a graded l_m: bad input naming what is wrong."""
     text = BOX_2D.format(l_m=0.005, fractures=(
         "    F: {type: segment, a: [-0.01, 0.025], b: [0.11, 0.025]}\n"
-        "    G: {type: segment, a: [0.05, -0.01], b: [0.05, 0.07]}"))
-    with pytest.raises(CaseError, match="fractures F and G meet"):
+        "    G: {type: segment, a: [0.03, -0.01], b: [0.07, 0.07]}"))
+    with pytest.raises(CaseError, match="fractures F and G meet .* at right angles"):
         build_grid(load_text(text).config["grid"])
     graded = BOX_2D.format(l_m='"0.004 + 0.01 * x"', fractures=(
         "    F: {type: segment, a: [-0.01, 0.025], b: [0.11, 0.025]}"))
     with pytest.raises(CaseError, match="constant l_m"):
         build_grid(load_text(graded).config["grid"])
+
+
+def test_the_conforming_fractured_block():
+    """cases/fractured_block_conforming.yaml: a vertical disk crossing a horizontal
+    plane at a right angle; the plane tiled exactly (its area 0.01 m² to 1e-6, on its
+    plane to 1e-10 l_m), the disk exact away from its rim (facets more than l_m inside
+    it on its plane to 1e-10 l_m; its rim is cut at the nearest pair cells, here 10 %
+    short of π r²), the block tiled to 1e-15."""
+    l_m = 0.005
+    g = build_grid(load_case(CASES / "fractured_block_conforming.yaml").config["grid"])
+    assert g.volume.sum() == pytest.approx(0.1 * 0.1 * 0.05, rel=1e-15)
+    crossed = g.fracture_crossings
+    plane = np.isin(np.arange(g.n_elements), crossed[crossed[:, 1] == 1, 0])
+    assert g.area[plane].sum() == pytest.approx(0.01, rel=1e-6)
+    assert np.abs(g.facet_centroid[plane, 2] - 0.025).max() <= 1e-10 * l_m
+    disk = np.isin(np.arange(g.n_elements), crossed[crossed[:, 1] == 0, 0])
+    n = np.array([1.0, 0.3, 0.0]) / np.hypot(1.0, 0.3)
+    rel = g.facet_centroid - [0.05, 0.05, 0.025]
+    inner = disk & (np.linalg.norm(rel, axis=1) < 0.035 - l_m)
+    assert inner.sum() > 50
+    assert np.abs(rel[inner] @ n).max() <= 1e-10 * l_m
+    assert 0.85 * np.pi * 0.035 ** 2 < g.area[disk].sum() < np.pi * 0.035 ** 2

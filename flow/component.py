@@ -128,6 +128,12 @@ class FiniteVolumeFlow(Component):
         if self.fractures is not None:
             self.system.roundoff_cells = np.arange(grid.n_nodes) >= self.fractures.n_matrix
 
+    def start(self) -> None:
+        """Load PETSc (and with it MPI) now when the linear solves will use it."""
+        n = self.flow_grid.n_nodes * len(self.components)
+        if self.system.solver.uses_petsc(n) or self.options.fracture_facets == "cracks":
+            from petsc4py import PETSc  # noqa: F401
+
     # ----------------------------------------------- capabilities (FractureCells)
     def fracture_cells_enabled(self) -> bool:
         return self.options.fracture_facets != "none"

@@ -132,6 +132,10 @@ class FlowSolver:
         self.kind, self.pc, self.rtol = kind, pc, rtol
         self._petsc = None
 
+    def uses_petsc(self, n_unknowns: int) -> bool:
+        """Whether systems of ``n_unknowns`` go to PETSc (and MPI starts with it)."""
+        return self.kind != "direct" or n_unknowns > self.small
+
     def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         if self.kind == "direct" and A.shape[0] <= self.small:
             return spla.spsolve(A.tocsc(), b)

@@ -16,8 +16,9 @@ so the Voronoi facets between the two nodes of each pair tile the fracture exact
 usual mapper (:func:`geometry.dfn.map_fractures`) marks them, as it marks the zigzag of
 facets of Case 1.
 
-Exact away from the fracture's edge (a fracture that ends inside the sample has an edge
-of facets cut at the nearest pair cells). Two fractures may cross at a right angle:
+A 2-D trace that ends inside the sample gets a node on its line beyond each such end,
+placed so that the last pair's facet ends exactly there; in 3-D a fracture's rim inside
+the sample is cut at the nearest pair cells (exact away from it). Two fractures may cross at a right angle:
 the sites of each are then mirror-symmetric about the other's plane (the sample
 symmetric about it too), those at ±d from the crossing line shared, so that the node
 set is symmetric about both planes and both stay exact. Fractures that meet at another
@@ -331,7 +332,7 @@ def conforming_pairs(sample, fractures, names, l_m: float, offset: float, seed: 
                                rows.get(k))
         if sites.shape[0] == 0:
             raise ValueError(f"fracture {s.name}: no node pair fits in the sample")
-        nodes += [sites + d * s.normal, sites - d * s.normal]
+        nodes += [sites + d * s.normal, sites - d * s.normal, _tip_nodes(sample, s, sites, d)]
         reach = _coverage(region, (sites - s.origin) @ s.basis.T, l_m, seed)
         widths.append(_SLAB_FACTOR * np.hypot(reach, d))
     for i, j in partner.items():
@@ -343,6 +344,22 @@ def conforming_pairs(sample, fractures, names, l_m: float, offset: float, seed: 
     # the volume nodes keep margin × l_m from the slab as from any face
     region = _AwayFrom(sample, surfaces, [max(w - margin * l_m, 0.0) for w in widths])
     return ConformingNodes(pairs, surfaces, widths, region)
+
+
+def _tip_nodes(sample, s: FractureSurface, sites: np.ndarray, d: float) -> np.ndarray:
+    """Nodes on the line of a 2-D trace beyond each end inside the sample, placed so
+    that the facet between the last pair ends exactly at the trace's end ``e``: at
+    ``e + √((e − u_p)² + d²)`` along the trace, ``u_p`` the last site."""
+    if s.length is None or sites.shape[0] == 0:
+        return np.zeros((0, s.origin.size))
+    u = (sites - s.origin) @ s.basis[0]
+    out = []
+    for end, last, outward in ((0.0, u.min(), -1.0), (s.length, u.max(), 1.0)):
+        tip = s.lift(np.array([[end]]))
+        if float(sample.signed_distance(tip)[0]) <= 0.0:
+            continue                       # the trace leaves the sample: no tip there
+        out.append(s.lift(np.array([[end + outward * np.hypot(end - last, d)]])))
+    return np.vstack(out) if out else np.zeros((0, s.origin.size))
 
 
 def _unique(x: np.ndarray, tol: float) -> np.ndarray:

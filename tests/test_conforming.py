@@ -156,3 +156,28 @@ def test_the_conforming_fractured_block():
     assert inner.sum() > 50
     assert np.abs(rel[inner] @ n).max() <= 1e-10 * l_m
     assert 0.85 * np.pi * 0.035 ** 2 < g.area[disk].sum() < np.pi * 0.035 ** 2
+
+
+def test_the_open_slit_opens_as_sneddon_on_both_discretisations():
+    """The open slit of half-length 30 mm under 1 MPa (scripts/conforming_figures.py):
+    conforming, its facets are the slit to 1e-6 (a tip node beyond each end closes the
+    last pair's facet there), and its crack volume is 1.0–1.08 × Sneddon's at three
+    node densities (Feddersen's width factor for this plate: 1.040), spreading less
+    over them than Case 1's."""
+    import importlib.util
+
+    from tests.conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("conforming_figures",
+                                                  ROOT / "scripts" / "conforming_figures.py")
+    fig = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fig)
+    assert fig.feddersen_volume_factor(0.03, 0.24) == pytest.approx(1.040, abs=5e-4)
+    ratios = {}
+    for conforming in (False, True):
+        rows = [fig.slit_volume(l_m, conforming) for l_m in (0.004, 0.003, 0.0025)]
+        ratios[conforming] = [r["ratio"] for r in rows]
+        if conforming:
+            assert all(r["length"] == pytest.approx(0.06, rel=1e-6) for r in rows)
+    assert all(1.0 <= r <= 1.08 for r in ratios[True]), ratios
+    assert np.ptp(ratios[True]) <= np.ptp(ratios[False]), ratios

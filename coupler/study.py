@@ -82,6 +82,16 @@ def _final_value(ds, cfg: dict, metric: dict) -> float:
     return float(np.reshape(a, -1)[0])
 
 
+def _crack_volume(ds, cfg: dict, metric: dict) -> float:
+    """Σ w A, the crack openings times their facet areas, at the last output time [m³;
+    a 2-D grid: m² times its thickness]."""
+    if "crack_opening" not in ds:
+        raise CaseError("metric.kind", "crack_volume needs crack_opening in the results "
+                                       "(a lattice run)")
+    w = np.nan_to_num(ds["crack_opening"].values[-1])
+    return float(np.sum(w * ds["area"].values))
+
+
 @dataclass(frozen=True)
 class Metric:
     """What a study measures in a results file: ``fn(ds, case_config, metric_section)``,
@@ -105,6 +115,8 @@ METRICS: dict[str, Metric] = {
     "final_value": Metric(_final_value, "a variable at the last (or a given) output "
                                         "time: global, scalar, or at a probe; components "
                                         "by index"),
+    "crack_volume": Metric(_crack_volume, "the crack volume Σ w A of the lattice at the "
+                                          "last output time"),
     "gardner_rms": Metric("flow.analytic:gardner_rms", "RMS error of the saturation against the exact "
                                         "Gardner-soil infiltration (Ogata & Banks 1961)"),
 }

@@ -20,7 +20,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from coupler.expressions import Expression
-from coupler.interface import Component, StepReport
+from coupler.interface import Component, StepReport, Variable
 from coupler.schema import CaseError, Key, Section
 
 from coupler.fields import CONTRACT
@@ -28,6 +28,8 @@ from coupler.fields import CONTRACT
 __all__ = ["PrescribedFlow"]
 
 _FIELDS = ("saturation", "gas_pressure", "liquid_pressure")
+FRACTURE_PRESSURE = Variable("fracture_liquid_pressure", "Pa", "liquid pressure in the "
+                             "fracture on the facet (NaN where none)", location="element")
 
 
 class _FieldError(ValueError):
@@ -52,6 +54,11 @@ class PrescribedFlow(Component):
                                 unit="Pa", exclusive_minimum=0.0),
             "liquid_pressure": Key("expression", "liquid pressure P_l", default=101325.0,
                                    unit="Pa"),
+            "fracture_pressure": Key("expression", "liquid pressure in the fractures the "
+                                                   "DFN mapper marked (grid.fractures), "
+                                                   "at their facet centroids: the fluid "
+                                                   "that pushes their faces apart (none "
+                                                   "when absent)", default=None, unit="Pa"),
         }),
         "from_file": Key("file", "take the fields from a results file instead (linear in "
                                  "time between its output times; the grids must match): "
@@ -73,6 +80,14 @@ class PrescribedFlow(Component):
         self.grid = grid
         self.time = 0.0
         self._expr = {name: Expression(config["fields"][name]) for name in _FIELDS}
+        text = config["fields"]["fracture_pressure"]
+        self._fracture = None if text is None else Expression(text)
+        if self._fracture is not None:
+            if not np.any(np.asarray(grid.fracture) >= 0):
+                raise CaseError("flow.fields.fracture_pressure", "the grid has no fracture "
+                                                                 "facets (grid.fractures)")
+            self.variables = CONTRACT + (FRACTURE_PRESSURE,)
+            self.output_var_names = type(self).output_var_names + (FRACTURE_PRESSURE.name,)
         source = config.get("from_file")
         self._table = self._read(source, grid) if source else None
         self._porosity = np.full(grid.n_nodes, float(config["material"]["porosity"]))
@@ -138,6 +153,12 @@ class PrescribedFlow(Component):
             return self._porosity.copy()
         if name == "permeability":
             return self._permeability.copy()
+        if name == FRACTURE_PRESSURE.name and self._fracture is not None:
+            out = np.full(self.grid.n_elements, np.nan)
+            on = np.flatnonzero(np.asarray(self.grid.fracture) >= 0)
+            out[on] = np.broadcast_to(self._fracture.on_points(
+                self.grid.facet_centroid[on], self.time), on.shape)
+            return out
         if name in self._values:
             return self._values[name].copy()
         raise KeyError(f"prescribed: no output {name!r}; outputs: {', '.join(self.output_var_names)}")

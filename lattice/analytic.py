@@ -25,6 +25,19 @@ def feddersen_factor(a: float, W: float | None) -> float:
     return 1.0 if W is None else float(np.sqrt(1.0 / np.cos(np.pi * a / W)))
 
 
+def feddersen_volume_factor(a: float, W: float) -> float:
+    """Crack volume of a centre crack of half-length ``a`` under pressure in a plate of
+    width ``W``, over Sneddon's infinite-plate ``2π p a² / E'``: the compliance of
+    Feddersen's ``K = p √(πa) √sec(πa/W)``, ``(2/a²) ∫₀^a x sec(πx/W) dx``.
+
+    >>> round(feddersen_volume_factor(0.03, 0.24), 4)
+    1.0403
+    """
+    x = np.linspace(0.0, a, 4001)
+    f = x / np.cos(np.pi * x / W)
+    return float(2.0 / a ** 2 * np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x)))
+
+
 def lefm_breakdown_pressure(a: float, E: float, G_F: float, W: float | None = None) -> float:
     """Fluid pressure [Pa] at which a pressurised crack of half-length ``a`` [m] grows
     (LEFM, Irwin): ``K_I = p √(π a) F = √(E' G_F)``, with Feddersen's finite-width

@@ -7,6 +7,8 @@ import yaml
 
 from coupler import CaseError, load_case, load_text, prepare
 from coupler.grids import build_grid
+from coupler.runner import coupled_step
+from lattice.analytic import feddersen_volume_factor, sneddon_compliance
 from flow import properties as pr
 from tests.conftest import CASES
 from tests.test_fracture_flow import MU, _single, _steady
@@ -158,26 +160,33 @@ def test_the_conforming_fractured_block():
     assert 0.85 * np.pi * 0.035 ** 2 < g.area[disk].sum() < np.pi * 0.035 ** 2
 
 
+def _slit(l_m: float, conforming: bool) -> tuple[float, float]:
+    """cases/pressurised_slit.yaml run: its crack volume over Sneddon's and the length
+    of the slit's facets."""
+    case = load_case(CASES / "pressurised_slit.yaml",
+                     [f"grid.l_m={l_m}", f"grid.conforming_fractures={str(conforming).lower()}"])
+    setup = prepare(case)
+    coupled_step(setup, 1.0)
+    m, g = setup.mechanics, setup.grid
+    slit = np.flatnonzero(g.fracture >= 0)
+    w = m.get_value("crack_opening")
+    assert np.abs(np.delete(w, slit)).max() == 0.0          # only the slit opens
+    return float(np.sum(w * g.area)) / sneddon_compliance(0.03, 1.0e9) / 1.0e6, \
+        float(g.area[slit].sum())
+
+
 def test_the_open_slit_opens_as_sneddon_on_both_discretisations():
-    """The open slit of half-length 30 mm under 1 MPa (scripts/conforming_figures.py):
-    conforming, its facets are the slit to 1e-6 (a tip node beyond each end closes the
-    last pair's facet there), and its crack volume is 1.0–1.08 × Sneddon's at three
-    node densities (Feddersen's width factor for this plate: 1.040), spreading less
-    over them than Case 1's."""
-    import importlib.util
-
-    from tests.conftest import ROOT
-
-    spec = importlib.util.spec_from_file_location("conforming_figures",
-                                                  ROOT / "scripts" / "conforming_figures.py")
-    fig = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(fig)
-    assert fig.feddersen_volume_factor(0.03, 0.24) == pytest.approx(1.040, abs=5e-4)
+    """cases/pressurised_slit.yaml (an open slit, a = 30 mm, under 1 MPa): conforming,
+    its facets are the slit to 1e-6 (a tip node beyond each end closes the last pair's
+    facet there), and its crack volume is 1.0–1.08 × Sneddon's at three node densities
+    (Feddersen's width factor for this plate: 1.0403), spreading less over them than
+    Case 1's (cases/studies/conforming_slit.yaml charts five)."""
+    assert feddersen_volume_factor(0.03, 0.24) == pytest.approx(1.0403, abs=1e-4)
     ratios = {}
     for conforming in (False, True):
-        rows = [fig.slit_volume(l_m, conforming) for l_m in (0.004, 0.003, 0.0025)]
-        ratios[conforming] = [r["ratio"] for r in rows]
+        rows = [_slit(l_m, conforming) for l_m in (0.004, 0.003, 0.0025)]
+        ratios[conforming] = [r for r, _ in rows]
         if conforming:
-            assert all(r["length"] == pytest.approx(0.06, rel=1e-6) for r in rows)
+            assert all(length == pytest.approx(0.06, rel=1e-6) for _, length in rows)
     assert all(1.0 <= r <= 1.08 for r in ratios[True]), ratios
     assert np.ptp(ratios[True]) <= np.ptp(ratios[False]), ratios

@@ -168,8 +168,9 @@ def _deck(path: Path) -> dict:
     try:
         params = toughio.read_input(path, file_format="tough")
     except Exception as exc:            # toughio raises bare errors on bad decks
+        why = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
         raise CaseError("DECK", f"{path}: not a TOUGH input file toughio can read "
-                                f"({type(exc).__name__}: {exc})") from None
+                                f"({why})") from None
     if not params.get("elements"):
         mesh = path.parent / "MESH"
         if mesh.is_file():

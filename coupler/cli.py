@@ -142,8 +142,20 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+_SIGNALLED: list[int] = []
+
+
 def _terminate(signum, frame):
+    _SIGNALLED.append(signum)
     raise KeyboardInterrupt
+
+
+def _check_signalled() -> None:
+    """Raise the interruption a signal asked for during the set-up: raised inside a C
+    callback (numba's compilation, gmsh), KeyboardInterrupt is printed as "ignored" and
+    lost, and the command would go on as if nothing had been asked."""
+    if _SIGNALLED:
+        raise KeyboardInterrupt
 
 
 def main(argv=None) -> int:
@@ -152,8 +164,9 @@ def main(argv=None) -> int:
     SIGTERM is Ctrl-C from the first instant: during set-up either ends the command with
     exit 130 and a message (a run in progress has its own handling,
     :func:`coupler.progress.signals_as_interrupt`)."""
+    _SIGNALLED.clear()
     try:
-        previous = signal.signal(signal.SIGTERM, _terminate)
+        previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGINT)}
     except ValueError:                   # not in the main thread
         previous = None
     try:
@@ -167,8 +180,8 @@ def main(argv=None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for s, handler in (previous or {}).items():
+            signal.signal(s, handler)
 
 
 def _main(argv) -> int:
@@ -205,6 +218,7 @@ def _cmd_validate(args) -> int:
 
     case = load_case(args.case, args.set)
     setup = prepare(case)
+    _check_signalled()
     if args.resolved:
         print(case.resolved_text, end="")
     comps = ", ".join(f"{c.kind}: {c.model}" for c in setup.components) or "none"
@@ -254,6 +268,7 @@ def _run_locked(args, case, out, lock) -> int:
               f"{case.config['flow']['model']} flow, {case.config['mechanics']['model']} "
               f"mechanics …", file=sys.stderr, flush=True)
     setup = prepare(case)
+    _check_signalled()
     if mode != "none":
         print(f"set up in {_time.perf_counter() - t0:.1f} s: {setup.grid.n_nodes} nodes, "
               f"{setup.grid.n_elements} elements", file=sys.stderr, flush=True)
@@ -379,6 +394,7 @@ def _cmd_grid(args) -> int:
     if suffix == ".xdmf":
         check_output(args.output.with_suffix(".h5"), inputs)
     grid = build_grid(case.config["grid"])
+    _check_signalled()
     args.output.parent.mkdir(parents=True, exist_ok=True)
     ds = grid.to_dataset()
     ds.attrs["case"] = case.resolved_text

@@ -80,7 +80,7 @@ class PrescribedFlow(Component):
         self.grid = grid
         self.time = 0.0
         self._expr = {name: Expression(config["fields"][name]) for name in _FIELDS}
-        text = config["fields"]["fracture_pressure"]
+        text = config["fields"].get("fracture_pressure")
         self._fracture = None if text is None else Expression(text)
         if self._fracture is not None:
             if not np.any(np.asarray(grid.fracture) >= 0):

@@ -62,8 +62,40 @@ def case_key(case) -> str:
     return hashlib.sha256(yaml.safe_dump(config, sort_keys=True).encode()).hexdigest()
 
 
+def _numeric_rows(value) -> str | None:
+    """The column kinds (``i`` integer, ``f`` float) of a list of equal-length tuples or
+    lists of numbers (a fracture-event log, a load path), or None for anything else."""
+    if not isinstance(value, list) or len(value) < 2:
+        return None
+    first = value[0]
+    if not isinstance(first, (tuple, list)) or not first:
+        return None
+    width, kind = len(first), type(first)
+    kinds = ["i"] * width
+    for row in value:
+        if type(row) is not kind or len(row) != width:
+            return None
+        for c, v in enumerate(row):
+            if isinstance(v, (bool, np.bool_)):
+                return None
+            if isinstance(v, (int, np.integer)):
+                if abs(int(v)) > 2 ** 53:
+                    return None
+            elif isinstance(v, (float, np.floating)):
+                kinds[c] = "f"
+            else:
+                return None
+    return "".join(kinds)
+
+
 def _encode(value, arrays: dict):
-    """``value`` as JSON data, its arrays moved to ``arrays`` (named ``a0``, ``a1``, …)."""
+    """``value`` as JSON data, its arrays moved to ``arrays`` (named ``a0``, ``a1``, …);
+    a long list of numeric rows (the event log, the load path) goes as one array."""
+    kinds = _numeric_rows(value)
+    if kinds is not None:
+        name = f"a{len(arrays)}"
+        arrays[name] = np.array(value, dtype=float)
+        return {"__rows__": name, "kinds": kinds, "tuple": isinstance(value[0], tuple)}
     if isinstance(value, np.ndarray):
         if value.dtype == object:
             raise TypeError("a restart file takes numeric and string arrays only")
@@ -93,6 +125,10 @@ def _decode(data, arrays):
         return data
     if "__array__" in data:
         return np.array(arrays[data["__array__"]])
+    if "__rows__" in data:
+        kinds, make = data["kinds"], tuple if data["tuple"] else list
+        return [make(int(v) if k == "i" else float(v) for k, v in zip(kinds, row))
+                for row in arrays[data["__rows__"]].tolist()]
     if "__scalar__" in data:
         return np.dtype(data["__scalar__"]).type(data["value"])
     if "__tuple__" in data:

@@ -24,11 +24,15 @@ run: setup
 	$(COUPLER) plot $(OUT)/main.nc $(OUT)/main_biot0.5.nc $(OUT)/main_biot1.nc $(OUT)/main_continuum.nc -o $(OUT)/main_stress.png --probe P1 --var stress_zz --var gas_pressure
 	@echo "results: $(OUT)/main*.nc, figures: $(OUT)/main.png (Fig. 5 analog), $(OUT)/main_stress.png (Fig. 6 analog)"
 
+# the tests run in parallel, one process per core (pytest-xdist), each with one BLAS
+# thread: on 2 cores about twice as fast as one process
+TEST_ENV := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+
 test: setup
-	$(PY) -m pytest -q
+	$(TEST_ENV) $(PY) -m pytest -q -n auto
 
 check: setup
-	$(PY) -m pytest -q -m "not slow"
+	$(TEST_ENV) $(PY) -m pytest -q -n auto -m "not slow"
 
 docs: setup
 	$(COUPLER) schema --markdown > docs/cases.md

@@ -9,6 +9,7 @@ DEBS=(python3-dolfinx python3-petsc4py python3-numba python3-gmsh python3-meshio
       python3-h5py python3-h5netcdf python3-xarray python3-scipy python3-yaml
       python3-pytest python3-matplotlib python3-rich python3-venv python3-wheel
       python3-setuptools mkdocs python3-jinja2 python3-packaging python3-psutil
+      python3-pytest-xdist
       # an optimised BLAS/LAPACK: Debian's default is the reference BLAS, under which
       # MUMPS and CHOLMOD factorise a 60k-DOF lattice 7x slower (66 s against 8.7 s)
       libopenblas0-pthread)

@@ -38,11 +38,9 @@ class StopToken:
     def request(self) -> None:
         self._event.set()
 
-    @property
-    def requested(self) -> bool:
-        return self._event.is_set()
-
-    def is_set(self) -> bool:          # the restart keeper's view of it
+    def is_set(self) -> bool:
+        """Whether a stop was asked for (as :class:`threading.Event`, which the restart
+        keeper also takes)."""
         return self._event.is_set()
 
 
@@ -237,7 +235,7 @@ class _Session:
                 return "completed", (f"stopped at crack initiation, t = "
                                      f"{monitor.result['crack_initiation_time']:g} s "
                                      f"(post.stop_at_initiation)")
-            if self.stop.requested:      # asked to stop: a safe point
+            if self.stop.is_set():       # asked to stop: a safe point
                 self.restarts.save()
                 raise KeyboardInterrupt
             pos.n_steps += 1

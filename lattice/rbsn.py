@@ -48,7 +48,7 @@ from .rbsn_keys import INPUTS, LOAD_OUTPUTS, OUTPUTS, SCHEMA, VARIABLES
 from .slip import SlipCaps
 from .stiffness import LatticeGeometry, Stiffness
 from .step import CouplingStep
-from .supports import layer_membership, read_supports, read_tractions
+from .supports import ends_in, layer_membership, read_supports, read_tractions
 
 __all__ = ["RBSN", "pore_pressure"]
 
@@ -125,15 +125,10 @@ class RBSN(Component):
     def _intact(self) -> FractureState:
         contact = np.full(self.grid.n_elements, -1)
         for k, layer in enumerate(self.supports.contacts):
-            one = self._ends_in(layer.nodes).sum(axis=1) == 1
+            one = ends_in(self.grid, layer.nodes).sum(axis=1) == 1
             contact[one & (contact < 0)] = k
         return FractureState.intact(self.grid.n_elements, self.material.sawtooth.teeth,
                                     contact, [(c.law, c.peel) for c in self.supports.contacts])
-
-    def _ends_in(self, nodes) -> np.ndarray:
-        on = np.zeros(self.grid.n_nodes, bool)
-        on[nodes] = True
-        return on[self.grid.element_nodes]
 
     def _excluded(self) -> np.ndarray:
         """Elements left out of the fracture search: one between two nodes whose every

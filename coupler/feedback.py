@@ -8,6 +8,10 @@ coupled by them:
   mass stays and the pressure responds, which is Biot's storage coupling.
 - ``permeability: {model: kozeny_carman}``: ``k = k₀ (φ/φ₀)³ ((1 − φ₀)/(1 − φ))²`` per
   connection, with φ the mean of its two cells.
+- ``capillary_pressure: {model: leverett}``: the capillary pressure of each cell is
+  scaled by Leverett's ``√(k₀ φ / (k φ₀))`` (seed Eq. 14) as its porosity (and, with
+  Kozeny–Carman, its permeability) follows the strain: a compacted cell holds its water
+  harder.
 - ``crack_permeability: true``: a cracked connection conducts at least as a parallel
   plate of the crack opening ``b``, ``k = b²/12`` (the seed's model).
 - ``crack_flow: {opening: w}``: a facet whose crack opening passes ``w`` gets a fracture
@@ -26,7 +30,7 @@ import numpy as np
 from .interface import CrackCompliance, FractureCells
 from .schema import CaseError, Key, Section
 
-__all__ = ["Feedback", "feedback_schema", "feeds_back"]
+__all__ = ["Feedback", "feedback_schema", "feeds_back", "kozeny_carman"]
 
 
 def feedback_schema() -> dict:
@@ -39,6 +43,13 @@ def feedback_schema() -> dict:
         "permeability": Section("Permeability from porosity.", {
             "model": Key("string", "none, or kozeny_carman", default="none",
                          choices=("none", "kozeny_carman")),
+        }),
+        "capillary_pressure": Section("Capillary pressure from porosity and permeability "
+                                      "(Eq. 14).", {
+            "model": Key("string", "none, or leverett: P_c = P_c0(S) √(k0 φ / (k φ0)) per "
+                                   "cell, φ from coupling.porosity and k from "
+                                   "coupling.permeability (φ0, k0: the initial values)",
+                         default="none", choices=("none", "leverett")),
         }),
         "crack_permeability": Key("bool", "cracked connections get k = max(k, b²/12) from "
                                           "the crack opening b", default=False),
@@ -60,7 +71,13 @@ def feedback_schema() -> dict:
 def feeds_back(cfg) -> bool:
     """Whether the ``coupling`` section asks for any mechanics → flow law."""
     return (cfg["porosity"]["model"] != "none" or cfg["permeability"]["model"] != "none"
+            or cfg["capillary_pressure"]["model"] != "none"
             or cfg["crack_permeability"] or cfg["crack_flow"]["opening"] is not None)
+
+
+def kozeny_carman(phi, phi0):
+    """``k / k₀ = (φ/φ₀)³ ((1 − φ₀)/(1 − φ))²`` (Eq. 13)."""
+    return (phi / phi0) ** 3 * ((1 - phi0) / (1 - phi)) ** 2
 
 
 class Feedback:
@@ -85,8 +102,13 @@ class Feedback:
             if on and inp not in flow.input_var_names:
                 raise CaseError(f"coupling.{key}", f"flow model {flow.model!r} takes no "
                                                    f"{inp!r}")
-        if cfg["permeability"]["model"] != "none" and cfg["porosity"]["model"] == "none":
-            raise CaseError("coupling.permeability", "needs coupling.porosity (the law uses φ)")
+        for key in ("permeability", "capillary_pressure"):
+            if cfg[key]["model"] != "none" and cfg["porosity"]["model"] == "none":
+                raise CaseError(f"coupling.{key}", "needs coupling.porosity (the law uses φ)")
+        if (cfg["capillary_pressure"]["model"] != "none"
+                and "capillary_scale" not in flow.input_var_names):
+            raise CaseError("coupling.capillary_pressure",
+                            f"flow model {flow.model!r} has no capillary pressure to scale")
         if cfg["crack_permeability"] and self.mapping.reduced:
             raise CaseError("coupling.crack_permeability", "cracks cannot conduct on a flow "
                                                            "column: use the full grid")
@@ -161,8 +183,13 @@ class Feedback:
         if cfg["permeability"]["model"] == "kozeny_carman":
             i, j = self.flow.grid.element_nodes.T
             p, p0 = 0.5 * (phi[i] + phi[j]), 0.5 * (self.phi0[i] + self.phi0[j])
-            k = self.k0 * (p / p0) ** 3 * ((1 - p0) / (1 - p)) ** 2
+            k = self.k0 * kozeny_carman(p, p0)
             out["permeability"] = k
+        if cfg["capillary_pressure"]["model"] == "leverett":
+            ratio = phi / self.phi0                         # φ / φ0 of each cell
+            if cfg["permeability"]["model"] == "kozeny_carman":
+                ratio = ratio / kozeny_carman(phi, self.phi0)   # × k0 / k of the cell
+            out["capillary_scale"] = np.sqrt(ratio)
         if cfg["crack_permeability"]:
             b = self.mech.get_value("crack_opening")
             out["permeability"] = np.maximum(k, b * b / 12.0)

@@ -141,6 +141,11 @@ class Component(abc.ABC):
     def finalize(self) -> None:
         """Release resources; the component is not used afterwards."""
 
+    def statistics(self) -> dict:
+        """Counts of the run's work so far that a user may want to see (``coupler
+        info`` prints them): name → int or float. None by default."""
+        return {}
+
     # ---------------------------------------------------------------- values
     @abc.abstractmethod
     def get_value(self, name: str) -> np.ndarray:

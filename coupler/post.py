@@ -107,6 +107,9 @@ def describe(path) -> str:
         lines.append(f"  overrides: {a['overrides']}")
     if a.get("resumed"):
         lines.append(f"  resumed {a['resumed']}")
+    for kind in ("flow", "mechanics"):
+        if a.get(f"{kind}_statistics"):
+            lines.append(f"  {kind} work: {a[f'{kind}_statistics']}")
     from .restart import restart_path, where
 
     if a.get("status") != "completed" and restart_path(path).is_file():

@@ -159,10 +159,16 @@ class ResultsWriter:
             self._static(name, ("plan_x", "plan_y"), image.astype(np.uint8), "1", long_name)
         self._flush()
 
-    def close(self, status: str = "completed") -> None:
+    def close(self, status: str = "completed", statistics: dict | None = None) -> None:
+        """Close the file with its ``status``; ``statistics`` (component kind → counts)
+        are written as the attributes ``<kind>_statistics``, "name = value, …"."""
         if self._f is None:
             return
         self._f.attrs["status"] = status
+        for kind, counts in (statistics or {}).items():
+            if counts:
+                self._f.attrs[f"{kind}_statistics"] = ", ".join(
+                    f"{k} = {v:g}" for k, v in counts.items())
         self._f.close()
         self._f = None
 

@@ -285,7 +285,8 @@ class _Session:
                 writer.write_image("crack_plan", summary["crack"], summary["extent"],
                                    "plan view of the final crack pattern (1: crack)")
         finally:
-            writer.close(status if status != "failed" else f"failed: {message}")
+            writer.close(status if status != "failed" else f"failed: {message}",
+                         {comp.kind: comp.statistics() for comp in self.setup.components})
             for comp in self.setup.components:
                 comp.heartbeat = None
                 comp.safe_point = None

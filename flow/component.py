@@ -60,8 +60,10 @@ class FiniteVolumeFlow(Component):
         Variable("capillary_pressure", "Pa", "capillary pressure P_l − P_g"),
         Variable("relative_humidity", "1", "relative humidity of the pore gas (Kelvin)"),
         Variable("cell_permeability", "m2", "absolute permeability of the cell"),
+        Variable("capillary_scale", "1", "Leverett factor of the capillary pressure, "
+                                         "√(k₀ φ / (k φ₀)) (Eq. 14)"),
     )
-    input_var_names = ("porosity", "permeability", "cell_permeability")
+    input_var_names = ("porosity", "permeability", "cell_permeability", "capillary_scale")
 
     # ----------------------------------------------------------- set-up
     def initialize(self, config: Mapping[str, Any], grid) -> None:
@@ -111,7 +113,8 @@ class FiniteVolumeFlow(Component):
         self.throughput = np.zeros(len(self.components))
         self.variables = self.base_variables + self.extra_variables() + self._ledger_vars()
         self.output_var_names = tuple(v.name for v in self.variables
-                                      if v.name != "cell_permeability")
+                                      if v.name not in ("cell_permeability",
+                                                        "capillary_scale"))
 
     def _build(self, porosity, k_cell) -> None:
         """Connections, boundaries, sources, equations and Newton system of the flow
@@ -335,7 +338,10 @@ class FiniteVolumeFlow(Component):
             return self._on_facets(fc.aperture if fc is not None else np.zeros(0))
         simple = {"porosity": lambda: self._matrix_part(eq.porosity.copy()),
                   "permeability": self._element_permeability,
-                  "cell_permeability": lambda: self._matrix_part(eq.k_cell.copy())}
+                  "cell_permeability": lambda: self._matrix_part(eq.k_cell.copy()),
+                  "capillary_scale": lambda: (np.ones(self.grid.n_nodes)
+                                              if eq.pc_scale is None
+                                              else self._matrix_part(eq.pc_scale.copy()))}
         if name in simple:
             return simple[name]()
         for c_i, c in enumerate(self.components):
@@ -393,6 +399,12 @@ class FiniteVolumeFlow(Component):
             if value.min() < 0:
                 raise ValueError(f"{self.model}: permeability must be >= 0")
             self.eq.set_permeability(k_conn=self._matrix_permeability(value))
+        elif name == "capillary_scale":
+            if not value.min() > 0:
+                raise ValueError(f"{self.model}: the capillary scale must be > 0")
+            if fc is not None:
+                value = np.concatenate([value, np.ones(self.eq.porosity.size - fc.n_matrix)])
+            self.eq.set_capillary_scale(value)
         else:
             if value.min() <= 0:
                 raise ValueError(f"{self.model}: cell permeability must be > 0")
@@ -407,7 +419,8 @@ class FiniteVolumeFlow(Component):
                 "rate": self.rate.copy(), "sourced": self.sourced.copy(),
                 "throughput": self.throughput.copy(),
                 "porosity": self.eq.porosity.copy(), "k_conn": self.eq.k_conn.copy(),
-                "k_cell": self.eq.k_cell.copy()}
+                "k_cell": self.eq.k_cell.copy(),
+                "pc_scale": None if self.eq.pc_scale is None else self.eq.pc_scale.copy()}
 
     def restore(self, state: dict) -> None:
         st = self.stepper
@@ -419,4 +432,6 @@ class FiniteVolumeFlow(Component):
         self.throughput = state["throughput"].copy()
         self.eq.porosity = state["porosity"].copy()
         self.eq.set_permeability(k_conn=state["k_conn"].copy(), k_cell=state["k_cell"].copy())
+        if state.get("pc_scale") is not None:
+            self.eq.set_capillary_scale(state["pc_scale"])
         self._props = self.eq.properties(st.x, st.state)

@@ -165,6 +165,26 @@ class RetentionTable:
 
 
 @dataclass(frozen=True)
+class Scaled:
+    """A retention law whose capillary pressure is × ``scale`` (per cell, or one
+    value): Leverett's scaling of Eq. 14, ``P_c = P_c0(S) √(k₀ φ / (k φ₀))``, with
+    ``scale`` that root."""
+
+    base: object
+    scale: np.ndarray
+
+    @property
+    def S_lr(self) -> float:
+        return self.base.S_lr
+
+    def capillary_pressure(self, S) -> np.ndarray:
+        return self.scale * self.base.capillary_pressure(S)
+
+    def saturation(self, P_c) -> np.ndarray:
+        return self.base.saturation(np.asarray(P_c, dtype=float) / self.scale)
+
+
+@dataclass(frozen=True)
 class NoCapillarity:
     """``P_c = 0`` (two-phase flow only: a Richards model needs a retention curve)."""
 

@@ -41,6 +41,21 @@ class MassBalance:
 
     compliance: np.ndarray | None = None
     reference_pressure: np.ndarray | None = None
+    pc_scale: np.ndarray | None = None     # (n,) Leverett factor of P_c (Eq. 14); None: 1
+
+    def retention_of(self, rows=None):
+        """The retention law of all cells (``rows`` None) or of the cells ``rows``,
+        with their Leverett factors."""
+        if self.pc_scale is None:
+            return self.ret
+        from .constitutive import Scaled
+
+        return Scaled(self.ret, self.pc_scale if rows is None else self.pc_scale[rows])
+
+    def set_capillary_scale(self, scale: np.ndarray) -> None:
+        """New Leverett factors (n,) of the cells; the boundary states follow."""
+        self.pc_scale = np.asarray(scale, dtype=float).copy()
+        self._exterior()
 
     def __init__(self, owner, porosity: np.ndarray, k_cell: np.ndarray):
         self.owner = owner

@@ -90,7 +90,8 @@ class RichardsEquations(MassBalance):
                     if S <= self.ret.S_lr:
                         raise CaseError(f"{path}.saturation",
                                         f"{S:g} is at or below the residual saturation")
-                    P_ext[sel] = self.P_gas + self._pc_of(S)
+                    P_ext[sel] = self.P_gas + self._pc_of(S) * (
+                        1.0 if self.pc_scale is None else self.pc_scale[self.conn.b_cell[sel]])
                 else:
                     raise CaseError(path, "a fixed boundary needs liquid_pressure or "
                                           "saturation")
@@ -105,25 +106,28 @@ class RichardsEquations(MassBalance):
         self.evap = b.facets(EVAPORATION)
         self.flux_facets = b.facets(FLUX)
         x = P_ext[self.fixed, None]
-        self.ext = self.properties(x, None) if self.fixed.size else None
+        self.ext = (self.properties(x, None, rows=self.conn.b_cell[self.fixed])
+                    if self.fixed.size else None)
 
     def _pc_of(self, S: float) -> float:
         """The capillary pressure at saturation ``S`` (the inverse of the retention law)."""
         return float(self.ret.capillary_pressure(np.array([S]))[0])
 
-    def properties(self, x, state):
+    def properties(self, x, state, rows=None):
+        """Properties of the cells (``rows``: of those cells only, e.g. the boundary's)."""
+        ret = self.retention_of(rows)
         v = x[:, 0]
         by_s = (state == SATURATION) if state is not None else np.zeros(v.shape, bool)
         if by_s.any():
-            S_var = np.clip(np.where(by_s, v, 1.0), self.ret.S_lr + 1e-12, 1.0)
-            Pc_s = self.ret.capillary_pressure(S_var)
+            S_var = np.clip(np.where(by_s, v, 1.0), ret.S_lr + 1e-12, 1.0)
+            Pc_s = ret.capillary_pressure(S_var)
             P = np.where(by_s, self.P_gas + Pc_s, v)
             Pc = P - self.P_gas
-            S = np.where(by_s, np.minimum(v, 1.0), self.ret.saturation(Pc))
+            S = np.where(by_s, np.minimum(v, 1.0), ret.saturation(Pc))
         else:
             P = v
             Pc = P - self.P_gas
-            S = self.ret.saturation(Pc)
+            S = ret.saturation(Pc)
         rho = self.water.density(P, self.T)
         return {"P": P, "Pc": Pc, "S": S, "rho": rho, "mob": self.kr.liquid(S) * rho / self.mu}
 
@@ -178,9 +182,9 @@ class RichardsEquations(MassBalance):
         S_lo = self.ret.S_lr + 1e-9
         v[by_s] = np.maximum(v[by_s], S_lo)
         wet = by_s & (v > 1.0 + _TO_PRESSURE)
-        S_of_P = self.ret.saturation(np.where(by_s, 0.0, v - self.P_gas))
+        S_of_P = self.retention_of().saturation(np.where(by_s, 0.0, v - self.P_gas))
         dry = ~by_s & (S_of_P < 1.0 - _TO_SATURATION)
-        v[wet] = self.P_gas + self._pc_of(1.0)
+        v[wet] = self.P_gas + self._pc_of(1.0)     # 0 whatever the scale
         state[wet] = PRESSURE
         v[dry] = np.maximum(S_of_P[dry], max(1.0 - _FIRST_DRYING, S_lo))
         state[dry] = SATURATION

@@ -133,18 +133,21 @@ class TwoPhaseEquations(MassBalance):
             if idx.size:
                 x, st = self.state_of(S[idx], P_g[idx], P_l[idx], X[idx], rh[idx],
                                       "flow.boundaries")
-                p = self.properties(x, st, porosity=self.porosity[self.conn.b_cell[idx]])
+                cells = self.conn.b_cell[idx]
+                p = self.properties(x, st, porosity=self.porosity[cells], rows=cells)
                 setattr(self, name, p)
 
     # --------------------------------------------------------- properties
-    def properties(self, x, state, porosity=None):
+    def properties(self, x, state, porosity=None, rows=None):
+        """Properties of the cells (``rows``: of those cells only, with their
+        ``porosity``, e.g. the boundary's)."""
         phi = self.porosity if porosity is None else porosity
         x0, x1 = x[:, 0], x[:, 1]
         liq, gas = state == LIQUID, state == GAS
         two = ~(liq | gas)
         S_g = np.where(two, x1, np.where(gas, 1.0, 0.0))
         S_l = 1.0 - S_g
-        Pc = np.where(liq, 0.0, self.ret.capillary_pressure(S_l))
+        Pc = np.where(liq, 0.0, self.retention_of(rows).capillary_pressure(S_l))
         P_g = x0
         P_l = np.where(liq, x0, x0 + Pc)
         rho_l = self.water.density(P_l, self.T)

@@ -106,6 +106,11 @@ class Continuum(Component):
         self.pp_choice = cp["pore_pressure"]
         self.chi = Expression(cp["bishop_chi"], names=("S",))
         self.E = Expression(config["material"]["youngs_modulus"], names=("S",))
+        if cp["eigenstrain"] == "incremental" and "S" in self.E.variables:
+            raise CaseError("mechanics.coupling.eigenstrain",
+                            "the continuum component has the secant law only (σ = "
+                            "C(E(S)) (ε − ε_s)); with a modulus that depends on S, set "
+                            "eigenstrain: secant, or run the rbsn model for Eq. 11")
         self.nu = config["material"]["poissons_ratio"]
         lo, hi = grid.bounds
         cells = config["mesh"]["cells"] or self._default_cells(lo, hi)

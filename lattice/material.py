@@ -41,6 +41,7 @@ class Material:
     beta1: float
     beta2: float
     dfn_strength: float
+    strength_cap: str = "crack_band"
 
     @classmethod
     def read(cls, config) -> Material:
@@ -51,7 +52,7 @@ class Material:
         return cls(Expression(mat["youngs_modulus"], names=("S",)),
                    _optional(mat["tensile_strength"]), _optional(mat["fracture_energy"]),
                    SawTooth(mat["softening"], mat["teeth"]), mat["min_projection"],
-                   mat["beta1"], mat["beta2"], mat["dfn_strength"])
+                   mat["beta1"], mat["beta2"], mat["dfn_strength"], mat["strength_cap"])
 
     def springs(self, grid, saturation, t: float, layers: list[CompliantLayer],
                 members: LayerMembership) -> np.ndarray:
@@ -81,19 +82,26 @@ class Material:
         return k
 
     def strengths(self, grid, saturation, t: float, excluded, dfn_factor,
-                  contacts: list[ContactLayer], contact_of):
-        """Tensile strength (m,) [Pa] and fracture energy (m,) [J/m²] (None: no fracture
-        energy given) of every element at the element saturations ``saturation``:
-        infinite where ``excluded``, times the DFN factors; the contact layers' elements
-        take their layer's strength τ and ``τ w_c / 2`` (linear softening)."""
+                  contacts: list[ContactLayer], contact_of, springs):
+        """Tensile strength (m,) [Pa], fracture energy (m,) [J/m²] (None: no fracture
+        energy given) of every element at the element saturations ``saturation``, and
+        how many strengths the crack-band rule capped:
+        infinite where ``excluded``, times the DFN factors, capped by the crack-band
+        rule (:meth:`crack_band`) on the normal springs ``springs[:, 0]``; the contact
+        layers' elements take their layer's strength τ and ``τ w_c / 2`` (linear
+        softening)."""
         x = grid.facet_centroid
         ft = (self.tensile_strength.on_points(x, t, S=saturation)
               if self.tensile_strength else np.full(grid.n_elements, np.inf))
         ft = np.where(excluded, np.inf, weakened(ft, dfn_factor))
         gf = self.fracture_energy.on_points(x, t, S=saturation) if self.fracture_energy \
             else None
+        capped = 0
+        if gf is not None:
+            ft, capped = self.crack_band(grid, ft, np.broadcast_to(gf, ft.shape), springs,
+                                         contact_of < 0)
         if not contacts:
-            return ft, gf
+            return ft, gf, capped
         ft = np.array(ft, dtype=float)
         gf = np.full(ft.shape, np.nan) if gf is None else np.array(gf, dtype=float)
         for k, layer in enumerate(contacts):
@@ -102,4 +110,26 @@ class Material:
                 tau = layer.strength.on_points(x[sel], t, S=saturation[sel])
                 ft[sel] = tau
                 gf[sel] = 0.5 * tau * layer.slip
-        return ft, gf
+        return ft, gf, capped
+
+    def crack_band(self, grid, ft, gf, springs, material) -> np.ndarray:
+        """The strengths ``ft`` with the crack-band rule on the ``material`` elements:
+        an element of length h stores ``f_t² h / (2 E)`` per unit area at its peak; where
+        that passes G_F (h > 2 l_ch, l_ch = E G_F / f_t²) its strength is capped at
+        ``√(2 E G_F / h)`` (E of its normal spring, ``k_n h / A``), so that its
+        saw-teeth can dissipate G_F (``strength_cap: crack_band``), or the grid is
+        refused (``refuse``). Returns the strengths and how many were over the cap."""
+        E = springs[:, 0] * grid.length / grid.area
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cap = np.sqrt(2.0 * E * gf / grid.length)
+        over = material & np.isfinite(ft) & (ft > cap)
+        if not over.any() or self.strength_cap == "none":
+            return ft, int(over.sum())
+        if self.strength_cap == "refuse":
+            l_ch = float(np.min((E * gf / ft ** 2)[over]))
+            raise CaseError("mechanics.material.strength_cap",
+                            f"{int(over.sum())} elements are longer than 2 l_ch (l_ch = E "
+                            f"G_F / f_t² down to {l_ch:.3g} m; they are up to "
+                            f"{float(grid.length[over].max()):.3g} m long): refine the "
+                            f"grid below 2 l_ch or cap them (strength_cap: crack_band)")
+        return np.where(over, cap, ft), int(over.sum())

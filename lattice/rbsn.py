@@ -88,6 +88,7 @@ class RBSN(Component):
         self.slip = SlipCaps(self.supports.sliding,
                              layer_membership(g, self.supports.sliding), np.ones(m))
         self.slip_every = int(config["solver"]["slip_check_every"])
+        self.strength_capped = 0              # strengths the crack-band rule capped
         self.fracture = self._intact()
         self.dfn_factor = np.ones(m)          # strength factor of the DFN facets
         dfn = np.asarray(g.fracture) >= 0
@@ -99,6 +100,7 @@ class RBSN(Component):
         self.u = np.zeros(g.n_nodes * self.geometry.ndof)
         self.forces = np.zeros((m, self.geometry.ndof))
         self.eigenstrain_now = np.zeros(m)    # eigenstrain of the normal springs
+        self.eigenstrain_at_step_start = None  # … at the start of the present step
         self.springs = None                   # undamaged springs (set when started)
         self.springs_before = None            # … of the last step (incremental law)
         self.load = (0.0, 0.0)                # load displacement [m] and load [N]
@@ -248,10 +250,15 @@ class RBSN(Component):
         return self.fracture.contact < 0
 
     def solver_statistics(self) -> dict:
-        """The run's linear-algebra work so far: ``factorisations`` of the stiffness
-        matrix and ``slip_updates`` (times slip caps were lowered)."""
-        return {"factorisations": self.stiffness.solver.factorisations,
-                "slip_updates": self.slip.updates}
+        """The run's work so far: ``fracture_events``, ``factorisations`` of the stiffness
+        matrix, ``slip_updates`` (times slip caps were lowered) and ``strength_capped``
+        (elements whose strength the crack-band rule capped in the last step)."""
+        return {"fracture_events": len(self.events),
+                "factorisations": self.stiffness.solver.factorisations,
+                "slip_updates": self.slip.updates, "strength_capped": self.strength_capped}
+
+    def statistics(self) -> dict:
+        return self.solver_statistics()
 
     def normal_strain(self, u: np.ndarray | None = None) -> np.ndarray:
         """Total normal strain ``δ_n / h`` of every element (eigenstrain included) for
@@ -359,6 +366,8 @@ class RBSN(Component):
                 "inputs": _copy(self.inputs), "ref": _copy(self.inputs_at_start),
                 "prev": _copy(self.inputs_before),
                 "s": self.forces.copy(), "eps": self.eigenstrain_now.copy(),
+                "eps_step_start": (None if self.eigenstrain_at_step_start is None
+                                   else self.eigenstrain_at_step_start.copy()),
                 "k_prev": self.springs_before, "load": self.load,
                 "slip_factor": self.slip.factor.copy(),
                 "events": list(self.events), "path": list(self.path),
@@ -379,6 +388,8 @@ class RBSN(Component):
         self.inputs_before = _copy(state["prev"])
         self.forces = state["s"].copy()
         self.eigenstrain_now = state["eps"].copy()
+        start = state.get("eps_step_start")
+        self.eigenstrain_at_step_start = None if start is None else np.array(start)
         self.springs_before = state["k_prev"]
         self.load = state["load"]
         self.slip.factor = state["slip_factor"].copy()

@@ -98,6 +98,14 @@ SCHEMA = {
                          choices=("linear", "bilinear")),
         "teeth": Key("integer", "saw-tooth steps to complete fracture", default=10,
                      minimum=1),
+        "strength_cap": Key("string", "elements longer than 2 l_ch (l_ch = E G_F / "
+                                      "f_t², their length h) store more than G_F "
+                                      "elastically at their peak and break at once, "
+                                      "dissipating more: crack_band caps their strength "
+                                      "at √(2 E G_F / h), so that they dissipate G_F on "
+                                      "any grid (coupler info counts them); refuse: bad "
+                                      "input naming them; none: as given",
+                            default="none", choices=("none", "crack_band", "refuse")),
         "dfn_strength": Key("number", "tensile strength factor of the facets the DFN "
                                       "mapper marked (grid.fractures): 1 intact, 0 "
                                       "open (they start fully broken)", default=1.0,
@@ -121,11 +129,12 @@ SCHEMA = {
                              default="max", choices=("max", "average", "bishop")),
         "bishop_chi": Key("expression", "Bishop's χ(S) for pore_pressure: bishop",
                           default="S", names=("S",)),
-        "eigenstrain": Key("string", "secant: σ'_n = E(S) (ε_n − α_s ΔS) with E at the "
-                                     "current saturation; incremental: Δσ'_n = E(S) "
-                                     "(Δε_n − α_s ΔS) step by step (Eq. 11), so a "
-                                     "change of E alone leaves the stress as it is",
-                           default="secant", choices=("secant", "incremental")),
+        "eigenstrain": Key("string", "incremental: Δσ'_n = E(S) (Δε_n − α_s ΔS) step by "
+                                     "step (Eq. 11), so a change of E alone leaves the "
+                                     "stress as it is; secant: σ'_n = E(S) (ε_n − "
+                                     "α_s ΔS) with E at the current saturation (the "
+                                     "same where E does not depend on S)",
+                           default="incremental", choices=("incremental", "secant")),
     }),
     "initial_stress": Key("number", "initial isotropic stress, tension positive",
                           default=0.0, unit="Pa"),

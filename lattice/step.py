@@ -93,10 +93,20 @@ class CouplingStep:
         lat.springs = self.raw_springs
         if lat.slip:
             lat.springs = lat.slip.apply(self.raw_springs, g.dim)
-        self.tensile, self.energy = lat.material.strengths(
+        self.tensile, self.energy, lat.strength_capped = lat.material.strengths(
             g, S_b, lat.time, lat.excluded, lat.dfn_factor, lat.supports.contacts,
-            lat.fracture.contact)
-        self.eps_a, self.eps_b = lat.step_eigenstrains(self.inp_a, self.inp_b, lat.springs)
+            lat.fracture.contact, self.raw_springs)
+        if resume is not None and lat.eigenstrain_at_step_start is not None:
+            # inside the step (a restart file): its start, not the state it was cut at
+            self.eps_a = lat.eigenstrain_at_step_start
+            self.eps_b = self.eps_a + (lat.loading.eigenstrain_change(self.inp_a, self.inp_b)
+                                       if lat.loading.incremental else
+                                       lat.step_eigenstrains(self.inp_a, self.inp_b,
+                                                             lat.springs)[1] - self.eps_a)
+        else:
+            self.eps_a, self.eps_b = lat.step_eigenstrains(self.inp_a, self.inp_b,
+                                                           lat.springs)
+        lat.eigenstrain_at_step_start = self.eps_a
         held = lat.supports
         self.held_a, self.held_b = held.values(g.x, self.t_a), held.values(g.x, self.t_a + dt)
         self.force_a, self.force_b = ((lat.external(self.t_a), lat.external(self.t_a + dt))

@@ -90,8 +90,8 @@ class RichardsEquations(MassBalance):
                     if S <= self.ret.S_lr:
                         raise CaseError(f"{path}.saturation",
                                         f"{S:g} is at or below the residual saturation")
-                    P_ext[sel] = self.P_gas + self._pc_of(S) * (
-                        1.0 if self.pc_scale is None else self.pc_scale[self.conn.b_cell[sel]])
+                    P_ext[sel] = self.P_gas + self.retention_of(
+                        self.conn.b_cell[sel]).capillary_pressure(np.full(int(sel.sum()), S))
                 else:
                     raise CaseError(path, "a fixed boundary needs liquid_pressure or "
                                           "saturation")
@@ -108,10 +108,6 @@ class RichardsEquations(MassBalance):
         x = P_ext[self.fixed, None]
         self.ext = (self.properties(x, None, rows=self.conn.b_cell[self.fixed])
                     if self.fixed.size else None)
-
-    def _pc_of(self, S: float) -> float:
-        """The capillary pressure at saturation ``S`` (the inverse of the retention law)."""
-        return float(self.ret.capillary_pressure(np.array([S]))[0])
 
     def properties(self, x, state, rows=None):
         """Properties of the cells (``rows``: of those cells only, e.g. the boundary's)."""
@@ -184,7 +180,8 @@ class RichardsEquations(MassBalance):
         wet = by_s & (v > 1.0 + _TO_PRESSURE)
         S_of_P = self.retention_of().saturation(np.where(by_s, 0.0, v - self.P_gas))
         dry = ~by_s & (S_of_P < 1.0 - _TO_SATURATION)
-        v[wet] = self.P_gas + self._pc_of(1.0)     # 0 whatever the scale
+        v[wet] = self.P_gas + self.retention_of(np.flatnonzero(wet)).capillary_pressure(
+            np.ones(int(wet.sum())))
         state[wet] = PRESSURE
         v[dry] = np.maximum(S_of_P[dry], max(1.0 - _FIRST_DRYING, S_lo))
         state[dry] = SATURATION

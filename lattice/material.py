@@ -41,7 +41,7 @@ class Material:
     beta1: float
     beta2: float
     dfn_strength: float
-    strength_cap: str = "crack_band"
+    strength_cap: str = "none"
 
     @classmethod
     def read(cls, config) -> Material:
@@ -112,7 +112,7 @@ class Material:
                 gf[sel] = 0.5 * tau * layer.slip
         return ft, gf, capped
 
-    def crack_band(self, grid, ft, gf, springs, material) -> np.ndarray:
+    def crack_band(self, grid, ft, gf, springs, material) -> tuple[np.ndarray, int]:
         """The strengths ``ft`` with the crack-band rule on the ``material`` elements:
         an element of length h stores ``f_t² h / (2 E)`` per unit area at its peak; where
         that passes G_F (h > 2 l_ch, l_ch = E G_F / f_t²) its strength is capped at

@@ -198,19 +198,24 @@ class RBSN(Component):
         return self.loading.prestress(inp, springs, eigenstrain, self.fracture.factor(),
                                       p_ref, self.time, self.geometry.ndof)
 
-    def step_eigenstrains(self, inp_a, inp_b, springs) -> tuple[np.ndarray, np.ndarray]:
+    def step_eigenstrains(self, inp_a, inp_b, springs,
+                          start=None) -> tuple[np.ndarray, np.ndarray]:
         """Eigenstrains of the normal springs at the start and end of a step.
 
         Secant: ``α_s (S − S_0)`` at both ends. Incremental (Eq. 11, ``Δσ' = E Δε_s``):
         where E changed since the last step, the starting eigenstrain is moved so that the
         normal force at the start is the one the last step ended with,
-        ``k_new (δ − ε h) = k_old (δ − ε_old h)``, and the step adds ``α_s ΔS``.
+        ``k_new (δ − ε h) = k_old (δ − ε_old h)``, and the step adds ``α_s ΔS``; a step
+        resumed inside (a restart file) passes the ``start`` it began with, since the
+        state it was cut at is not its start.
         """
         ref = self.inputs_at_start
         if not self.loading.incremental:
             return self.loading.eigenstrain(inp_a, ref), self.loading.eigenstrain(inp_b, ref)
         eps_a = self.eigenstrain_now
-        if self.springs_before is not None:
+        if start is not None:
+            eps_a = start
+        elif self.springs_before is not None:
             strain = self.normal_strain()
             eps_a = strain - self.springs_before[:, 0] / springs[:, 0] \
                 * (strain - self.eigenstrain_now)

@@ -96,16 +96,9 @@ class CouplingStep:
         self.tensile, self.energy, lat.strength_capped = lat.material.strengths(
             g, S_b, lat.time, lat.excluded, lat.dfn_factor, lat.supports.contacts,
             lat.fracture.contact, self.raw_springs)
-        if resume is not None and lat.eigenstrain_at_step_start is not None:
-            # inside the step (a restart file): its start, not the state it was cut at
-            self.eps_a = lat.eigenstrain_at_step_start
-            self.eps_b = self.eps_a + (lat.loading.eigenstrain_change(self.inp_a, self.inp_b)
-                                       if lat.loading.incremental else
-                                       lat.step_eigenstrains(self.inp_a, self.inp_b,
-                                                             lat.springs)[1] - self.eps_a)
-        else:
-            self.eps_a, self.eps_b = lat.step_eigenstrains(self.inp_a, self.inp_b,
-                                                           lat.springs)
+        self.eps_a, self.eps_b = lat.step_eigenstrains(
+            self.inp_a, self.inp_b, lat.springs,
+            start=None if resume is None else lat.eigenstrain_at_step_start)
         lat.eigenstrain_at_step_start = self.eps_a
         held = lat.supports
         self.held_a, self.held_b = held.values(g.x, self.t_a), held.values(g.x, self.t_a + dt)

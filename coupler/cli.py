@@ -179,9 +179,29 @@ def main(argv=None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
+    except Exception:
+        if not _SIGNALLED:
+            raise
+        # the interruption raised inside an extension module's initialisation comes
+        # out as that import's failure ("numba._devicearray failed to import")
+        print("interrupted before the run started: nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
     finally:
         for s, handler in (previous or {}).items():
             signal.signal(s, handler)
+        _forget_interrupts_caught_in_exec()
+
+
+def _forget_interrupts_caught_in_exec() -> None:
+    """Keep the exit code the command returns after an interruption it handled.
+
+    CPython 3.11 marks an interpreter to die by SIGINT at exit when a KeyboardInterrupt
+    leaves code run by ``exec`` or ``eval`` of a string (``PyRun_String``: the
+    ``__init__`` that :mod:`dataclasses` writes while a module is imported), even if
+    the program catches it further up: a signal in such an instant of the set-up turned
+    exit 130 into a death by SIGINT. Each such evaluation clears the mark as it begins,
+    so one that ends normally puts it right."""
+    exec("pass", {})
 
 
 def _main(argv) -> int:

@@ -334,6 +334,38 @@ def _cli_process(*argv, cwd):
                             cwd=cwd, env={**os.environ, "PYTHONPATH": str(ROOT)})
 
 
+_INTERRUPTED_COMMANDS = {
+    # the interruption passes through code built by ``exec`` (a dataclass's __init__
+    # written at an import): CPython 3.11 marks the process to die by SIGINT at exit
+    "through exec": "    exec('raise KeyboardInterrupt')\n",
+    # the interruption raised inside an extension module's initialisation comes out as
+    # that import's failure
+    "as an import error": ("    try:\n"
+                           "        cli._terminate(signal.SIGTERM, None)\n"
+                           "    except KeyboardInterrupt:\n"
+                           "        raise ImportError('x._ext failed to import')\n"),
+}
+
+
+@pytest.mark.parametrize("body", _INTERRUPTED_COMMANDS.values(),
+                         ids=_INTERRUPTED_COMMANDS.keys())
+def test_interruption_in_awkward_places_exits_130(tmp_path, body):
+    """A signal during the set-up whose KeyboardInterrupt does not come out plainly:
+    the command exits 130 with its one message, run as ``python -m`` (runpy's is the
+    path on which CPython's mark kills the process)."""
+    (tmp_path / "interrupted_cli.py").write_text(
+        "import signal, sys\n"
+        "import coupler.cli as cli\n"
+        f"def interrupted(args):\n{body}"
+        "cli._COMMANDS['validate'] = interrupted\n"
+        "sys.exit(cli.main(['validate', 'case.yaml']))\n")
+    proc = subprocess.run([sys.executable, "-m", "interrupted_cli"], capture_output=True,
+                          text=True, cwd=tmp_path, timeout=60,
+                          env={**os.environ, "PYTHONPATH": f"{ROOT}:{tmp_path}"})
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr == "interrupted before the run started: nothing was written\n"
+
+
 @pytest.mark.parametrize("delay", [0.0, 0.4, 0.8])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 @pytest.mark.slow

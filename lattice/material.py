@@ -85,7 +85,8 @@ class Material:
                   contacts: list[ContactLayer], contact_of, springs):
         """Tensile strength (m,) [Pa], fracture energy (m,) [J/m²] (None: no fracture
         energy given) of every element at the element saturations ``saturation``, and
-        how many strengths the crack-band rule capped:
+        how many elements are longer than 2 l_ch (their strengths capped with
+        ``strength_cap: crack_band``):
         infinite where ``excluded``, times the DFN factors, capped by the crack-band
         rule (:meth:`crack_band`) on the normal springs ``springs[:, 0]``; the contact
         layers' elements take their layer's strength τ and ``τ w_c / 2`` (linear

@@ -88,7 +88,7 @@ class RBSN(Component):
         self.slip = SlipCaps(self.supports.sliding,
                              layer_membership(g, self.supports.sliding), np.ones(m))
         self.slip_every = int(config["solver"]["slip_check_every"])
-        self.strength_capped = 0              # strengths the crack-band rule capped
+        self.over_crack_band = 0              # elements longer than 2 l_ch (last step)
         self.fracture = self._intact()
         self.dfn_factor = np.ones(m)          # strength factor of the DFN facets
         dfn = np.asarray(g.fracture) >= 0
@@ -256,11 +256,12 @@ class RBSN(Component):
 
     def solver_statistics(self) -> dict:
         """The run's work so far: ``fracture_events``, ``factorisations`` of the stiffness
-        matrix, ``slip_updates`` (times slip caps were lowered) and ``strength_capped``
-        (elements whose strength the crack-band rule capped in the last step)."""
+        matrix, ``slip_updates`` (times slip caps were lowered) and ``over_crack_band``
+        (elements longer than 2 l_ch in the last step: their strength is capped with
+        ``strength_cap: crack_band``, as given with ``none``)."""
         return {"fracture_events": len(self.events),
                 "factorisations": self.stiffness.solver.factorisations,
-                "slip_updates": self.slip.updates, "strength_capped": self.strength_capped}
+                "slip_updates": self.slip.updates, "over_crack_band": self.over_crack_band}
 
     def statistics(self) -> dict:
         return self.solver_statistics()

@@ -76,6 +76,7 @@ class LatticeSolver:
     # ----------------------------------------------------- low-rank updates
     def _reset_updates(self):
         self._dofs, self._Bt = [], []
+        self._Ut = None                              # Ûᵀ as a sparse matrix (rank, n)
         self._Wbuf = None                            # (n, capacity): A₀⁻¹ Û in [:, :rank]
         self._S = np.zeros((0, 0))
         self._S_lu = None                            # LU factors of S
@@ -159,9 +160,13 @@ class LatticeSolver:
                 and columns <= self.max_update)
 
     def _apply_Ut(self, X):
-        """``Ûᵀ X`` (rank, columns of X) for the updates recorded so far."""
-        blocks = [Bt.T @ X[d] for d, Bt in zip(self._dofs, self._Bt)]
-        return np.vstack(blocks) if blocks else np.zeros((0, X.shape[1]))
+        """``Ûᵀ X`` (rank, columns of X) for the updates recorded so far (Ûᵀ kept as one
+        sparse matrix: a loop over hundreds of updates cost more than the products)."""
+        if not self._dofs:
+            return np.zeros((0, X.shape[1]))
+        if self._Ut is None or self._Ut.shape[0] != self.rank:
+            self._Ut = _stacked_columns(self._dofs, self._Bt, X.shape[0])
+        return self._Ut @ X
 
     def _solve0_many(self, B: np.ndarray) -> np.ndarray:
         """``A₀⁻¹ B`` for the columns of B (n, k): one multi-right-hand-side solve with
@@ -314,6 +319,20 @@ class LatticeSolver:
             self._Y0 += self._Wbuf[:, r0:r1] @ c
         self._last = None
         return self._corrected(self._Y0, self._bc)
+
+
+def _stacked_columns(dofs: list, blocks: list, n: int):
+    """The update columns ``blocks`` (each (len(d), k) on the DOFs d of ``dofs``) as one
+    sparse matrix ``Ûᵀ`` (Σ k, n), a row per column."""
+    from scipy.sparse import csr_matrix
+
+    first = np.cumsum([0] + [b.shape[1] for b in blocks[:-1]])
+    rows = [np.broadcast_to(start + np.arange(b.shape[1]), b.shape).ravel()
+            for b, start in zip(blocks, first)]
+    cols = [np.repeat(d, b.shape[1]) for d, b in zip(dofs, blocks)]
+    values = [b.ravel() for b in blocks]
+    return csr_matrix((np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(int(sum(b.shape[1] for b in blocks)), n))
 
 
 def _destroy(*objs) -> None:

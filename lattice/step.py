@@ -93,7 +93,7 @@ class CouplingStep:
         lat.springs = self.raw_springs
         if lat.slip:
             lat.springs = lat.slip.apply(self.raw_springs, g.dim)
-        self.tensile, self.energy, lat.strength_capped = lat.material.strengths(
+        self.tensile, self.energy, lat.over_crack_band = lat.material.strengths(
             g, S_b, lat.time, lat.excluded, lat.dfn_factor, lat.supports.contacts,
             lat.fracture.contact, self.raw_springs)
         self.eps_a, self.eps_b = lat.step_eigenstrains(

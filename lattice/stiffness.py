@@ -8,6 +8,7 @@ whose own columns also give the new end states without a solve (:meth:`Stiffness
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,9 +38,22 @@ class LatticeGeometry:
         edofs = (grid.element_nodes[:, :, None] * nd + np.arange(nd)).reshape(-1, 2 * nd)
         return cls(grid, nd, R, B, edofs)
 
+    @functools.cached_property
+    def _B_sparse(self):
+        """The B matrices as one sparse (m ndof, n ndof) matrix over the grid's DOFs."""
+        from scipy.sparse import csr_matrix
+
+        m, nd, ne = self.B.shape
+        rows = np.broadcast_to(np.arange(m * nd).reshape(m, nd, 1), self.B.shape)
+        cols = np.broadcast_to(self.edofs[:, None, :], self.B.shape)
+        return csr_matrix((self.B.ravel(), (rows.ravel(), cols.ravel())),
+                          shape=(m * nd, self.grid.n_nodes * nd))
+
     def relative(self, u: np.ndarray) -> np.ndarray:
-        """(m, ndof) relative displacement of each element's bodies at its facet."""
-        return np.einsum("mai,mi->ma", self.B, u[self.edofs])
+        """(m, ndof) relative displacement of each element's bodies at its facet (one
+        sparse product: a batched einsum over the elements was the event loop's largest
+        cost after the solves)."""
+        return (self._B_sparse @ u).reshape(-1, self.ndof)
 
     def forces(self, u: np.ndarray, q: np.ndarray, k: np.ndarray) -> np.ndarray:
         """(m, ndof) element forces ``k B u + q`` (local axes, tension positive)."""

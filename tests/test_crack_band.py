@@ -56,9 +56,9 @@ def test_element_dissipates_its_fracture_energy_on_either_side_of_2_lch(gf, tmp_
     expected = np.sqrt(2 * E * gf / H) if capped else FT
     assert peak / AREA == pytest.approx(expected, rel=1e-9)
     stats = setup.mechanics.solver_statistics()
-    assert stats["strength_capped"] >= int(capped)
+    assert stats["over_crack_band"] >= int(capped)
     text = describe(tmp_path / "column.nc")
-    assert f"strength_capped = {stats['strength_capped']}" in text
+    assert f"over_crack_band = {stats['over_crack_band']}" in text
 
 
 def test_without_the_cap_a_long_element_dissipates_more(tmp_path):

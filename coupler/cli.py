@@ -171,19 +171,16 @@ def main(argv=None) -> int:
         previous = None
     try:
         return _main(argv)
-    except KeyboardInterrupt:
-        print("interrupted before the run started: nothing was written", file=sys.stderr)
-        return EXIT_INTERRUPTED
     except BrokenPipeError:              # `coupler info OUT.nc | head`: the reader is done
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
-    except Exception:
-        if not _SIGNALLED:
+    except (KeyboardInterrupt, Exception) as exc:
+        # an interruption raised inside an extension module's initialisation comes out
+        # as that import's failure ("numba._devicearray failed to import")
+        if not (isinstance(exc, KeyboardInterrupt) or _SIGNALLED):
             raise
-        # the interruption raised inside an extension module's initialisation comes
-        # out as that import's failure ("numba._devicearray failed to import")
         print("interrupted before the run started: nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:

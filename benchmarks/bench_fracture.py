@@ -71,7 +71,7 @@ def run(l_m: float, events: int, mode: str, step: float) -> dict:
     return {"mode": mode, "nodes": setup.grid.n_nodes, "dofs": setup.grid.n_nodes * 6,
             "events": n, "time_first_to_last_event_s": span,
             "events_per_s": (n - 1) / span if n > 1 else float("nan"),
-            "factorisations": mech.solver_statistics()["factorisations"],
+            "factorisations": mech.statistics()["factorisations"],
             "sequence": [(int(e[1]), int(e[2])) for e in log]}
 
 

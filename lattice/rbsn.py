@@ -254,7 +254,7 @@ class RBSN(Component):
     def crack_elements(self) -> np.ndarray:
         return self.fracture.contact < 0
 
-    def solver_statistics(self) -> dict:
+    def statistics(self) -> dict:
         """The run's work so far: ``fracture_events``, ``factorisations`` of the stiffness
         matrix, ``slip_updates`` (times slip caps were lowered) and ``over_crack_band``
         (elements longer than 2 l_ch in the last step: their strength is capped with
@@ -262,9 +262,6 @@ class RBSN(Component):
         return {"fracture_events": len(self.events),
                 "factorisations": self.stiffness.solver.factorisations,
                 "slip_updates": self.slip.updates, "over_crack_band": self.over_crack_band}
-
-    def statistics(self) -> dict:
-        return self.solver_statistics()
 
     def normal_strain(self, u: np.ndarray | None = None) -> np.ndarray:
         """Total normal strain ``δ_n / h`` of every element (eigenstrain included) for

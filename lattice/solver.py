@@ -135,6 +135,7 @@ class LatticeSolver:
         self._Wbuf[:, r0:r1] = W
         self._dofs.append(dofs)
         self._Bt.append(Bt)
+        self._Ut = None
         S = np.zeros((r1, r1))
         S[:r0, :r0] = self._S
         S[r0:, :] = Bt.T @ self._Wbuf[dofs, :r1]     # (k, r_old + k)
@@ -164,7 +165,7 @@ class LatticeSolver:
         sparse matrix: a loop over hundreds of updates cost more than the products)."""
         if not self._dofs:
             return np.zeros((0, X.shape[1]))
-        if self._Ut is None or self._Ut.shape[0] != self.rank:
+        if self._Ut is None:
             self._Ut = _stacked_columns(self._dofs, self._Bt, X.shape[0])
         return self._Ut @ X
 

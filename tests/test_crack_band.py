@@ -55,7 +55,7 @@ def test_element_dissipates_its_fracture_energy_on_either_side_of_2_lch(gf, tmp_
     capped = 2 * E * gf / H < FT ** 2
     expected = np.sqrt(2 * E * gf / H) if capped else FT
     assert peak / AREA == pytest.approx(expected, rel=1e-9)
-    stats = setup.mechanics.solver_statistics()
+    stats = setup.mechanics.statistics()
     assert stats["over_crack_band"] >= int(capped)
     text = describe(tmp_path / "column.nc")
     assert f"over_crack_band = {stats['over_crack_band']}" in text

@@ -399,7 +399,7 @@ def test_woodbury_fracture_matches_refactorising_run(tmp_path):
         p = np.array([q[1:] for q in m.path])
         work = np.sum(0.5 * (p[1:, 1] + p[:-1, 1]) * np.diff(p[:, 0]))
         out[mode] = ([(e[1], e[2]) for e in m.events], work,
-                     m.solver_statistics()["factorisations"])
+                     m.statistics()["factorisations"])
     (ea, wa, fa), (eb, wb, fb) = out["refactor"], out["woodbury"]
     # up to the last element to lose its last tooth, when the crack is complete
     last = max(k for k, e in enumerate(ea) if e[1] == 10)

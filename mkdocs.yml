@@ -24,6 +24,7 @@ nav:
       - Accuracy against cost: studies.md
       - Errors and exit codes: errors.md
       - Working with other tools: interop.md
+      - Running in parallel: parallel.md
   - Cases:
       - The cases: case_list.md
       - Case-file reference: cases.md

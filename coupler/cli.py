@@ -22,124 +22,16 @@ set-up nothing has been written). ``docs/errors.md`` lists what each failure pri
 """
 from __future__ import annotations
 
-import argparse
 import signal
 import sys
 import time as _time
 from pathlib import Path
 
+from .arguments import parser
+
 __all__ = ["main"]
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected at least 1, got {value}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    import math
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
-
-
-def _parser() -> argparse.ArgumentParser:
-    from . import __version__
-
-    p = argparse.ArgumentParser(prog="coupler", description="Coupled hydro-mechanics and "
-                                "fracture: run YAML case files, inspect and plot results.")
-    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    def add_set(q):
-        q.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                       help="override a case key, e.g. --set flow.material.porosity=0.4")
-
-    q = sub.add_parser("run", help="run a case file")
-    q.add_argument("case", type=Path)
-    q.add_argument("-o", "--output", type=Path, help="results file (.nc)")
-    add_set(q)
-    q.add_argument("--progress", choices=("auto", "bar", "plain", "none"), default="auto",
-                   help="progress display (default: a bar on a terminal, lines otherwise)")
-    q.add_argument("--resume", action="store_true",
-                   help="go on from OUT.nc.restart, the restart file of a run of the same "
-                        "case (and --set values) that was killed, stopped or failed")
-    q.add_argument("--max-steps", type=_positive_int, default=None, metavar="N",
-                   help="stop after N coupling steps (a trial run; exit 0, status "
-                        "'stopped', --resume goes on)")
-    q.add_argument("--max-wall", type=_positive_float, default=None, metavar="SECONDS",
-                   help="stop after SECONDS of wall time, at the next point the run can "
-                        "stop at (a batch job's limit; exit 0, status 'stopped', "
-                        "--resume goes on)")
-
-    q = sub.add_parser("validate", help="check a case file without running it")
-    q.add_argument("case", type=Path)
-    q.add_argument("--resolved", action="store_true",
-                   help="print the case as it runs (extends, --set and defaults applied) "
-                        "as YAML")
-    add_set(q)
-
-    q = sub.add_parser("info", help="summarise a results or grid file")
-    q.add_argument("file", type=Path)
-
-    q = sub.add_parser("plot", help="plot results or grid files to PNG")
-    q.add_argument("file", type=Path, nargs="+", help="one file, or several for load curves")
-    q.add_argument("-o", "--output", type=Path, help="PNG file (default: FILE.png)")
-    q.add_argument("--kind", choices=("auto", "fields", "cracks", "load"), default="auto",
-                   help="fields (probes or profiles), cracks (broken facets), load "
-                        "(load–displacement, one curve per file); auto picks")
-    q.add_argument("--var", action="append", default=[], help="variable(s) to plot")
-    q.add_argument("--probe", action="append", default=[], help="probe(s) to plot")
-
-    q = sub.add_parser("check", help="check results or grid files against the results "
-                                     "contract (names, dimensions, units, ranges)")
-    q.add_argument("file", type=Path, nargs="+")
-
-    q = sub.add_parser("export", help="export a results or grid file for ParaView (XDMF) "
-                                      "or TOUGH (MESH, INCON)")
-    q.add_argument("file", type=Path)
-    q.add_argument("-o", "--output", type=Path, required=True,
-                   help="output .xdmf file, or the TOUGH MESH file")
-    q.add_argument("--format", choices=("xdmf", "tough"), default="xdmf")
-    q.add_argument("--time", type=float, default=None,
-                   help="tough: also write OUTPUT.incon from the results at this time [s] "
-                        "(the nearest output time)")
-
-    q = sub.add_parser("import-tough", help="a case file and a grid file from the flow "
-                                            "part of a TOUGH deck")
-    q.add_argument("deck", type=Path, help="TOUGH input file (with ELEME/CONNE, or a MESH "
-                                           "file beside it)")
-    q.add_argument("-o", "--output", type=Path, required=True, help="the case file to write")
-    q.add_argument("--eos", choices=("eos9", "eos3", "eos4"), default=None,
-                   help="the deck's equation of state (default: from MULTI)")
-
-    q = sub.add_parser("grid", help="build a case's grid and write it (.nc or .xdmf)")
-    q.add_argument("case", type=Path)
-    q.add_argument("-o", "--output", type=Path, required=True)
-    add_set(q)
-
-    q = sub.add_parser("study", help="run an accuracy–cost study (dataset and chart)")
-    q.add_argument("case", type=Path, metavar="STUDY", help="study file (.yaml)")
-    q.add_argument("--resume", action="store_true",
-                   help="keep the runs already in the study's dataset")
-    q.add_argument("--check", action="store_true",
-                   help="validate the study and every run's case, list the runs, run none")
-
-    q = sub.add_parser("schema", help="print the case-file reference")
-    q.add_argument("--markdown", action="store_true", help="as Markdown (docs/cases.md)")
-    return p
 
 
 _SIGNALLED: list[int] = []
@@ -164,13 +56,17 @@ def main(argv=None) -> int:
     SIGTERM is Ctrl-C from the first instant: during set-up either ends the command with
     exit 130 and a message (a run in progress has its own handling,
     :func:`coupler.progress.signals_as_interrupt`)."""
+    from . import parallel
+
     _SIGNALLED.clear()
     try:
         previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGINT)}
     except ValueError:                   # not in the main thread
         previous = None
     try:
-        return _main(argv)
+        if parallel.size() == 1:
+            return _main(argv)
+        return _main_of_many(argv)
     except BrokenPipeError:              # `coupler info OUT.nc | head`: the reader is done
         import os
 
@@ -181,12 +77,42 @@ def main(argv=None) -> int:
         # as that import's failure ("numba._devicearray failed to import")
         if not (isinstance(exc, KeyboardInterrupt) or _SIGNALLED):
             raise
-        print("interrupted before the run started: nothing was written", file=sys.stderr)
+        if parallel.is_first():
+            print("interrupted before the run started: nothing was written", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
         for s, handler in (previous or {}).items():
             signal.signal(s, handler)
         _forget_interrupts_caught_in_exec()
+
+
+def _main_of_many(argv) -> int:
+    """The command on one of several processes (``mpirun -n N coupler run``): only the
+    first prints; a failure that escapes on one process ends them all (the others would
+    wait for it in their next collective operation)."""
+    import contextlib
+    import io
+    import os
+    import traceback
+
+    from . import parallel
+
+    first = parallel.is_first()
+    quiet = contextlib.ExitStack()
+    if not first:
+        sink = quiet.enter_context(open(os.devnull, "w"))
+        quiet.enter_context(contextlib.redirect_stdout(sink))
+        quiet.enter_context(contextlib.redirect_stderr(io.StringIO()))
+    try:
+        with quiet:
+            return _main(argv)
+    except (KeyboardInterrupt, BrokenPipeError):
+        raise
+    except Exception:
+        print(f"process {parallel.rank()} of {parallel.size()} failed:\n"
+              f"{traceback.format_exc()}", file=sys.stderr, flush=True)
+        parallel.abort(EXIT_FAILED)
+        raise
 
 
 def _forget_interrupts_caught_in_exec() -> None:
@@ -207,9 +133,15 @@ def _main(argv) -> int:
     from .schema import CaseError
 
     try:
-        args = _parser().parse_args(argv)
+        args = parser().parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return int(exc.code or 0)
+    from . import parallel
+
+    if parallel.size() > 1 and args.command != "run":
+        print(f"error: coupler {args.command} runs on one process; of the commands, only "
+              f"`coupler run` runs under mpirun", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         with warnings.catch_warnings():
             # numpy's warnings on bad input (inf, nan) would be printed beside the one
@@ -261,14 +193,20 @@ def _cmd_run(args) -> int:
     from .restart import load, restart_path
     from .runloop import case_inputs
 
+    from .parallel import OnFirst, on_first
+
     case = load_case(args.case, args.set)
     out = _output_path(case, args.output)
-    # the output is checked, and locked, before anything is built or touched
-    check_output(out, case_inputs(case), key="-o" if args.output else "output.file")
-    with OutputLock(out) as lock:
+    # the output is checked, and locked, before anything is built or touched (by the
+    # first process of several)
+    on_first(check_output, out, case_inputs(case), key="-o" if args.output else "output.file")
+    lock = OnFirst(lambda: OutputLock(out).acquire())
+    try:
         if args.resume:          # the restart file checked before the set-up, not after
             load(restart_path(out), case)
         return _run_locked(args, case, out, lock)
+    finally:
+        lock.release()
 
 
 def _run_locked(args, case, out, lock) -> int:
@@ -276,7 +214,9 @@ def _run_locked(args, case, out, lock) -> int:
     from .runloop import RunFailed, StopToken, run
     from .runner import SilentProgress, prepare
 
-    mode = args.progress
+    from .parallel import first_says, is_first
+
+    mode = args.progress if is_first() else "none"
     if mode == "auto":
         mode = "bar" if sys.stderr.isatty() else "plain"
     t0 = _time.perf_counter()
@@ -291,7 +231,7 @@ def _run_locked(args, case, out, lock) -> int:
               f"{setup.grid.n_elements} elements", file=sys.stderr, flush=True)
     if args.resume and mode != "none":
         print(f"resuming from {restart_path(out)}", file=sys.stderr, flush=True)
-    elif restart_path(out).exists() and mode != "none":
+    elif first_says(restart_path(out).exists()) and mode != "none":
         print(f"note: {restart_path(out)} of an earlier run is replaced (--resume goes on "
               f"from it instead)", file=sys.stderr, flush=True)
     from .progress import BarProgress, PlainProgress, signals_as_interrupt

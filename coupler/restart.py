@@ -27,11 +27,13 @@ import os
 import threading
 import time
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from .parallel import any_of, is_first, on_first
 from .schema import CaseError
 
 __all__ = ["restart_path", "case_key", "save", "load", "read", "require", "resumable", "where",
@@ -270,6 +272,15 @@ class OutOfTime(KeyboardInterrupt):
     does (components let a KeyboardInterrupt through), with status ``stopped``."""
 
 
+@dataclass(frozen=True)
+class Verdict:
+    """What a run does at a safe point: ``stop`` (asked to), stop at the wall-time limit
+    (``out_of_time``), write a restart file (``restart_due``)."""
+    stop: bool
+    out_of_time: bool
+    restart_due: bool
+
+
 class Keeper:
     """The restart files of one run (:mod:`coupler.restart`): the state at the end of a
     coupling step, or inside one (mechanics' ``safe_point``), every ``every`` seconds of
@@ -297,12 +308,16 @@ class Keeper:
         """Wall time of the run, earlier sessions included [s]."""
         return time.perf_counter() - self.wall0
 
-    def due(self) -> bool:
+    def _due(self) -> bool:
         return self.every is not None and time.perf_counter() - self.last >= self.every
 
     def save(self, in_step=None) -> None:
-        if self.every is None:
-            return
+        """Write the restart file (the first process of several)."""
+        if self.every is not None:
+            on_first(self._write, in_step)
+        self.last = time.perf_counter()
+
+    def _write(self, in_step) -> None:
         s, mech = self.setup, self.setup.mechanics
         m = None if mech is None else mech.checkpoint()
         if in_step is not None:
@@ -312,22 +327,29 @@ class Keeper:
             "step_dt": None if in_step is None else self.clock["dt"],
             "flow": s.flow.checkpoint(), "mechanics": m,
             "monitor": None if self.monitor is None else self.monitor.state()})
-        self.last = time.perf_counter()
 
-    def out_of_time(self) -> bool:
+    def _out_of_time(self) -> bool:
         return self.max_wall is not None and self.wall - self.wall_start >= self.max_wall
+
+    def verdict(self) -> Verdict:
+        """Whether to stop here (asked to, or the wall-time limit reached) and whether a
+        restart file is due: on several processes decided together (a stop asked of
+        any, the first's clock), so that every process stops at the same point."""
+        stop, late, due = any_of(self.stop.is_set(), self._out_of_time(),
+                                 self._due() and is_first())
+        return Verdict(stop, late and not stop, due)
 
     def safe_point(self, in_step) -> None:
         """Mechanics between two fracture events of a long step (``in_step`` gives its
         state), or flow between two of its steps (None: no restart file there)."""
-        stop = self.stop.is_set()
-        if stop or self.out_of_time():
+        verdict = self.verdict()
+        if verdict.stop or verdict.out_of_time:
             if in_step is not None:
                 if self.inside:
                     self.save(in_step)
                 self.stopped_inside = in_step()["broken"]
-            raise KeyboardInterrupt if stop else OutOfTime
-        if in_step is not None and self.inside and self.due():
+            raise KeyboardInterrupt if verdict.stop else OutOfTime
+        if in_step is not None and self.inside and verdict.restart_due:
             self.save(in_step)
 
     def resume(self, state) -> None:

@@ -19,6 +19,7 @@ from .case import Case, case_schema
 from .cracks import CRACK_SCALARS
 from .interface import StepReport
 from .outputs import OutputLock, check_output
+from .parallel import OnFirst, first_says, on_first
 from .results import ResultsWriter
 from .runner import (Progress, RunOutcome, Setup, SilentProgress, _crack_monitor,
                      _output_variables, _values, coupled_step, exchange, prepare)
@@ -80,9 +81,9 @@ def run(case: Case, output: Path | str, progress: Progress | None = None,
     """
     output = Path(output)
     own = lock is None
-    if own:
-        check_output(output, case_inputs(case))
-        lock = OutputLock(output).acquire()
+    if own:                           # the first process of several checks and locks
+        on_first(check_output, output, case_inputs(case))
+        lock = OnFirst(lambda: OutputLock(output).acquire())
     try:
         session = _Session(case, output, setup or prepare(case), resume, max_wall,
                            stop or StopToken())
@@ -154,14 +155,14 @@ class _Session:
         self.variables = _output_variables(setup, cfg["output"]["variables"])
         self.rpath = restart.restart_path(output)
         state = restart.load(self.rpath, case) if resume else None
-        if state is None:
-            self.rpath.unlink(missing_ok=True)   # an earlier run's: this one starts afresh
+        if state is None:             # an earlier run's: this one starts afresh
+            on_first(self.rpath.unlink, missing_ok=True)
         for comp in setup.components:      # MPI and solver libraries before any file
             comp.start()
         attrs = {"case_name": case.name, "case": case.resolved_text,
                  "case_source": case.source_text, "overrides": " ".join(case.overrides)}
-        self.writer = _start_results(output, setup, self.variables, attrs, state,
-                                     self.rpath)
+        self.writer = OnFirst(_start_results, output, setup, self.variables, attrs, state,
+                              self.rpath)
         self.outputs = case.output_times()
         self.step = cfg["time"]["step"]
         self.restarts = restart.Keeper(self.rpath, case, setup, self.monitor,
@@ -190,8 +191,8 @@ class _Session:
         finally:
             self._close(status, message)
         if status == "completed":
-            self.rpath.unlink(missing_ok=True)
-        elif self.rpath.exists():
+            on_first(self.rpath.unlink, missing_ok=True)
+        elif first_says(self.rpath.exists()):
             message += f"; `coupler run … --resume` goes on from {self.rpath.name}"
         outcome = RunOutcome(status, message, self.writer.n_times, self.pos.t,
                              self.writer.path)
@@ -235,22 +236,24 @@ class _Session:
                 return "completed", (f"stopped at crack initiation, t = "
                                      f"{monitor.result['crack_initiation_time']:g} s "
                                      f"(post.stop_at_initiation)")
-            if self.stop.is_set():       # asked to stop: a safe point
+            verdict = self.restarts.verdict()
+            if verdict.stop:             # asked to stop: a safe point
                 self.restarts.save()
                 raise KeyboardInterrupt
             pos.n_steps += 1
-            why = self._limit_reached(max_steps) if pos.k_out < len(self.outputs) else None
+            why = (self._limit_reached(max_steps, verdict.out_of_time)
+                   if pos.k_out < len(self.outputs) else None)
             if why is not None:
                 self.restarts.save()
                 return "stopped", (f"stopped at t = {pos.t:g} s after {why}; "
                                    f"{writer.n_times} output time(s) in {writer.path}")
-            if wrote or self.restarts.due():
+            if wrote or verdict.restart_due:
                 self.restarts.save()
         return "completed", f"reached t = {self.case.config['time']['end']:g} s"
 
-    def _limit_reached(self, max_steps: int | None) -> str | None:
+    def _limit_reached(self, max_steps: int | None, out_of_time: bool) -> str | None:
         """Why a run stops here (``max_wall``, ``max_steps``), or None."""
-        if self.restarts.out_of_time():
+        if out_of_time:
             return "the wall-time limit (--max-wall)"
         if max_steps is not None and self.pos.n_steps >= max_steps:
             return f"{self.pos.n_steps} coupling step(s) (--max-steps)"

@@ -114,6 +114,11 @@ class FlowSolver:
     so MUMPS keeps its symbolic analysis from one Newton iteration to the next.
     ``iterative`` is PETSc GMRES with ILU(0) or hypre BoomerAMG.
 
+    Under ``mpirun`` every process assembles the whole Jacobian; a PETSc system is
+    distributed by blocks of rows over the processes (each hands PETSc its block, MUMPS
+    or GMRES solve it together, each gets the whole solution back), ILU(0) becoming
+    block Jacobi with ILU(0) blocks; SuperLU's small systems are solved whole on each.
+
     Parameters
     ----------
     kind : str
@@ -141,18 +146,22 @@ class FlowSolver:
             return spla.spsolve(A.tocsc(), b)
         from petsc4py import PETSc
 
-        A = A.tocsr()
+        comm = PETSc.COMM_WORLD                   # under mpirun: the rows distributed
+        r0, r1 = _row_block(A.shape[0], comm.getSize(), comm.getRank())
+        A = A.tocsr()[r0:r1]
         A.sort_indices()
         ip, ix = A.indptr.astype(PETSc.IntType), A.indices.astype(PETSc.IntType)
-        if self._petsc is not None and self._petsc[0] == (A.shape, A.nnz):
+        sizes = ((r1 - r0, A.shape[1]), (r1 - r0, A.shape[1]))
+        key = (A.shape, A.nnz)
+        if self._petsc is not None and self._petsc[0] == key:
             _, M, ksp, x, rhs = self._petsc
             M.zeroEntries()
             M.setValuesCSR(ip, ix, A.data)
             M.assemble()
             ksp.setOperators(M)
         else:
-            M = PETSc.Mat().createAIJ(A.shape, csr=(ip, ix, A.data), comm=PETSc.COMM_SELF)
-            ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+            M = PETSc.Mat().createAIJ(sizes, csr=(ip, ix, A.data), comm=comm)
+            ksp = PETSc.KSP().create(comm)
             ksp.setOperators(M)
             pc = ksp.getPC()
             if self.kind == "direct":
@@ -162,16 +171,27 @@ class FlowSolver:
             else:
                 ksp.setType("gmres")
                 ksp.setGMRESRestart(200)
-                pc.setType(self.pc)
+                # ILU(0) is serial: on several processes, block Jacobi with ILU(0) blocks
+                pc.setType("bjacobi" if self.pc == "ilu" and comm.getSize() > 1 else self.pc)
                 ksp.setTolerances(rtol=self.rtol, atol=0.0, max_it=2000)
             x, rhs = M.createVecs()
-            self._petsc = ((A.shape, A.nnz), M, ksp, x, rhs)
-        rhs.setArray(b)
+            self._petsc = (key, M, ksp, x, rhs)
+        rhs.setArray(b[r0:r1])
         ksp.solve(rhs, x)
         if ksp.getConvergedReason() < 0:
             raise ConvergenceFailure(f"linear solver failed (PETSc reason "
                                      f"{ksp.getConvergedReason()})")
-        return x.getArray().copy()
+        if comm.getSize() == 1:
+            return x.getArray().copy()
+        return np.concatenate(comm.tompi4py().allgather(x.getArray()))
+
+
+def _row_block(n: int, size: int, rank: int) -> tuple[int, int]:
+    """The rows ``[r0, r1)`` of process ``rank`` of ``size``: contiguous blocks, the
+    first ``n % size`` one row longer (PETSc's own split)."""
+    base, extra = divmod(n, size)
+    r0 = rank * base + min(rank, extra)
+    return r0, r0 + base + (rank < extra)
 
 
 class System:

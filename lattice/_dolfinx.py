@@ -12,6 +12,12 @@ damaged spring constants, the local frame, the facet centroid and the prestress 
 vector) is one DG0 vector coefficient. dolfinx reorders nodes and may reorder cells, so
 the maps to the grid's order are built explicitly from ``input_global_indices``.
 
+Under ``mpirun`` every process holds the grid; the first hands its elements to dolfinx,
+whose graph partitioner distributes them, so that each process assembles the rows of
+its own cells into the one distributed PETSc matrix. DOF indices here are global (PETSc
+rows): :meth:`LatticeAssembler.gather` returns a distributed vector whole on every
+process.
+
 The kernels recompute the arms ``C − x`` from the cell's vertex coordinates; when
 dolfinx lists a cell's vertices as (j, i), B changes sign, which leaves ``Bᵀ D B``
 unchanged and is corrected in the load vector.
@@ -26,6 +32,8 @@ import numpy as np
 from numba.core import cgutils
 from numba.core import types as _nt
 from numba.extending import intrinsic
+
+from .solver import gather_rows
 
 __all__ = ["LatticeAssembler"]
 
@@ -178,6 +186,14 @@ def _kernels(dim: int):
     return _KERNELS[dim]
 
 
+def _elements_of(cell_nodes: np.ndarray, element_nodes: np.ndarray, n: int) -> np.ndarray:
+    """The grid element of each cell given by its two grid nodes (either order)."""
+    key = np.sort(cell_nodes, axis=1)
+    ekey = np.sort(element_nodes, axis=1)
+    order = np.argsort(ekey[:, 0] * n + ekey[:, 1])
+    return order[np.searchsorted(ekey[order, 0] * n + ekey[order, 1], key[:, 0] * n + key[:, 1])]
+
+
 @dataclass
 class LatticeAssembler:
     """Assemble RBSN stiffness matrices and load vectors on a grid through dolfinx.
@@ -188,8 +204,8 @@ class LatticeAssembler:
 
     Attributes
     ----------
-    node_to_dof : (n,) dolfinx dof (block) index of each grid node
-    cell_to_element : (m,) grid element of each dolfinx cell
+    node_to_dof : (n,) global dolfinx dof (block) index of each grid node
+    cell_to_element : (this process's cells,) grid element of each of its dolfinx cells
     """
 
     grid: object
@@ -206,30 +222,33 @@ class LatticeAssembler:
         dim = g.dim
         self.dim = dim
         self.ndof, self.ncoef = _layout(dim)
+        self.comm = comm = MPI.COMM_WORLD
         cell = ufl.Cell("interval", geometric_dimension=dim)
         domain = ufl.Mesh(ufl.VectorElement("Lagrange", cell, 1))
-        self.mesh = dolfinx.mesh.create_mesh(MPI.COMM_WORLD, np.asarray(g.element_nodes,
-                                                                         dtype=np.int64),
-                                             np.asarray(g.x, dtype=float), domain)
+        # every process holds the grid; the first hands it to dolfinx, whose graph
+        # partitioner distributes the cells over the processes
+        cells = np.asarray(g.element_nodes, dtype=np.int64)
+        x = np.asarray(g.x, dtype=float)
+        if comm.rank:
+            cells, x = cells[:0], x[:0]
+        self.mesh = dolfinx.mesh.create_mesh(comm, cells, x, domain)
         mesh = self.mesh
         self.V = dolfinx.fem.VectorFunctionSpace(mesh, ("Lagrange", 1), dim=self.ndof)
         self.W = dolfinx.fem.VectorFunctionSpace(mesh, ("DG", 0), dim=self.ncoef)
         self.coef = dolfinx.fem.Function(self.W)
-        # explicit maps between dolfinx's order and the grid's
+        # explicit maps between dolfinx's order and the grid's (this process's cells)
         ncell = mesh.topology.index_map(1).size_local
         geo = mesh.geometry.dofmap.array.reshape(-1, 2)[:ncell]
         orig = np.asarray(mesh.geometry.input_global_indices, dtype=np.int64)
         cell_nodes = orig[geo]                                 # grid nodes of each cell
         vdofs = self.V.dofmap.list.array.reshape(-1, 2)[:ncell]
+        blocks = self.V.dofmap.index_map.local_to_global(vdofs.ravel().astype(np.int32))
         self.node_to_dof = np.empty(g.n_nodes, dtype=np.int64)
-        self.node_to_dof[cell_nodes.ravel()] = vdofs.ravel()
-        key = np.sort(cell_nodes, axis=1)
-        ekey = np.sort(g.element_nodes, axis=1)
-        n = g.n_nodes
-        order = np.argsort(ekey[:, 0] * n + ekey[:, 1])
-        pos = np.searchsorted(ekey[order, 0] * n + ekey[order, 1], key[:, 0] * n + key[:, 1])
-        self.cell_to_element = order[pos]
-        if not np.array_equal(np.sort(self.cell_to_element), np.arange(g.n_elements)):
+        for nodes, dofs in comm.allgather((cell_nodes.ravel(), blocks)):
+            self.node_to_dof[nodes] = dofs
+        self.cell_to_element = _elements_of(cell_nodes, g.element_nodes, g.n_nodes)
+        everywhere = np.concatenate(comm.allgather(self.cell_to_element))
+        if not np.array_equal(np.sort(everywhere), np.arange(g.n_elements)):
             raise RuntimeError("dolfinx cells do not map one-to-one onto grid elements")
         self.cell_coef_dof = self.W.dofmap.list.array[:ncell].astype(np.int64)
         stiff, load = _kernels(dim)
@@ -283,6 +302,10 @@ class LatticeAssembler:
                                     cpp.fem.pack_coefficients(self.L))
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         return b
+
+    def gather(self, vec) -> np.ndarray:
+        """The whole of a distributed PETSc Vec (dolfinx's dof order) on every process."""
+        return gather_rows(self.comm, vec.array)
 
     def to_grid(self, petsc_array: np.ndarray) -> np.ndarray:
         """A dof vector in dolfinx order as (n_nodes, ndof) in grid order."""

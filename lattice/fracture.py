@@ -16,6 +16,10 @@ from . import elements as el
 
 __all__ = ["FractureState", "stress_measure", "next_critical"]
 
+#: a force below this fraction of an element's strength times its area is zero (the
+#: rounding of a force passing through zero), not a root of ρ = 1
+_FORCE_AT_ZERO = 1e-9
+
 
 @dataclass
 class FractureState:
@@ -143,6 +147,9 @@ def next_critical(sa, sb, strength, lam0, grid, cmin: float,
             F = Fa + lam[:, None] * dF
             fn = F[:, 0]
             fr = np.linalg.norm(F, axis=1)
+            # F = 0 solves the squared criterion without reaching ρ = 1 (ρ is 0/0
+            # there): a facet whose force only passes through zero is not critical
+            ok &= fr > _FORCE_AT_ZERO * A
             if regime == "contact":
                 ok &= contact & (~state.peel | (fn > 0))
             else:

@@ -6,12 +6,17 @@ Prescribed DOFs are eliminated symmetrically: rows and columns of a copy of the
 stiffness matrix are zeroed with a unit diagonal, and the right-hand side carries
 ``f − K u_D`` on the free rows and ``u_D`` on the prescribed ones, so the system stays
 symmetric (and positive definite when the supports hold every rigid-body mode).
+
+On several processes (``mpirun``) the matrix and the solves are distributed; the arrays
+this module takes and returns are whole on every process (PETSc order), each process
+handing PETSc its own rows and getting the whole solution back (:func:`gather_rows`),
+so that the Woodbury corrections are computed alike on every process.
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["LatticeSolver", "rigid_body_modes"]
+__all__ = ["LatticeSolver", "gather_rows", "rigid_body_modes"]
 
 
 def rigid_body_modes(x: np.ndarray, ndof: int) -> np.ndarray:
@@ -175,14 +180,16 @@ class LatticeSolver:
         from petsc4py import PETSc
 
         n, k = B.shape
+        r0, r1 = self.A.getOwnershipRange()
+        sizes = [(r1 - r0, n), (PETSc.DECIDE, k)]     # this process's rows, all columns
         F = self.ksp.getPC().getFactorMatrix()
-        Bm = PETSc.Mat().createDense([n, k], array=np.asfortranarray(B),
+        Bm = PETSc.Mat().createDense(sizes, array=np.asfortranarray(B[r0:r1]),
                                      comm=self.A.getComm())
-        Xm = PETSc.Mat().createDense([n, k], comm=self.A.getComm())
+        Xm = PETSc.Mat().createDense(sizes, comm=self.A.getComm())
         Xm.setUp()
         F.matSolve(Bm, Xm)
         self.solves += k
-        X = Xm.getDenseArray().copy()
+        X = self._gather(Xm.getDenseArray())
         Bm.destroy()
         Xm.destroy()
         return X
@@ -205,8 +212,10 @@ class LatticeSolver:
         old = [m for m in (self.K, getattr(self, "A", None)) if m is not None and m is not K]
         self.K = K
         self.rows = np.asarray(rows, dtype=PETSc.IntType)
+        self._comm = K.getComm().tompi4py()
+        r0, r1 = K.getOwnershipRange()
         A = K.copy()
-        A.zeroRowsColumns(self.rows, 1.0)
+        A.zeroRowsColumns(self.rows[(self.rows >= r0) & (self.rows < r1)], 1.0)
         # symmetric, not SPD: MUMPS then factors with LDLᵀ (SYM = 2), which detects
         # null pivots (a lattice free to move) instead of returning garbage
         A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
@@ -230,7 +239,7 @@ class LatticeSolver:
                 vecs = []
                 for v in nullspace_vectors:
                     pv = A.createVecRight()
-                    pv.array[:] = v
+                    pv.array[:] = v[r0:r1]
                     vecs.append(pv)
                 A.setNearNullSpace(PETSc.NullSpace().create(vectors=vecs))
         try:
@@ -253,27 +262,43 @@ class LatticeSolver:
         self.factorisations += 1
         self._reset_updates()
 
-    def solve(self, f: np.ndarray, bc_values: np.ndarray) -> np.ndarray:
-        """Solve ``K u = f`` with ``u[rows] = bc_values``; arrays in PETSc order."""
+    def _gather(self, rows: np.ndarray) -> np.ndarray:
+        return gather_rows(self._comm, rows)
+
+    def _lifted(self, F: np.ndarray, bc_values: np.ndarray) -> np.ndarray:
+        """The right-hand sides ``F − K u_D`` (n, k) with ``u_D`` the held values
+        ``bc_values`` (one column each), which the held rows carry."""
         K = self.K
-        xd = K.createVecRight()
-        xd.set(0.0)
-        xd.array[self.rows] = bc_values
-        b = K.createVecLeft()
-        K.mult(xd, b)
-        fv = _vec(K, f)
-        b.aypx(-1.0, fv)                         # b = f − K u_D
-        b.array[self.rows] = bc_values
-        u = K.createVecRight()
+        r0, r1 = K.getOwnershipRange()
+        B = np.array(F, dtype=float)
+        xd, b = K.createVecRight(), K.createVecLeft()
+        held = np.zeros(B.shape[0])
+        for c in range(B.shape[1]):
+            held[self.rows] = bc_values[:, c]
+            xd.array[:] = held[r0:r1]
+            K.mult(xd, b)
+            B[:, c] -= self._gather(b.array)
+        _destroy(xd, b)
+        B[self.rows] = bc_values
+        return B
+
+    def solve(self, f: np.ndarray, bc_values: np.ndarray) -> np.ndarray:
+        """Solve ``K u = f`` with ``u[rows] = bc_values``; whole arrays in PETSc order
+        (on every process)."""
+        bc = np.asarray(bc_values, dtype=float)[:, None]
+        rhs = self._lifted(np.asarray(f, dtype=float)[:, None], bc)
+        r0, r1 = self.K.getOwnershipRange()
+        b = _vec(self.K, rhs[r0:r1, 0])
+        u = self.K.createVecRight()
         self.ksp.solve(b, u)
         reason = self.ksp.getConvergedReason()
-        y = u.array.copy()
-        _destroy(xd, b, fv, u)
+        y = self._gather(u.array)
+        _destroy(b, u)
         if reason < 0:
             raise RuntimeError(f"lattice solve failed (PETSc KSP reason {reason}); "
                                f"is the lattice free to move as a rigid body?")
         self.solves += 1
-        return self._corrected(y[:, None], np.asarray(bc_values)[:, None])[:, 0]
+        return self._corrected(y[:, None], bc)[:, 0]
 
     def solve_many(self, F: np.ndarray, bc_values: np.ndarray) -> np.ndarray:
         """Solve for the columns of ``F`` (n, k) with ``u[rows] = bc_values[:, c]``
@@ -281,17 +306,7 @@ class LatticeSolver:
         if self.kind != "direct":
             return np.column_stack([self.solve(F[:, c], bc_values[:, c])
                                     for c in range(F.shape[1])])
-        K = self.K
-        B = np.array(F, dtype=float)
-        xd, b = K.createVecRight(), K.createVecLeft()
-        for c in range(B.shape[1]):                  # b = f − K u_D
-            xd.set(0.0)
-            xd.array[self.rows] = bc_values[:, c]
-            K.mult(xd, b)
-            B[:, c] -= b.array
-        _destroy(xd, b)
-        B[self.rows] = bc_values
-        self._Y0 = self._solve0_many(B)
+        self._Y0 = self._solve0_many(self._lifted(F, np.asarray(bc_values, dtype=float)))
         self._bc = np.array(bc_values, dtype=float)
         return self._corrected(self._Y0, self._bc)
 
@@ -334,6 +349,14 @@ def _stacked_columns(dofs: list, blocks: list, n: int):
     values = [b.ravel() for b in blocks]
     return csr_matrix((np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))),
                       shape=(int(sum(b.shape[1] for b in blocks)), n))
+
+
+def gather_rows(comm, rows: np.ndarray) -> np.ndarray:
+    """This process's rows of a distributed array (mpi4py ``comm``) joined with the
+    others' in the order of the processes (PETSc's ownership ranges), on every process."""
+    if comm.size == 1:
+        return np.array(rows)
+    return np.concatenate(comm.allgather(np.asarray(rows)))
 
 
 def _destroy(*objs) -> None:

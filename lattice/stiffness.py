@@ -107,7 +107,7 @@ class Stiffness:
         """−Σ Bᵀ q assembled by the dolfinx load kernel (PETSc order)."""
         self.assembler.set_element_data(springs, self.geometry.R, q)
         v = self.assembler.vector()
-        out = v.array.copy()
+        out = self.assembler.gather(v)
         v.destroy()        # dolfinx's Vec is not freed with its Python object
         return out
 
@@ -138,8 +138,9 @@ class Stiffness:
 
         B = self.geometry.B
         dofs = self.perm[self.geometry.edofs[e]].astype(PETSc.IntType)   # (k, 2 ndof)
-        for rows, dK in zip(dofs, el.element_stiffness(B[e], dk)):
-            K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
+        if K.getComm().getRank() == 0:      # every process holds the change: one adds it
+            for rows, dK in zip(dofs, el.element_stiffness(B[e], dk)):
+                K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
         K.assemble()
         if not self.woodbury:
             return

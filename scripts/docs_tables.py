@@ -72,6 +72,25 @@ TABLES = {
         ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
     "desiccation_compliant": ("rows", [
         ("case", "case", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
+    "parallel": ("rows", [
+        ("measurement", "measurement", "{}"), ("processes", "processes", "{}"),
+        ("nodes / cells", lambda r: r.get("nodes", r.get("cells")), "{:,}"),
+        ("assembly [s]", "t_assembly_s", "{:.3f}"),
+        ("factorisation [s]", "t_factor_s", "{:.2f}"),
+        ("CG + GAMG [s]", "t_cg_s", "{:.2f}"),
+        ("per fracture event [ms]", lambda r: 1e3 * r["per_event_s"], "{:.1f}"),
+        ("per Newton iteration [s]", "per_iteration_s", "{:.3f}"),
+        ("… its linear solve [s]", "t_linear_solve_per_iteration_s", "{:.3f}"),
+        ("peak memory per process [MB]", lambda r: max(r["peak_rss_mb_per_process"]),
+         "{:,.0f}")]),
+    "parallel_cases": ("rows", [
+        ("case", "case", "{}"), ("output times", "output_times", "{}"),
+        ("exit on 1 / 2 / 3 processes", lambda r: f"{r['exit_1']} / {r['exit_2']} / "
+                                                   f"{r['exit_3']}", "{}"),
+        ("wall on 1 / 2 / 3 [s]", lambda r: f"{r['wall_1_s']:.1f} / {r['wall_2_s']:.1f} / "
+                                            f"{r['wall_3_s']:.1f}", "{}"),
+        ("largest relative difference, 2", "max_rel_difference_2", "{:.1e}"),
+        ("… 3", "max_rel_difference_3", "{:.1e}")]),
     "desiccation_compliant_mesh": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
         ("nodes", "nodes", "{:,}"),

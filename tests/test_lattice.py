@@ -692,3 +692,31 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
     segments = np.diff(np.concatenate([[-L], cracks, [L]])) / L_s
     assert segments.size >= 5
     assert segments.min() >= 1.0 and segments.max() <= 2.0
+
+
+def test_a_force_passing_through_zero_is_not_critical():
+    """Facets whose force runs along a line through zero (F = (λ − λ0) ΔF, a billionth
+    of their strength force or a hundredth of it): ρ = F_R² / (σ̂ A F_n) stays far below
+    1 on the whole path (its maximum, at λ = 1, is checked), so none is critical;
+    F = 0, a root of the squared criterion, is not a crossing of ρ = 1."""
+    from types import SimpleNamespace
+
+    from lattice.fracture import FractureState, next_critical
+
+    rng = np.random.default_rng(0)
+    m = 2000
+    d = rng.normal(size=(m, 3))
+    d[:, 0] = np.abs(d[:, 0]) + 0.5                 # pointing into tension
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    scale = np.where(np.arange(m) % 2, 1e-9, 1e-2)[:, None] * 3e6 * 1e-4
+    through = rng.uniform(0.05, 0.95, size=(m, 1))  # where F is zero
+    sa = np.zeros((m, 6))
+    sb = np.zeros((m, 6))
+    sa[:, :3] = -through * d * scale
+    sb[:, :3] = (1 - through) * d * scale
+    grid = SimpleNamespace(dim=3, area=np.full(m, 1e-4))
+    state = FractureState.intact(m, 10, np.full(m, -1), [])
+    rho_end = el.resultant_stress(sb, grid.area, 3, 0.5) / 3e6
+    assert rho_end.max() < 0.03
+    lam, who = next_critical(sa, sb, np.full(m, 3e6), 0.0, grid, 0.5, state)
+    assert who == -1 and lam == 1.0

@@ -187,3 +187,39 @@ def test_a_run_started_on_one_process_resumes_on_two(serial, tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     worst = _differences(ref, xr.load_dataset(out))
     assert max(worst.values()) < 1e-10, worst
+
+
+@pytest.mark.slow
+def test_sigterm_stops_every_process_at_one_point_and_the_run_resumes(tmp_path):
+    """SIGTERM to the processes of a run (as a batch system sends it to every task):
+    they agree on one safe point, the first writes the restart file and prints one
+    message, each exits 130; ``--resume`` under mpirun ends at the one-process results."""
+    import signal
+    import time
+
+    case = (PRISM[0], [*PRISM[1], "time.step=0.5"])     # 600 steps: a few seconds
+    ref, _ = _case_run(case, tmp_path / "one.nc", 1)
+    out, err = tmp_path / "s.nc", tmp_path / "s.err"
+    base = [*_mpirun(2), sys.executable, "-m", "coupler.cli", "run", case[0], "-o", out,
+            *sum((["--set", s] for s in case[1]), [])]
+    with open(err, "w") as stderr:
+        launcher = subprocess.Popen([str(c) for c in [*base, "--progress", "plain"]],
+                                    stdout=subprocess.PIPE, stderr=stderr, text=True,
+                                    cwd=ROOT)
+        deadline = time.monotonic() + 120
+        while "t = " not in err.read_text() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        children = subprocess.run(["pgrep", "-P", str(launcher.pid)], capture_output=True,
+                                  text=True).stdout.split()
+        assert len(children) == 2, children
+        for pid in children:
+            os.kill(int(pid), signal.SIGTERM)
+        stdout, _ = launcher.communicate(timeout=120)
+    text = err.read_text()
+    assert launcher.returncode == 130, stdout + text
+    assert text.count("interrupted:") == 1 and "--resume" in text, text
+    assert out.with_name(out.name + ".restart").exists()
+    r = _run([*base, "--resume", "--progress", "none"])
+    assert r.returncode == 0, r.stdout + r.stderr
+    worst = _differences(ref, xr.load_dataset(out))
+    assert max(worst.values()) < 1e-10, worst

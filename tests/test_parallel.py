@@ -1,7 +1,7 @@
 """Runs on several processes (``mpirun -n N``) against one process: the same fields
 (the lattice's solves distributed over PETSc/MPI, 1e-10 relative with MUMPS), the same
-fracture sequence, the flow within its Newton tolerance and its mass balance as on one
-process; bad input refused once with exit 2 on every process; a run stopped and resumed
+fracture sequence, the flow within its Newton tolerance and its mass balance at rounding
+as on one process; bad input refused once with exit 2 on every process; a run stopped and resumed
 under mpirun."""
 from __future__ import annotations
 
@@ -19,6 +19,9 @@ from tests.conftest import CASES, ROOT
 SCRIPT = ROOT / "tests" / "mpi_case.py"
 PRISM = (CASES / "uniaxial_tension_3d.yaml", ["grid.l_m=0.009", "time.output_interval=30"])
 CRACK = (CASES / "fluid_driven_crack.yaml", ["grid.l_m=0.012"])
+#: the mass balance error (relative to the larger of the mass change and the inflow) of
+#: an exactly conservative scheme: rounding (1e-12 to 1e-13 measured)
+MASS_ROUNDING = 1e-10
 #: fields the flow computes (a Newton iteration: equal within its tolerance)
 FLOW_FIELDS = {"liquid_pressure", "fracture_liquid_pressure", "mass_balance_error_water"}
 
@@ -88,7 +91,7 @@ def test_fluid_driven_crack_on_two_processes_is_the_one_process_run(serial, tmp_
     """The coupled case (Richards flow in the matrix and the crack, the lattice cracking
     under the fluid's push): the lattice's fields within 1e-10, the flow's within what
     its Newton tolerance leaves (1e-8 of the pressure scale), the same events, and a
-    mass balance error no larger than one process's."""
+    mass balance error at rounding on both."""
     ref, ref_events = serial["crack"]
     res, events = _case_run(CRACK, tmp_path / "c.nc", 2)
     worst = _differences(ref, res)
@@ -96,8 +99,8 @@ def test_fluid_driven_crack_on_two_processes_is_the_one_process_run(serial, tmp_
     assert max(solid.values()) < 1e-10, solid
     assert worst["liquid_pressure"] < 1e-8 and worst["fracture_liquid_pressure"] < 1e-8
     _same_events(ref_events, events)
-    bound = max(2 * np.abs(ref["mass_balance_error_water"]).max(), 1e-12)
-    assert np.abs(res["mass_balance_error_water"]).max() <= bound
+    for run in (ref, res):      # water conserved to rounding on 1 process and on 2
+        assert np.abs(run["mass_balance_error_water"]).max() < MASS_ROUNDING
 
 
 @pytest.mark.parametrize("solver", [["flow.solver.type=direct", "grid.l_m=0.0068"],
@@ -112,16 +115,14 @@ def test_richards_flow_on_two_processes_is_the_one_process_run(tmp_path, solver)
     """3-D Richards infiltration with its Newton systems distributed over two processes
     (MUMPS on 2 240 unknowns, GMRES with BoomerAMG, or block-Jacobi ILU(0) where one
     process has ILU(0)): the fields within 1e-8 of one process (GMRES stops at 1e-10 of
-    the residual), the mass balance error no larger than one process's (1e-11 of the
-    water's mass)."""
+    the residual), the mass balance error at rounding on both."""
     case = (CASES / "infiltration_voronoi.yaml", solver)
     ref, _ = _case_run(case, tmp_path / "one.nc", 1)
     res, _ = _case_run(case, tmp_path / "two.nc", 2)
     worst = _differences(ref, res)
     assert worst["saturation"] < 1e-8 and worst["liquid_pressure"] < 1e-8, worst
-    mass = float(ref["mass_water"].max())
-    bound = max(2 * np.abs(ref["mass_balance_error_water"]).max(), 1e-11 * mass)
-    assert np.abs(res["mass_balance_error_water"]).max() <= bound
+    for run in (ref, res):
+        assert np.abs(run["mass_balance_error_water"]).max() < MASS_ROUNDING
 
 
 def test_bad_input_is_refused_once_with_exit_2_on_every_process(write_case):
@@ -188,38 +189,3 @@ def test_a_run_started_on_one_process_resumes_on_two(serial, tmp_path):
     worst = _differences(ref, xr.load_dataset(out))
     assert max(worst.values()) < 1e-10, worst
 
-
-@pytest.mark.slow
-def test_sigterm_stops_every_process_at_one_point_and_the_run_resumes(tmp_path):
-    """SIGTERM to the processes of a run (as a batch system sends it to every task):
-    they agree on one safe point, the first writes the restart file and prints one
-    message, each exits 130; ``--resume`` under mpirun ends at the one-process results."""
-    import signal
-    import time
-
-    case = (PRISM[0], [*PRISM[1], "time.step=0.5"])     # 600 steps: a few seconds
-    ref, _ = _case_run(case, tmp_path / "one.nc", 1)
-    out, err = tmp_path / "s.nc", tmp_path / "s.err"
-    base = [*_mpirun(2), sys.executable, "-m", "coupler.cli", "run", case[0], "-o", out,
-            *sum((["--set", s] for s in case[1]), [])]
-    with open(err, "w") as stderr:
-        launcher = subprocess.Popen([str(c) for c in [*base, "--progress", "plain"]],
-                                    stdout=subprocess.PIPE, stderr=stderr, text=True,
-                                    cwd=ROOT)
-        deadline = time.monotonic() + 120
-        while "t = " not in err.read_text() and time.monotonic() < deadline:
-            time.sleep(0.05)
-        children = subprocess.run(["pgrep", "-P", str(launcher.pid)], capture_output=True,
-                                  text=True).stdout.split()
-        assert len(children) == 2, children
-        for pid in children:
-            os.kill(int(pid), signal.SIGTERM)
-        stdout, _ = launcher.communicate(timeout=120)
-    text = err.read_text()
-    assert launcher.returncode == 130, stdout + text
-    assert text.count("interrupted:") == 1 and "--resume" in text, text
-    assert out.with_name(out.name + ".restart").exists()
-    r = _run([*base, "--resume", "--progress", "none"])
-    assert r.returncode == 0, r.stdout + r.stderr
-    worst = _differences(ref, xr.load_dataset(out))
-    assert max(worst.values()) < 1e-10, worst

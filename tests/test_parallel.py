@@ -35,8 +35,10 @@ def _mpirun(n: int) -> list[str]:
 
 def _run(command: list, timeout: float = 300) -> subprocess.CompletedProcess:
     env = {**os.environ, "OMPI_MCA_rmaps_base_oversubscribe": "1"}
+    # stdin closed: mpirun forwards its stdin to the first process, and a pytest-xdist
+    # worker's stdin is its channel to the controller
     return subprocess.run([str(c) for c in command], capture_output=True, text=True,
-                          timeout=timeout, cwd=ROOT, env=env)
+                          timeout=timeout, cwd=ROOT, env=env, stdin=subprocess.DEVNULL)
 
 
 def _case_run(case, out, n: int):

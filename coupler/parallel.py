@@ -41,7 +41,7 @@ def size() -> int:
 
 def rank() -> int:
     """This process's rank (0 when not started by an MPI launcher)."""
-    return _env(_RANK) or 0 if size() > 1 else 0
+    return (_env(_RANK) or 0) if size() > 1 else 0
 
 
 def is_first() -> bool:
@@ -125,8 +125,10 @@ class OnFirst:
     def __getattr__(self, name: str):
         obj = self.__dict__.get("_obj")
         here = getattr(obj, name) if obj is not None else None
-        if not first_says(callable(here)):
-            return first_says(here)
+        # one broadcast: whether it is a method, else its value
+        method, value = first_says((True, None) if callable(here) else (False, here))
+        if not method:
+            return value
 
         def call(*args, **kwargs):
             return first_says(on_first(lambda: here(*args, **kwargs)))

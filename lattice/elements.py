@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["frames", "b_matrix", "spring_stiffness", "element_stiffness",
+__all__ = ["frames", "b_matrix", "in_tension", "SHEAR_ONLY", "spring_stiffness", "element_stiffness",
            "element_deformation", "resultant_stress", "internal_forces", "nodal_stress",
            "ndof_per_node"]
 
@@ -100,6 +100,17 @@ def element_deformation(B: np.ndarray, u_elem: np.ndarray) -> np.ndarray:
     return np.einsum("mai,mi->ma", B, u_elem)
 
 
+#: a normal force below this fraction of the resultant is none: a facet in shear whose
+#: normal force is rounding is not in tension (Eqs. 3–4 jump there, from 0 to F_R / A c)
+SHEAR_ONLY = 1e-9
+
+
+def in_tension(fn: np.ndarray, fr: np.ndarray) -> np.ndarray:
+    """(m,) bool: normal forces ``fn`` that are tensile, more than :data:`SHEAR_ONLY`
+    of the resultants ``fr`` (so that rounding does not decide the regime)."""
+    return fn > SHEAR_ONLY * fr
+
+
 def resultant_stress(forces: np.ndarray, area: np.ndarray, dim: int,
                      min_projection: float = 0.0) -> np.ndarray:
     """``σ_R = F_R / A_P`` for ``F_n > 0``, else 0 (seed Eqs. 3–4) [Pa].
@@ -113,7 +124,7 @@ def resultant_stress(forces: np.ndarray, area: np.ndarray, dim: int,
     fn = ax[:, 0]
     fr = np.sqrt(np.einsum("ma,ma->m", ax, ax))
     out = np.zeros(forces.shape[0])
-    pos = fn > 0
+    pos = in_tension(fn, fr)
     c = np.maximum(fn[pos] / fr[pos], min_projection)
     out[pos] = fr[pos] / (area[pos] * c)
     return out

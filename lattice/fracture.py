@@ -14,11 +14,17 @@ import numpy as np
 
 from . import elements as el
 
-__all__ = ["FractureState", "stress_measure", "next_critical"]
+__all__ = ["FractureState", "stress_measure", "next_critical", "most_stressed",
+           "closure_due", "next_closure"]
 
 #: a force below this fraction of an element's strength times its area is zero (the
 #: rounding of a force passing through zero), not a root of ρ = 1
 _FORCE_AT_ZERO = 1e-9
+#: roots of ρ = 1 within this of the smallest (in λ), or stress ratios within this of
+#: the largest, tie: the element with the smallest index goes first, so that rounding
+#: (which differs with the number of processes, or from one machine to the next) does
+#: not choose between mirror images
+TIE = 1e-10
 
 
 @dataclass
@@ -33,6 +39,10 @@ class FractureState:
         filled when an element first breaks.
     contact : (m,) int, the contact layer of each element (-1: none, a material element).
     peel : (m,) bool, contacts that fail only under tension.
+    closed : (m,) bool, damaged elements whose crack is closed (``crack_closure``):
+        their springs carry compression, and the shear that comes with it, at their
+        intact stiffness.
+    closures : closings and reopenings of cracks so far.
     """
     tooth: np.ndarray
     teeth: np.ndarray
@@ -40,6 +50,12 @@ class FractureState:
     table_k: np.ndarray
     contact: np.ndarray
     peel: np.ndarray
+    closed: np.ndarray | None = None
+    closures: int = 0
+
+    def __post_init__(self):
+        if self.closed is None:
+            self.closed = np.zeros(self.tooth.size, bool)
 
     @classmethod
     def intact(cls, m: int, teeth: int, contact: np.ndarray, contact_laws) -> FractureState:
@@ -62,6 +78,15 @@ class FractureState:
     def factor(self) -> np.ndarray:
         """(m,) stiffness factor of the present tooth (1 intact, 0 broken)."""
         return self.table_k[np.arange(self.tooth.size), self.tooth]
+
+    def stiffness_factor(self) -> np.ndarray:
+        """(m,) factor of the springs: the tooth's, 1 where the crack is closed."""
+        return np.where(self.closed, 1.0, self.factor())
+
+    def damaged(self, springs: np.ndarray) -> np.ndarray:
+        """``springs`` (m, ndof) with the damage: × the tooth's factor, intact where
+        the crack is closed."""
+        return springs * self.stiffness_factor()[:, None]
 
     def strength(self, tensile: np.ndarray) -> np.ndarray:
         """(m,) strength σ̂ [Pa] of the present tooth (``tensile`` on tooth 0; infinite
@@ -133,7 +158,7 @@ def next_critical(sa, sb, strength, lam0, grid, cmin: float,
     dF = np.where(live[:, None], (sb - sa)[:, :dim], 0.0)
     A = grid.area * np.where(live, strength, 0.0)
     contact = state.contact >= 0
-    best, who = np.inf, -1
+    best = np.full(Fa.shape[0], np.inf)      # each element's smallest valid root
     for a, b, c, regime in _quadratics(Fa, dF, A, cmin, contact):
         disc2 = b * b - 4 * a * c
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -150,15 +175,69 @@ def next_critical(sa, sb, strength, lam0, grid, cmin: float,
             # F = 0 solves the squared criterion without reaching ρ = 1 (ρ is 0/0
             # there): a facet whose force only passes through zero is not critical
             ok &= fr > _FORCE_AT_ZERO * A
+            tension = el.in_tension(fn, fr)
             if regime == "contact":
-                ok &= contact & (~state.peel | (fn > 0))
+                ok &= contact & (~state.peel | tension)
             else:
-                ok &= (fn > 0) & ~contact
+                ok &= tension & ~contact
                 with np.errstate(divide="ignore", invalid="ignore"):
                     cc = np.where(fr > 0, fn / fr, 1.0)
                 ok &= (cc >= cmin) if regime == "projected" else (cc < cmin)
-            if ok.any():
-                k = np.flatnonzero(ok)[np.argmin(r[ok])]
-                if r[k] < best:
-                    best, who = float(r[k]), int(k)
-    return min(best, 1.0), who
+            best = np.where(ok & (r < best), r, best)
+    return _first_of(best)
+
+
+def _first_of(best: np.ndarray) -> tuple[float, int]:
+    """The smallest root in ``best`` (m,) and its element: among the roots within
+    :data:`TIE` of it, the smallest index."""
+    lam = float(best.min()) if best.size else np.inf
+    if not np.isfinite(lam):
+        return 1.0, -1
+    return min(lam, 1.0), int(np.flatnonzero(best <= lam + TIE)[0])
+
+
+def most_stressed(rho: np.ndarray) -> int:
+    """The element of the largest stress ratio ``rho`` (m,): among those within
+    :data:`TIE` of it (relative), the smallest index."""
+    top = float(rho.max())
+    return int(np.flatnonzero(rho >= top - TIE * abs(top))[0])
+
+
+CLOSURE_RTOL = 1e-9    # a gap within this (relative) of 0 is at closure
+MAX_FLIPS = 4          # an element that switched this often in one step stays open
+
+
+def closable(state: FractureState) -> np.ndarray:
+    """(m,) bool: material elements with damage, whose crack can close."""
+    return (state.factor() < 1.0) & (state.contact < 0)
+
+
+def closure_due(state: FractureState, g_now, g_rate, just,
+                flips) -> tuple[np.ndarray, np.ndarray]:
+    """Elements whose crack closes now and those whose closed crack opens now.
+
+    A crack closes where its gap ``g_now`` (m,) [m] is below 0, or at 0 and falling
+    (``g_rate``: its change per unit λ); a closed one opens where its gap is above 0,
+    or at 0 and rising. ``just`` (m,) bool: elements switched at this λ already (they
+    switch back only once past 0); ``flips`` (m,): switches of each element in this
+    step. A loose piece can have a negative gap open and a positive one closed, and
+    would switch without end: after ``MAX_FLIPS`` the element stays open.
+    """
+    tol = CLOSURE_RTOL * (np.abs(g_now) + np.abs(g_rate)) + 1e-300
+    can = closable(state) & (flips < MAX_FLIPS)
+    to_close = can & ~state.closed & ((g_now < -tol)
+                                      | ((g_now <= tol) & (g_rate < 0) & ~just))
+    to_open = state.closed & ((g_now > tol) | ((g_now >= -tol) & (g_rate > 0) & ~just))
+    return np.flatnonzero(to_close), np.flatnonzero(to_open)
+
+
+def next_closure(state: FractureState, g_a, g_b, lam0: float, flips) -> float:
+    """Smallest λ in (λ0, 1] at which a damaged element's gap (``g_a`` [m] at λ = 0,
+    ``g_b`` at λ = 1, affine between) reaches 0 falling (an open crack closes) or,
+    closed, rising (it opens); inf where none does."""
+    can = closable(state) & ~((flips >= MAX_FLIPS) & ~state.closed)
+    dg = g_b - g_a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(dg != 0, -g_a / dg, np.inf)
+    ok = can & (r > lam0) & (r <= 1.0 + 1e-12) & np.where(state.closed, dg > 0, dg < 0)
+    return float(r[ok].min()) if ok.any() else np.inf

@@ -195,8 +195,9 @@ class RBSN(Component):
         """Prestress forces q (m, ndof) of the inputs ``inp`` (:mod:`lattice.loading`)."""
         if p_ref is None:
             p_ref = self.reference_pressure()
-        return self.loading.prestress(inp, springs, eigenstrain, self.fracture.factor(),
-                                      p_ref, self.time, self.geometry.ndof)
+        return self.loading.prestress(inp, springs, eigenstrain,
+                                      self.fracture.stiffness_factor(), p_ref, self.time,
+                                      self.geometry.ndof)
 
     def step_eigenstrains(self, inp_a, inp_b, springs,
                           start=None) -> tuple[np.ndarray, np.ndarray]:
@@ -256,12 +257,14 @@ class RBSN(Component):
 
     def statistics(self) -> dict:
         """The run's work so far: ``fracture_events``, ``factorisations`` of the stiffness
-        matrix, ``slip_updates`` (times slip caps were lowered) and ``over_crack_band``
+        matrix, ``slip_updates`` (times slip caps were lowered), ``over_crack_band``
         (elements longer than 2 l_ch in the last step: their strength is capped with
-        ``strength_cap: crack_band``, as given with ``none``)."""
+        ``strength_cap: crack_band``, as given with ``none``) and ``crack_closures``
+        (cracks closed or opened again, ``crack_closure: true``)."""
         return {"fracture_events": len(self.events),
                 "factorisations": self.stiffness.solver.factorisations,
-                "slip_updates": self.slip.updates, "over_crack_band": self.over_crack_band}
+                "slip_updates": self.slip.updates, "over_crack_band": self.over_crack_band,
+                "crack_closures": self.fracture.closures}
 
     def normal_strain(self, u: np.ndarray | None = None) -> np.ndarray:
         """Total normal strain ``δ_n / h`` of every element (eigenstrain included) for
@@ -279,7 +282,7 @@ class RBSN(Component):
         solid = self.forces[:, 0] + self.loading.fluid_push(
             self.inputs_before, self.reference_pressure(), self.time)
         w = delta[:, 0] - self.eigenstrain_now * g.length - solid / self.springs[:, 0]
-        return np.where(fac < 1.0, np.maximum(w, 0.0), 0.0)
+        return np.where((fac < 1.0) & ~self.fracture.closed, np.maximum(w, 0.0), 0.0)
 
     def crack_compliance(self, elements) -> tuple[np.ndarray, np.ndarray]:
         """How the cracks on the facets ``elements`` open under their fluid.
@@ -294,7 +297,7 @@ class RBSN(Component):
         self._ensure_started()
         g = self.grid
         e = np.asarray(elements, dtype=np.int64)
-        k = self.springs * self.fracture.factor()[:, None]
+        k = self.fracture.damaged(self.springs)
         solver = self.stiffness.solver
         if solver.K is None:                      # before the first update
             solver.set_operator(self.stiffness.matrix(k),
@@ -304,7 +307,7 @@ class RBSN(Component):
         (du,) = self.stiffness.solve(None, [self.stiffness.load_vector(q, k)],
                                      [np.zeros(self.supports.rows.size)],
                                      self.supports.rows, factorise=False)
-        fac = self.fracture.factor()[e]
+        fac = self.fracture.stiffness_factor()[e]     # a closed crack: 1, no opening
         dn = self.geometry.normal_opening(du, e)
         # w = δ_n − ε h − s_n / k0n with the solid force s_n = fac k0n δ_n + … (see
         # _crack_opening): the unit push adds nothing to it
@@ -378,6 +381,7 @@ class RBSN(Component):
                 else (self.initiation[0], self.initiation[1].copy()),
                 "slip_updates": self.slip.updates,
                 "factorisations": self.stiffness.solver.factorisations,
+                "closed": f.closed.copy(), "closures": f.closures,
                 "in_step": None}
 
     def restore(self, state: dict) -> None:
@@ -386,6 +390,8 @@ class RBSN(Component):
         self.u = state["u"].copy()
         f.tooth = state["tooth"].copy()
         f.table_f, f.table_k = state["table_f"].copy(), state["table_k"].copy()
+        f.closed = np.array(state.get("closed", np.zeros(f.tooth.size, bool)))
+        f.closures = int(state.get("closures", 0))
         self.inputs = _copy(state["inputs"])
         self.inputs_at_start = _copy(state["ref"])
         self.inputs_before = _copy(state["prev"])

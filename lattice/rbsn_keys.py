@@ -175,6 +175,16 @@ SCHEMA = {
     }),
     "max_events": Key("integer", "most fracture events in one coupling step",
                       default=100000, minimum=1),
+    "crack_closure": Key("bool", "true: a damaged element whose gap (its normal "
+                                 "elongation less the stress-free one) closes carries "
+                                 "compression, and the shear that comes with it, with "
+                                 "its intact springs, and gives them up where the gap "
+                                 "opens again (contact in compression, no tension; no "
+                                 "friction limit on the shear of a closed crack), each "
+                                 "closing and opening an event of the loop; an element "
+                                 "that switches 4 times in one step stays open for the "
+                                 "rest of it; false: a broken element loses its "
+                                 "stiffness in compression too", default=False),
     "fracture_fluid": Key("string", "fluid in fracture cells (fracture_liquid_pressure) "
                                     "through a fracture event: volume, it keeps its "
                                     "volume and its pressure drops as the crack widens "

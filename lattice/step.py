@@ -12,7 +12,12 @@ Around the fracture events:
 - sliding bases (:mod:`lattice.slip`): their caps are lowered on the end state at the
   step's start, and checked again once an element that broke is through its teeth;
 - fluid in the fracture cells (``fracture_fluid: volume``) keeps its volume through an
-  event: its pressure drops by ``dp``, the same on every wet facet, as the crack widens.
+  event: its pressure drops by ``dp``, the same on every wet facet, as the crack widens;
+- cracks close and open (``crack_closure: true``): a damaged element whose gap (its
+  normal elongation less the stress-free one) falls to zero carries compression, and
+  the shear that comes with it, with its intact springs, and gives them up where the
+  gap opens again; each closing and opening is an event of the same loop (a low-rank
+  change, :func:`lattice.fracture.next_closure`).
 
 The loop's state (:class:`InStep`) is what a restart file stores inside a step.
 """
@@ -22,7 +27,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .fracture import next_critical, stress_measure
+from .fracture import (closure_due, most_stressed, next_closure, next_critical,
+                       stress_measure)
 from .slip import SLIP_EVENT_ITERATIONS, SLIP_EVENT_RTOL, SLIP_ITERATIONS, SLIP_RTOL
 
 __all__ = ["InStep", "CouplingStep", "BEAT_EVERY"]
@@ -43,6 +49,7 @@ class InStep:
     broken : fracture events in this step.
     unsettled : element broken since the slip caps were checked (-1: none).
     through : elements through their teeth since then.
+    switches : cracks closed or opened in this step.
     """
     dt: float
     lam: float = 0.0
@@ -51,6 +58,7 @@ class InStep:
     broken: int = 0
     unsettled: int = -1
     through: int = 0
+    switches: int = 0
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -61,7 +69,8 @@ class InStep:
             raise ValueError(f"rbsn: the step resumed is {state['dt']:g} s long, "
                              f"not {dt:g} s")
         return cls(**{k: state[k] for k in ("dt", "lam", "dp", "v_held", "broken",
-                                            "unsettled", "through")})
+                                            "unsettled", "through")},
+                   switches=state.get("switches", 0))
 
 
 @dataclass
@@ -104,7 +113,7 @@ class CouplingStep:
         self.held_a, self.held_b = held.values(g.x, self.t_a), held.values(g.x, self.t_a + dt)
         self.force_a, self.force_b = ((lat.external(self.t_a), lat.external(self.t_a + dt))
                                       if lat.tractions else (0.0, 0.0))
-        self.K = lat.stiffness.matrix(lat.springs * lat.fracture.factor()[:, None])
+        self.K = lat.stiffness.matrix(lat.fracture.damaged(lat.springs))
         self.p_ref = lat.reference_pressure()        # the same all step
         self.qa, self.qb = self.prestresses()
         pf = self.inp_b.get("fracture_liquid_pressure")
@@ -114,6 +123,10 @@ class CouplingStep:
             self.unit_push = np.zeros((g.n_elements, lat.geometry.ndof))
             self.unit_push[self.wet, 0] = -g.area[self.wet]   # a unit rise on the wet facets
         self.U: EndStates | None = None    # solutions carried through an event (Woodbury)
+        self.closing = lat.config["crack_closure"]
+        self.flips = np.zeros(g.n_elements, np.int64)        # closure switches this step
+        self.just_closed = np.zeros(g.n_elements, bool)      # cracks switched at this λ
+        self.lam_of_just = -1.0
         self.state = InStep(dt) if resume is None else InStep.from_dict(resume, dt)
         if resume is not None:    # inside this step (a restart file): factorise afresh
             self.U = self.solve()
@@ -135,7 +148,7 @@ class CouplingStep:
     def solve(self, factorise: bool = True) -> EndStates:
         """The end states of the step (and the unit fluid response, with fluid)."""
         lat = self.lat
-        k = lat.springs * lat.fracture.factor()[:, None]
+        k = lat.fracture.damaged(lat.springs)
         rhs = [lat.stiffness.load_vector(self.qa, k) + self.force_a,
                lat.stiffness.load_vector(self.qb, k) + self.force_b]
         held = [self.held_a, self.held_b]
@@ -182,7 +195,8 @@ class CouplingStep:
             if self.U is None:
                 self.U = self.solve(factorise=not lat.stiffness.woodbury)
             slid, dk = lat.slip.lower(self.raw_springs, self.saturation, self.U.end,
-                                      lat.geometry, lat.time, lat.fracture.factor(), rtol)
+                                      lat.geometry, lat.time, lat.fracture.stiffness_factor(),
+                                      rtol)
             if slid.size == 0:
                 break
             lat.springs = lat.slip.apply(self.raw_springs, lat.grid.dim)
@@ -208,7 +222,7 @@ class CouplingStep:
             # woodbury: factorise once per step, fracture events update the factors
             self.U = self.solve(factorise=(st.broken == 0 and not lat.slip)
                                 or not lat.stiffness.woodbury)
-        k = lat.springs * lat.fracture.factor()[:, None]
+        k = lat.fracture.damaged(lat.springs)
         ua, ub = self.U.start, self.U.end
         forces = lat.geometry.forces
         sa, sb = forces(ua, self.qa, k), forces(ub, self.qb, k)
@@ -237,6 +251,48 @@ class CouplingStep:
         lat.path.append((self.t_a + lam * self.dt, *lat.load_point(s)))
         return s
 
+    def gaps(self, ua, ub) -> tuple[np.ndarray, np.ndarray]:
+        """(m,) gaps [m] of the elements at both ends: the solid's normal force with
+        the intact normal spring over that spring (its normal elongation less the
+        stress-free one; negative: the faces of a crack would overlap)."""
+        lat, dp = self.lat, self.state.dp
+        kn, intact = lat.springs[:, 0], np.ones(lat.grid.n_elements)
+        out = []
+        for u, inp, eps, push in ((ua, self.inp_a, self.eps_a, self.push_a),
+                                  (ub, self.inp_b, self.eps_b, self.push_b)):
+            q = lat.loading.prestress(inp, lat.springs, eps, intact, self.p_ref,
+                                      lat.time, lat.geometry.ndof)[:, 0]
+            out.append(lat.geometry.normal_opening(u)
+                       + (q + push + dp * self.wet_area) / kn)
+        return out[0], out[1]
+
+    def _closures_now(self, ua, ub) -> bool:
+        """Close the cracks whose gap is at or below zero now and open the closed ones
+        whose gap is above it (the springs changed by Woodbury); True where any did."""
+        lat, st, f = self.lat, self.state, self.lat.fracture
+        if st.lam != self.lam_of_just:
+            self.just_closed[:], self.lam_of_just = False, st.lam
+        ga, gb = self.gaps(ua, ub)
+        to_close, to_open = closure_due(f, ga + st.lam * (gb - ga), gb - ga,
+                                        self.just_closed, self.flips)
+        if not (to_close.size or to_open.size):
+            return False
+        e = np.concatenate([to_close, to_open])
+        dk = (1.0 - f.factor()[e])[:, None] * lat.springs[e]
+        dk[to_close.size:] *= -1.0
+        f.closed[to_close], f.closed[to_open] = True, False
+        f.closures += e.size
+        self.just_closed[e] = True
+        self.flips[e] += 1
+        st.switches += e.size
+        lat.stiffness.change(e, dk, self.K)
+        self.respring(e, dk)
+        if st.switches > 4 * lat.config["max_events"]:
+            raise RuntimeError(f"more than {4 * lat.config['max_events']} crack closings "
+                               f"and openings in one step at t = {self.t_a:g} s: shorten "
+                               f"the coupling step")
+        return True
+
     def _slip_check_due(self, e: int) -> bool:
         """Whether the slip caps are to be checked before element ``e`` (-1: none) is
         handled: once the element that broke is through its teeth (the next event is
@@ -250,6 +306,16 @@ class CouplingStep:
             st.through = 0
             return True
         return False
+
+    def _closure_comes_first(self, ua, ub, lam_next: float, e: int) -> bool:
+        """Advance to the next crack to close or open where it comes no later than the
+        next fracture event (at ``lam_next``; element ``e``, -1: none); True if so."""
+        st = self.state
+        lam = next_closure(self.lat.fracture, *self.gaps(ua, ub), st.lam, self.flips)
+        if lam > (lam_next if e >= 0 else 1.0):
+            return False
+        st.lam = lam
+        return True
 
     def _initiates(self, e: int) -> bool:
         """Record the first crack at element ``e``; True where the step ends there."""
@@ -290,26 +356,32 @@ class CouplingStep:
         lat, st = self.lat, self.state
         g = lat.grid
         cmin = lat.material.min_projection
+        fractures = np.isfinite(self.tensile).any()
         while True:
-            if lat.safe_point is not None and st.broken:   # between two fracture events
+            if lat.safe_point is not None and (st.broken or st.switches):  # between events
                 lat.safe_point(self.state.as_dict)
             ua, ub, sa, sb = self._current()
-            strength = lat.fracture.strength(self.tensile)
             self._place(ua, ub, sa, sb)
-            if not np.isfinite(self.tensile).any():
-                break
-            s_solid = self.solid(sa, sb, st.lam, st.dp)
-            rho = stress_measure(s_solid, g, cmin, lat.fracture) / strength
-            e = int(np.argmax(rho))
-            advance = rho[e] < 1.0 - TOLERANCE       # no element at its strength yet
-            if advance:
-                lam_next, e = next_critical(self.solid(sa, sb, 0.0, st.dp),
-                                            self.solid(sa, sb, 1.0, st.dp), strength,
-                                            st.lam, g, cmin, lat.fracture)
+            if self.closing and self._closures_now(ua, ub):
+                continue
+            e, advance, lam_next = -1, False, 1.0
+            if fractures:
+                strength = lat.fracture.strength(self.tensile)
+                s_solid = self.solid(sa, sb, st.lam, st.dp)
+                rho = stress_measure(s_solid, g, cmin, lat.fracture) / strength
+                e = most_stressed(rho)
+                advance = rho[e] < 1.0 - TOLERANCE       # no element at its strength yet
+                lam_next = st.lam
+                if advance:
+                    lam_next, e = next_critical(self.solid(sa, sb, 0.0, st.dp),
+                                                self.solid(sa, sb, 1.0, st.dp), strength,
+                                                st.lam, g, cmin, lat.fracture)
             if self._slip_check_due(e):
                 self.settle(SLIP_EVENT_RTOL, SLIP_EVENT_ITERATIONS,
                             f"after fracture event {st.broken} of the step")
                 continue
+            if self.closing and self._closure_comes_first(ua, ub, lam_next, e):
+                continue                         # the cracks switch at the loop's top
             if e < 0:
                 break
             if advance:

@@ -691,7 +691,9 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
     assert not broken[~np.isin(np.round(x, 6), cracks)].any()    # whole sections only
     segments = np.diff(np.concatenate([[-L], cracks, [L]])) / L_s
     assert segments.size >= 5
-    assert segments.min() >= 1.0 and segments.max() <= 2.0
+    # the bounds themselves are reached (a regular grid: sections L_s apart), to the
+    # rounding of the coordinates
+    assert segments.min() >= 1.0 - 1e-9 and segments.max() <= 2.0 + 1e-9
 
 
 def test_a_force_passing_through_zero_is_not_critical():
@@ -720,3 +722,49 @@ def test_a_force_passing_through_zero_is_not_critical():
     assert rho_end.max() < 0.03
     lam, who = next_critical(sa, sb, np.full(m, 3e6), 0.0, grid, 0.5, state)
     assert who == -1 and lam == 1.0
+
+
+def test_ties_go_to_the_smaller_element_index_whatever_the_rounding():
+    """Two elements that reach their strength at the same λ but for rounding (1e-14
+    apart, either way round), or whose stress ratios tie so: the smaller index goes
+    first, so that the event sequence does not depend on the rounding of the solve."""
+    from types import SimpleNamespace
+
+    from lattice.fracture import FractureState, most_stressed, next_critical
+
+    grid = SimpleNamespace(dim=2, area=np.full(3, 1e-4))
+    state = FractureState.intact(3, 10, np.full(3, -1), [])
+    strength = np.full(3, 3e6)
+    sa = np.zeros((3, 3))
+    for nudge in (1e-14, -1e-14):
+        sb = np.zeros((3, 3))
+        sb[:, 0] = 3e6 * 1e-4 / np.array([0.5, 0.5 * (1 + nudge), 0.8])  # ρ = 1 at ½, ½, 0.8
+        sb[0, 0], sb[1, 0] = sb[1, 0], sb[0, 0]
+        lam, who = next_critical(sa, sb, strength, 0.0, grid, 0.5, state)
+        assert who == 0 and lam == pytest.approx(0.5, rel=1e-12)
+        rho = np.array([1.0 + nudge, 1.0, 0.3])
+        assert most_stressed(rho) == 0
+    assert most_stressed(np.array([1.0, 1.0 + 1e-6, 0.3])) == 1     # no tie: the largest
+
+
+def test_a_facet_in_shear_whose_normal_force_is_rounding_is_not_in_tension():
+    """Eqs. 3–4 jump at F_n = 0 (σ_R from 0 to F_R / A c_min): a sheared facet whose
+    normal force is rounding (±1e-12 of its shear) has σ_R = 0 for either sign, and no
+    root of ρ = 1 however far it is sheared; with a real tension (1e-3 of the shear) it
+    is judged on c_min."""
+    from types import SimpleNamespace
+
+    from lattice.fracture import FractureState, next_critical
+
+    area = np.full(3, 1e-4)
+    F = np.zeros((3, 3))
+    F[:, 1] = 1e3                               # shear [N]: F_R / (A c_min) = 20 MPa
+    F[:, 0] = [1e-9, -1e-9, 1.0]
+    sigma = el.resultant_stress(F, area, 2, 0.5)
+    assert sigma[0] == sigma[1] == 0.0
+    assert sigma[2] == pytest.approx(np.hypot(1e3, 1.0) / (1e-4 * 0.5), rel=1e-12)
+    grid = SimpleNamespace(dim=2, area=area)
+    state = FractureState.intact(3, 10, np.full(3, -1), [])
+    lam, who = next_critical(np.zeros((3, 3)), F, np.full(3, 3e6), 0.0, grid, 0.5, state)
+    assert who == 2 and lam == pytest.approx(3e6 * 1e-4 * 0.5 / np.hypot(1e3, 1.0),
+                                             rel=1e-9)

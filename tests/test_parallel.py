@@ -105,6 +105,26 @@ def test_fluid_driven_crack_on_two_processes_is_the_one_process_run(serial, tmp_
         assert np.abs(run["mass_balance_error_water"]).max() < MASS_ROUNDING
 
 
+@pytest.mark.parametrize("n", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_mirror_images_and_closing_cracks_on_several_processes(tmp_path, n):
+    """The bar of tests/test_closure.py (a regular grid: its mirror-image elements tie,
+    its end elements are sheared with a normal force that is rounding) dried until it
+    cracks, wetted until its crack closes: the same events and every field within
+    1e-10 on ``n`` processes as on one (ties go to the smaller element index, a normal
+    force within 1e-9 of the resultant is none, whatever the rounding of the solve)."""
+    from tests.test_closure import WETTED_BAR
+
+    case = tmp_path / "bar.yaml"
+    case.write_text(WETTED_BAR)
+    bar = (case, ["mechanics.crack_closure=true"])
+    ref, ref_events = _case_run(bar, tmp_path / "one.nc", 1)
+    res, events = _case_run(bar, tmp_path / "many.nc", n)
+    worst = _differences(ref, res)
+    assert max(worst.values()) < 1e-10, worst
+    _same_events(ref_events, events)
+    assert "crack_closures = 4" in res.attrs["mechanics_statistics"]
+
+
 @pytest.mark.parametrize("solver", [["flow.solver.type=direct", "grid.l_m=0.0068"],
                                     pytest.param(["flow.solver.type=iterative",
                                                   "flow.solver.preconditioner=hypre"],

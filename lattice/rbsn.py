@@ -114,6 +114,7 @@ class RBSN(Component):
         self.inputs_before = None             # inputs at the start of the step
         self.events: list[tuple] = []
         self.path: list[tuple] = []
+        self._load_elements: np.ndarray | None = None   # those touching the load support
         self.initiation = None
         self.initiation_elements = None       # where a crack counts as initiation (None: all)
         self.stop_at_initiation = False       # end the step at the first crack (its state)
@@ -323,10 +324,21 @@ class RBSN(Component):
             return (0.0, 0.0)
         nodes, c = self.supports.load_dof()
         g, nd = self.grid, self.geometry.ndof
-        fint = el.internal_forces(self.geometry.B, s, g.element_nodes, g.n_nodes)
+        near = self._touching_load()        # the elements with a node on the support
+        fint = el.internal_forces(self.geometry.B[near], s[near], g.element_nodes[near],
+                                  g.n_nodes)
         force = float(fint.reshape(-1, nd)[nodes, c].sum())
         disp = float(self.u.reshape(-1, nd)[nodes, c].mean())
         return disp, force
+
+    def _touching_load(self) -> np.ndarray:
+        """Indices of the elements with a node on the load support (the only ones that
+        load it: its reaction is theirs alone, summed in the same order)."""
+        if self._load_elements is None:
+            on = np.zeros(self.grid.n_nodes, bool)
+            on[self.supports.load_dof()[0]] = True
+            self._load_elements = np.flatnonzero(on[self.grid.element_nodes].any(axis=1))
+        return self._load_elements
 
     def _load_work(self) -> float:
         """∫ F du along the load path (every solve of every step, events included)."""

@@ -9,8 +9,11 @@ symmetric (and positive definite when the supports hold every rigid-body mode).
 
 On several processes (``mpirun``) the matrix and the solves are distributed; the arrays
 this module takes and returns are whole on every process (PETSc order), each process
-handing PETSc its own rows and getting the whole solution back (:func:`gather_rows`),
-so that the Woodbury corrections are computed alike on every process.
+handing PETSc its own rows and getting the whole solution back (:func:`gather_rows`).
+The Woodbury columns ``W = A₀⁻¹ Û`` stay distributed (each process keeps the rows it
+owns: their memory and the corrections ``W S⁻¹ Ûᵀ y`` are divided among the processes);
+the capacitance matrix ``S`` is small and held whole on every process, its products
+``Ûᵀ X`` summed over the processes' rows.
 """
 from __future__ import annotations
 
@@ -81,11 +84,11 @@ class LatticeSolver:
     # ----------------------------------------------------- low-rank updates
     def _reset_updates(self):
         self._dofs, self._Bt = [], []
-        self._Ut = None                              # Ûᵀ as a sparse matrix (rank, n)
-        self._Wbuf = None                            # (n, capacity): A₀⁻¹ Û in [:, :rank]
+        self._Ut = None                              # Ûᵀ on this process's rows (rank, n_own)
+        self._Wbuf = None                            # (n_own, capacity): A₀⁻¹ Û in [:, :rank]
         self._S = np.zeros((0, 0))
         self._S_lu = None                            # LU factors of S
-        self._Y0 = None                              # A₀⁻¹ B of the last solve_many
+        self._Y0 = None                              # A₀⁻¹ B of the last solve_many (own rows)
         self._bc = None                              # and its held values
         self._last = None                            # (first, end, kept springs) of the
         #                                              last update's columns
@@ -127,24 +130,28 @@ class LatticeSolver:
         cols = np.zeros((n, dD.size))
         cols[dofs] = Bt
         W = self._solve0_many(cols)                  # all columns in one MUMPS solve
-        # new blocks of S = C⁻¹ + Ûᵀ W: old rows × new columns, and the new rows
-        old_new = self._apply_Ut(W)                  # (r_old, k)
         r0 = self.rank
         r1 = r0 + dD.size
         if self._Wbuf is None or self._Wbuf.shape[1] < r1:   # grow by doubling
             cap = min(self.max_rank, max(2 * r1, 48))
-            buf = np.empty((n, cap))
+            buf = np.empty((W.shape[0], cap))
             if r0:
                 buf[:, :r0] = self._W
             self._Wbuf = buf
         self._Wbuf[:, r0:r1] = W
+        # new blocks of S = C⁻¹ + Ûᵀ W: old rows × new columns, and the new rows, summed
+        # over the processes' rows in one reduction
+        own = self._own_rows(dofs)
+        new_rows = Bt[own].T @ self._Wbuf[dofs[own] - self._first, :r1]   # (k, r_old + k)
+        old_new = (self._Ut_own() @ W if r0 else np.zeros((0, dD.size)))
+        blocks = self._summed(np.concatenate([old_new.ravel(), new_rows.ravel()]))
         self._dofs.append(dofs)
         self._Bt.append(Bt)
         self._Ut = None
         S = np.zeros((r1, r1))
         S[:r0, :r0] = self._S
-        S[r0:, :] = Bt.T @ self._Wbuf[dofs, :r1]     # (k, r_old + k)
-        S[:r0, r0:] = old_new
+        S[:r0, r0:] = blocks[:old_new.size].reshape(old_new.shape)
+        S[r0:, :] = blocks[old_new.size:].reshape(dD.size, r1)      # (k, r_old + k)
         S[r0:, r0:] += np.diag(1.0 / dD)
         self._S = S
         # a mechanism makes S singular: estimate its condition (Jacobi-scaled, LAPACK's
@@ -165,18 +172,39 @@ class LatticeSolver:
         return (self.kind == "direct" and self.rank + columns <= self.max_rank
                 and columns <= self.max_update)
 
-    def _apply_Ut(self, X):
-        """``Ûᵀ X`` (rank, columns of X) for the updates recorded so far (Ûᵀ kept as one
-        sparse matrix: a loop over hundreds of updates cost more than the products)."""
-        if not self._dofs:
-            return np.zeros((0, X.shape[1]))
+    def _own_rows(self, dofs: np.ndarray) -> np.ndarray:
+        """(len(dofs),) bool: the DOFs (PETSc order) among this process's rows."""
+        return (dofs >= self._first) & (dofs < self._first + self._n_own)
+
+    def _summed(self, partial: np.ndarray) -> np.ndarray:
+        """``partial`` summed over the processes (each its own rows' share)."""
+        if self._comm.size == 1:
+            return partial
+        from mpi4py import MPI
+
+        out = np.empty_like(partial)
+        self._comm.Allreduce(np.ascontiguousarray(partial), out, op=MPI.SUM)
+        return out
+
+    def _Ut_own(self):
+        """Ûᵀ on this process's rows, for the updates recorded so far: one sparse matrix
+        (rank, n_own) (a loop over hundreds of updates cost more than the products)."""
         if self._Ut is None:
-            self._Ut = _stacked_columns(self._dofs, self._Bt, X.shape[0])
-        return self._Ut @ X
+            own = [self._own_rows(d) for d in self._dofs]
+            self._Ut = _stacked_columns([d[o] - self._first for d, o in zip(self._dofs, own)],
+                                        [b[o] for b, o in zip(self._Bt, own)], self._n_own)
+        return self._Ut
+
+    def _apply_Ut(self, X_own: np.ndarray) -> np.ndarray:
+        """``Ûᵀ X`` (rank, columns of X) from this process's rows of X."""
+        if not self._dofs:
+            return np.zeros((0, X_own.shape[1]))
+        return self._summed(self._Ut_own() @ X_own)
 
     def _solve0_many(self, B: np.ndarray) -> np.ndarray:
-        """``A₀⁻¹ B`` for the columns of B (n, k): one multi-right-hand-side solve with
-        the factors (about 3× faster than k solves at 6 columns)."""
+        """This process's rows of ``A₀⁻¹ B`` for the columns of B (n, k): one
+        multi-right-hand-side solve with the factors (about 3× faster than k solves at
+        6 columns)."""
         from petsc4py import PETSc
 
         n, k = B.shape
@@ -189,7 +217,7 @@ class LatticeSolver:
         Xm.setUp()
         F.matSolve(Bm, Xm)
         self.solves += k
-        X = self._gather(Xm.getDenseArray())
+        X = np.array(Xm.getDenseArray())
         Bm.destroy()
         Xm.destroy()
         return X
@@ -214,6 +242,7 @@ class LatticeSolver:
         self.rows = np.asarray(rows, dtype=PETSc.IntType)
         self._comm = K.getComm().tompi4py()
         r0, r1 = K.getOwnershipRange()
+        self._first, self._n_own = r0, r1 - r0
         A = K.copy()
         A.zeroRowsColumns(self.rows[(self.rows >= r0) & (self.rows < r1)], 1.0)
         # symmetric, not SPD: MUMPS then factors with LDLᵀ (SYM = 2), which detects
@@ -292,7 +321,7 @@ class LatticeSolver:
         u = self.K.createVecRight()
         self.ksp.solve(b, u)
         reason = self.ksp.getConvergedReason()
-        y = self._gather(u.array)
+        y = np.array(u.array)
         _destroy(b, u)
         if reason < 0:
             raise RuntimeError(f"lattice solve failed (PETSc KSP reason {reason}); "
@@ -311,10 +340,13 @@ class LatticeSolver:
         return self._corrected(self._Y0, self._bc)
 
     def _corrected(self, Y0: np.ndarray, bc: np.ndarray) -> np.ndarray:
-        """``A⁻¹ B`` from ``Y0 = A₀⁻¹ B`` (Sherman–Morrison–Woodbury), held rows ``bc``."""
+        """``A⁻¹ B`` (whole, on every process) from this process's rows of
+        ``Y0 = A₀⁻¹ B`` (Sherman–Morrison–Woodbury), held rows ``bc``."""
         Y = Y0.copy()
         if self.rank:
             Y -= self._W @ self._apply_Sinv(self._apply_Ut(Y0))
+        Y = self._gather(Y)
+        if self.rank:
             Y[self.rows] = bc
         return Y
 

@@ -12,14 +12,15 @@ together (:func:`any_of`, :func:`first_says`), so that all take the same path an
 waits for a collective operation that another has left.
 
 MPI (mpi4py) loads only when the launcher started several processes: a run on one
-process never starts it here.
+process never starts it here. This module is part of coupler's base layer: the
+components use :func:`gather_rows` for their distributed solves.
 """
 from __future__ import annotations
 
 import os
 
 __all__ = ["size", "rank", "is_first", "any_of", "first_says", "on_first", "OnFirst",
-           "abort"]
+           "abort", "gather_rows"]
 
 #: the launchers' variables for the number of processes and this one's rank (Open MPI,
 #: MPICH/Hydra and Intel MPI, Slurm's PMI)
@@ -145,3 +146,15 @@ def abort(code: int = 1) -> None:
     """End every process of the run at once (a failure that only this one met)."""
     if size() > 1:
         _comm().Abort(code)
+
+
+def gather_rows(comm, rows):
+    """This process's rows of a distributed array (``comm``: an mpi4py communicator, or
+    one with ``tompi4py``, as PETSc's) joined with the others' in the order of the
+    processes (PETSc's ownership ranges), on every process."""
+    import numpy as np
+
+    if (comm.getSize() if hasattr(comm, "getSize") else comm.size) == 1:
+        return np.array(rows)             # (a PETSc communicator: mpi4py not loaded)
+    comm = comm.tompi4py() if hasattr(comm, "tompi4py") else comm
+    return np.concatenate(comm.allgather(np.asarray(rows)))

@@ -29,6 +29,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from coupler.parallel import gather_rows
+
 __all__ = ["Connections", "System", "FlowSolver", "TimeStepper", "ConvergenceFailure",
            "StepStats", "take"]
 
@@ -181,9 +183,7 @@ class FlowSolver:
         if ksp.getConvergedReason() < 0:
             raise ConvergenceFailure(f"linear solver failed (PETSc reason "
                                      f"{ksp.getConvergedReason()})")
-        if comm.getSize() == 1:
-            return x.getArray().copy()
-        return np.concatenate(comm.tompi4py().allgather(x.getArray()))
+        return gather_rows(comm, x.getArray())
 
 
 def _row_block(n: int, size: int, rank: int) -> tuple[int, int]:

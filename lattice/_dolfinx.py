@@ -33,7 +33,7 @@ from numba.core import cgutils
 from numba.core import types as _nt
 from numba.extending import intrinsic
 
-from .solver import gather_rows
+from coupler.parallel import gather_rows
 
 __all__ = ["LatticeAssembler"]
 

@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["LatticeSolver", "gather_rows", "rigid_body_modes"]
+from coupler.parallel import gather_rows
+
+__all__ = ["LatticeSolver", "rigid_body_modes"]
 
 
 def rigid_body_modes(x: np.ndarray, ndof: int) -> np.ndarray:
@@ -381,14 +383,6 @@ def _stacked_columns(dofs: list, blocks: list, n: int):
     values = [b.ravel() for b in blocks]
     return csr_matrix((np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))),
                       shape=(int(sum(b.shape[1] for b in blocks)), n))
-
-
-def gather_rows(comm, rows: np.ndarray) -> np.ndarray:
-    """This process's rows of a distributed array (mpi4py ``comm``) joined with the
-    others' in the order of the processes (PETSc's ownership ranges), on every process."""
-    if comm.size == 1:
-        return np.array(rows)
-    return np.concatenate(comm.allgather(np.asarray(rows)))
 
 
 def _destroy(*objs) -> None:

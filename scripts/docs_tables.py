@@ -91,6 +91,13 @@ TABLES = {
                                             f"{r['wall_3_s']:.1f}", "{}"),
         ("largest relative difference, 2", "max_rel_difference_2", "{:.1e}"),
         ("… 3", "max_rel_difference_3", "{:.1e}")]),
+    "compare_events_parallel": ("rows", [
+        ("commit", lambda r: r["commit"][:7], "{}"), ("processes", "processes", "{}"),
+        ("per fracture event [ms], best of 2", "per_event_ms", "{:.1f}"),
+        ("rounds [ms]", lambda r: " / ".join(f"{x:.1f}" for x in r["per_event_ms_rounds"]),
+         "{}"),
+        ("peak memory per process [MB]", lambda r: " / ".join(
+            f"{x:.0f}" for x in r["peak_rss_mb_per_process"]), "{}")]),
     "desiccation_compliant_mesh": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
         ("nodes", "nodes", "{:,}"),

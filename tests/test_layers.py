@@ -14,7 +14,8 @@ from tests.conftest import ROOT
 PACKAGES = ("geometry", "flow", "lattice", "coupler")
 
 #: coupler's base layer: what components may import
-BASE = {"coupler.interface", "coupler.schema", "coupler.expressions", "coupler.fields"}
+BASE = {"coupler.interface", "coupler.schema", "coupler.expressions", "coupler.fields",
+        "coupler.parallel"}
 
 #: for each package, the project packages (or coupler modules) it may import
 ALLOWED = {

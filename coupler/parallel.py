@@ -20,7 +20,7 @@ from __future__ import annotations
 import os
 
 __all__ = ["size", "rank", "is_first", "any_of", "first_says", "on_first", "OnFirst",
-           "abort", "gather_rows"]
+           "abort", "gather_rows", "my_share", "smallest", "largest"]
 
 #: the launchers' variables for the number of processes and this one's rank (Open MPI,
 #: MPICH/Hydra and Intel MPI, Slurm's PMI)
@@ -158,3 +158,28 @@ def gather_rows(comm, rows):
         return np.array(rows)             # (a PETSc communicator: mpi4py not loaded)
     comm = comm.tompi4py() if hasattr(comm, "tompi4py") else comm
     return np.concatenate(comm.allgather(np.asarray(rows)))
+
+
+def my_share(n: int):
+    """This process's contiguous share ``range`` of ``n`` items (all of them on one
+    process): the blocks of ``numpy.array_split``, in the order of the processes."""
+    p, r = size(), rank()
+    return range(r * (n // p) + min(r, n % p), (r + 1) * (n // p) + min(r + 1, n % p))
+
+
+def _reduced(value: float, op: str) -> float:
+    if size() == 1:
+        return float(value)
+    from mpi4py import MPI
+
+    return float(_comm().allreduce(float(value), op=MPI.MIN if op == "min" else MPI.MAX))
+
+
+def smallest(value: float) -> float:
+    """The smallest of ``value`` over the processes, on every process."""
+    return _reduced(value, "min")
+
+
+def largest(value: float) -> float:
+    """The largest of ``value`` over the processes, on every process."""
+    return _reduced(value, "max")

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from coupler import parallel
+
 from . import elements as el
 
 __all__ = ["FractureState", "stress_measure", "next_critical", "most_stressed",
@@ -118,16 +120,19 @@ class FractureState:
         return old
 
 
-def stress_measure(force, grid, cmin: float, state: FractureState) -> np.ndarray:
+def stress_measure(force, grid, cmin: float, state: FractureState,
+                   elements=slice(None)) -> np.ndarray:
     """σ_R of Eqs. 3–4 for the material; ``|F| / A`` for the contact layers, whatever
     the sign of F_n for a cohesive contact (it slides under compression as well), only
-    under tension for a peeling one (0 under compression)."""
-    out = el.resultant_stress(force, grid.area, grid.dim, cmin)
-    c = state.contact >= 0
+    under tension for a peeling one (0 under compression); of ``elements`` (all by
+    default; ``force`` (m, ndof) is of every element)."""
+    force, area = force[elements], grid.area[elements]
+    out = el.resultant_stress(force, area, grid.dim, cmin)
+    c = state.contact[elements] >= 0
     if c.any():
         F = force[c, :grid.dim]
-        load = np.sqrt(np.einsum("ma,ma->m", F, F)) / grid.area[c]
-        out[c] = np.where(state.peel[c] & (F[:, 0] <= 0), 0.0, load)
+        load = np.sqrt(np.einsum("ma,ma->m", F, F)) / area[c]
+        out[c] = np.where(state.peel[elements][c] & (F[:, 0] <= 0), 0.0, load)
     return out
 
 
@@ -143,21 +148,26 @@ def _quadratics(Fa, dF, A, cmin, contact):
     return quads
 
 
-def next_critical(sa, sb, strength, lam0, grid, cmin: float,
-                  state: FractureState) -> tuple[float, int]:
+def next_critical(sa, sb, strength, lam0, grid, cmin: float, state: FractureState,
+                  elements=None) -> tuple[float, int]:
     """Smallest λ in (λ0, 1] where some element reaches ρ = 1, and that element (-1:
-    none), for forces ``sa`` at λ = 0 and ``sb`` at λ = 1.
+    none), for forces ``sa`` at λ = 0 and ``sb`` at λ = 1 (m, ndof).
 
     With c = F_n / F_R ≥ c_min, ρ = 1 is ``|F|² = σ̂ A F_n`` (quadratic in λ); with
     c < c_min it is ``|F| = σ̂ A c_min`` with ``F_n > 0`` (also quadratic after
     squaring). Roots of both are candidates, kept where their own regime holds.
+    ``elements`` (a ``range``, default all): the elements this process searches; the
+    result is the reduction over the processes' shares (:func:`_first_of`).
     """
     dim = grid.dim
-    live = np.isfinite(strength)
-    Fa = np.where(live[:, None], sa[:, :dim], 0.0)
-    dF = np.where(live[:, None], (sb - sa)[:, :dim], 0.0)
-    A = grid.area * np.where(live, strength, 0.0)
-    contact = state.contact >= 0
+    mine = slice(None) if elements is None else slice(elements.start, elements.stop)
+    first = 0 if elements is None else elements.start
+    live = np.isfinite(strength[mine])
+    Fa = np.where(live[:, None], sa[mine, :dim], 0.0)
+    dF = np.where(live[:, None], (sb[mine] - sa[mine])[:, :dim], 0.0)
+    A = grid.area[mine] * np.where(live, strength[mine], 0.0)
+    contact = state.contact[mine] >= 0
+    peel = state.peel[mine]
     best = np.full(Fa.shape[0], np.inf)      # each element's smallest valid root
     for a, b, c, regime in _quadratics(Fa, dF, A, cmin, contact):
         disc2 = b * b - 4 * a * c
@@ -177,30 +187,35 @@ def next_critical(sa, sb, strength, lam0, grid, cmin: float,
             ok &= fr > _FORCE_AT_ZERO * A
             tension = el.in_tension(fn, fr)
             if regime == "contact":
-                ok &= contact & (~state.peel | tension)
+                ok &= contact & (~peel | tension)
             else:
                 ok &= tension & ~contact
                 with np.errstate(divide="ignore", invalid="ignore"):
                     cc = np.where(fr > 0, fn / fr, 1.0)
                 ok &= (cc >= cmin) if regime == "projected" else (cc < cmin)
             best = np.where(ok & (r < best), r, best)
-    return _first_of(best)
+    return _first_of(best, first)
 
 
-def _first_of(best: np.ndarray) -> tuple[float, int]:
-    """The smallest root in ``best`` (m,) and its element: among the roots within
-    :data:`TIE` of it, the smallest index."""
-    lam = float(best.min()) if best.size else np.inf
+def _first_of(best: np.ndarray, first: int = 0) -> tuple[float, int]:
+    """The smallest root in ``best`` (elements ``first``, ``first + 1``, … of this
+    process) over all processes, and its element: among the roots within :data:`TIE`
+    of it, the smallest index (two reductions: the same on any number of processes)."""
+    lam = parallel.smallest(best.min() if best.size else np.inf)
     if not np.isfinite(lam):
         return 1.0, -1
-    return min(lam, 1.0), int(np.flatnonzero(best <= lam + TIE)[0])
+    near = np.flatnonzero(best <= lam + TIE)
+    e = parallel.smallest(first + near[0] if near.size else np.inf)
+    return min(lam, 1.0), int(e)
 
 
-def most_stressed(rho: np.ndarray) -> int:
-    """The element of the largest stress ratio ``rho`` (m,): among those within
-    :data:`TIE` of it (relative), the smallest index."""
-    top = float(rho.max())
-    return int(np.flatnonzero(rho >= top - TIE * abs(top))[0])
+def most_stressed(rho: np.ndarray, first: int = 0) -> tuple[int, float]:
+    """The element of the largest stress ratio ``rho`` (of elements ``first``,
+    ``first + 1``, … of this process) over all processes, and that ratio: among those
+    within :data:`TIE` of it (relative), the smallest index."""
+    top = parallel.largest(rho.max() if rho.size else -np.inf)
+    near = np.flatnonzero(rho >= top - TIE * abs(top))
+    return int(parallel.smallest(first + near[0] if near.size else np.inf)), top
 
 
 CLOSURE_RTOL = 1e-9    # a gap within this (relative) of 0 is at closure

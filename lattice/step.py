@@ -27,6 +27,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from coupler import parallel
+
 from .fracture import (closure_due, most_stressed, next_closure, next_critical,
                        stress_measure)
 from .slip import SLIP_EVENT_ITERATIONS, SLIP_EVENT_RTOL, SLIP_ITERATIONS, SLIP_RTOL
@@ -124,6 +126,7 @@ class CouplingStep:
             self.unit_push[self.wet, 0] = -g.area[self.wet]   # a unit rise on the wet facets
         self.U: EndStates | None = None    # solutions carried through an event (Woodbury)
         self.closing = lat.config["crack_closure"]
+        self.mine = parallel.my_share(g.n_elements)   # the elements this process searches
         self.flips = np.zeros(g.n_elements, np.int64)        # closure switches this step
         self.just_closed = np.zeros(g.n_elements, bool)      # cracks switched at this λ
         self.lam_of_just = -1.0
@@ -368,14 +371,18 @@ class CouplingStep:
             if fractures:
                 strength = lat.fracture.strength(self.tensile)
                 s_solid = self.solid(sa, sb, st.lam, st.dp)
-                rho = stress_measure(s_solid, g, cmin, lat.fracture) / strength
-                e = most_stressed(rho)
-                advance = rho[e] < 1.0 - TOLERANCE       # no element at its strength yet
+                # each process searches its share of the elements; the reductions
+                # make the choice the same on any number of processes
+                share = slice(self.mine.start, self.mine.stop)
+                rho = (stress_measure(s_solid, g, cmin, lat.fracture, share)
+                       / strength[share])
+                e, top = most_stressed(rho, self.mine.start)
+                advance = top < 1.0 - TOLERANCE          # no element at its strength yet
                 lam_next = st.lam
                 if advance:
                     lam_next, e = next_critical(self.solid(sa, sb, 0.0, st.dp),
                                                 self.solid(sa, sb, 1.0, st.dp), strength,
-                                                st.lam, g, cmin, lat.fracture)
+                                                st.lam, g, cmin, lat.fracture, self.mine)
             if self._slip_check_due(e):
                 self.settle(SLIP_EVENT_RTOL, SLIP_EVENT_ITERATIONS,
                             f"after fracture event {st.broken} of the step")

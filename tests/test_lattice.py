@@ -743,8 +743,8 @@ def test_ties_go_to_the_smaller_element_index_whatever_the_rounding():
         lam, who = next_critical(sa, sb, strength, 0.0, grid, 0.5, state)
         assert who == 0 and lam == pytest.approx(0.5, rel=1e-12)
         rho = np.array([1.0 + nudge, 1.0, 0.3])
-        assert most_stressed(rho) == 0
-    assert most_stressed(np.array([1.0, 1.0 + 1e-6, 0.3])) == 1     # no tie: the largest
+        assert most_stressed(rho) == (0, 1.0 + max(nudge, 0.0))
+    assert most_stressed(np.array([1.0, 1.0 + 1e-6, 0.3]))[0] == 1  # no tie: the largest
 
 
 def test_a_facet_in_shear_whose_normal_force_is_rounding_is_not_in_tension():

@@ -38,6 +38,17 @@ _DISK = [
     ("in one network [%]", lambda r: _pct(r["crack_network_fraction"]), "{:.0f}"),
     ("events", "fracture_events", "{:.0f}"), ("wall [s]", "wall_time", "{:.0f}")]
 
+#: a before/after comparison of fracture events on 1 and 2 processes
+#: (benchmarks/compare_events_parallel.sh)
+_COMPARE_EVENTS = ("rows", [
+    ("commit", lambda r: r["commit"][:7], "{}"), ("processes", "processes", "{}"),
+    ("per fracture event [ms], best of 2", "per_event_ms", "{:.1f}"),
+    ("rounds [ms]", lambda r: " / ".join(f"{x:.1f}" for x in r["per_event_ms_rounds"]),
+     "{}"),
+    ("peak memory per process [MB]", lambda r: " / ".join(
+        f"{x:.0f}" for x in r["peak_rss_mb_per_process"]), "{}")])
+
+
 #: per results file: the list of rows (key of the JSON document) and the columns,
 #: each (title, key in a row or a function of the row, format)
 TABLES = {
@@ -91,13 +102,8 @@ TABLES = {
                                             f"{r['wall_3_s']:.1f}", "{}"),
         ("largest relative difference, 2", "max_rel_difference_2", "{:.1e}"),
         ("… 3", "max_rel_difference_3", "{:.1e}")]),
-    "compare_events_parallel": ("rows", [
-        ("commit", lambda r: r["commit"][:7], "{}"), ("processes", "processes", "{}"),
-        ("per fracture event [ms], best of 2", "per_event_ms", "{:.1f}"),
-        ("rounds [ms]", lambda r: " / ".join(f"{x:.1f}" for x in r["per_event_ms_rounds"]),
-         "{}"),
-        ("peak memory per process [MB]", lambda r: " / ".join(
-            f"{x:.0f}" for x in r["peak_rss_mb_per_process"]), "{}")]),
+    "compare_events_parallel": _COMPARE_EVENTS,
+    "compare_events_search": _COMPARE_EVENTS,
     "desiccation_compliant_mesh": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
         ("nodes", "nodes", "{:,}"),

@@ -120,19 +120,25 @@ class FractureState:
         return old
 
 
+def _share(elements) -> slice:
+    """The slice of the elements ``elements`` (a ``range``; None: all)."""
+    return slice(None) if elements is None else slice(elements.start, elements.stop)
+
+
 def stress_measure(force, grid, cmin: float, state: FractureState,
-                   elements=slice(None)) -> np.ndarray:
+                   elements=None) -> np.ndarray:
     """σ_R of Eqs. 3–4 for the material; ``|F| / A`` for the contact layers, whatever
     the sign of F_n for a cohesive contact (it slides under compression as well), only
-    under tension for a peeling one (0 under compression); of ``elements`` (all by
-    default; ``force`` (m, ndof) is of every element)."""
-    force, area = force[elements], grid.area[elements]
+    under tension for a peeling one (0 under compression); of ``elements`` (a
+    ``range``, default all; ``force`` (m, ndof) is of every element)."""
+    mine = _share(elements)
+    force, area = force[mine], grid.area[mine]
     out = el.resultant_stress(force, area, grid.dim, cmin)
-    c = state.contact[elements] >= 0
+    c = state.contact[mine] >= 0
     if c.any():
         F = force[c, :grid.dim]
         load = np.sqrt(np.einsum("ma,ma->m", F, F)) / area[c]
-        out[c] = np.where(state.peel[elements][c] & (F[:, 0] <= 0), 0.0, load)
+        out[c] = np.where(state.peel[mine][c] & (F[:, 0] <= 0), 0.0, load)
     return out
 
 
@@ -160,7 +166,7 @@ def next_critical(sa, sb, strength, lam0, grid, cmin: float, state: FractureStat
     result is the reduction over the processes' shares (:func:`_first_of`).
     """
     dim = grid.dim
-    mine = slice(None) if elements is None else slice(elements.start, elements.stop)
+    mine = _share(elements)
     first = 0 if elements is None else elements.start
     live = np.isfinite(strength[mine])
     Fa = np.where(live[:, None], sa[mine, :dim], 0.0)

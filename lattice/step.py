@@ -130,6 +130,7 @@ class CouplingStep:
         self.flips = np.zeros(g.n_elements, np.int64)        # closure switches this step
         self.just_closed = np.zeros(g.n_elements, bool)      # cracks switched at this λ
         self.lam_of_just = -1.0
+        self.gap_offsets = None     # the stress-free parts of the gaps at both ends
         self.state = InStep(dt) if resume is None else InStep.from_dict(resume, dt)
         if resume is not None:    # inside this step (a restart file): factorise afresh
             self.U = self.solve()
@@ -203,6 +204,7 @@ class CouplingStep:
             if slid.size == 0:
                 break
             lat.springs = lat.slip.apply(self.raw_springs, lat.grid.dim)
+            self.gap_offsets = None
             lat.stiffness.change(slid, dk, self.K)
             lat.slip.updates += 1
             if lat.heartbeat is not None:
@@ -258,24 +260,26 @@ class CouplingStep:
         """(m,) gaps [m] of the elements at both ends: the solid's normal force with
         the intact normal spring over that spring (its normal elongation less the
         stress-free one; negative: the faces of a crack would overlap)."""
-        lat, dp = self.lat, self.state.dp
-        kn, intact = lat.springs[:, 0], np.ones(lat.grid.n_elements)
-        out = []
-        for u, inp, eps, push in ((ua, self.inp_a, self.eps_a, self.push_a),
-                                  (ub, self.inp_b, self.eps_b, self.push_b)):
-            q = lat.loading.prestress(inp, lat.springs, eps, intact, self.p_ref,
-                                      lat.time, lat.geometry.ndof)[:, 0]
-            out.append(lat.geometry.normal_opening(u)
-                       + (q + push + dp * self.wet_area) / kn)
-        return out[0], out[1]
+        lat, kn = self.lat, self.lat.springs[:, 0]
+        if self.gap_offsets is None:    # the same all step, but for the slip caps' springs
+            intact = np.ones(lat.grid.n_elements)
+            self.gap_offsets = [
+                lat.loading.prestress(inp, lat.springs, eps, intact, self.p_ref, lat.time,
+                                      lat.geometry.ndof)[:, 0] + push
+                for inp, eps, push in ((self.inp_a, self.eps_a, self.push_a),
+                                       (self.inp_b, self.eps_b, self.push_b))]
+        pushed = self.state.dp * self.wet_area
+        ga, gb = (lat.geometry.normal_opening(u) + (offset + pushed) / kn
+                  for u, offset in zip((ua, ub), self.gap_offsets))
+        return ga, gb
 
-    def _closures_now(self, ua, ub) -> bool:
-        """Close the cracks whose gap is at or below zero now and open the closed ones
-        whose gap is above it (the springs changed by Woodbury); True where any did."""
+    def _closures_now(self, ga, gb) -> bool:
+        """Close the cracks whose gap (``ga`` at λ = 0, ``gb`` at 1) is at or below zero
+        now and open the closed ones whose gap is above it (the springs changed by
+        Woodbury); True where any did."""
         lat, st, f = self.lat, self.state, self.lat.fracture
         if st.lam != self.lam_of_just:
             self.just_closed[:], self.lam_of_just = False, st.lam
-        ga, gb = self.gaps(ua, ub)
         to_close, to_open = closure_due(f, ga + st.lam * (gb - ga), gb - ga,
                                         self.just_closed, self.flips)
         if not (to_close.size or to_open.size):
@@ -310,11 +314,12 @@ class CouplingStep:
             return True
         return False
 
-    def _closure_comes_first(self, ua, ub, lam_next: float, e: int) -> bool:
-        """Advance to the next crack to close or open where it comes no later than the
-        next fracture event (at ``lam_next``; element ``e``, -1: none); True if so."""
+    def _closure_comes_first(self, gaps, lam_next: float, e: int) -> bool:
+        """Advance to the next crack to close or open (``gaps``: at both ends) where it
+        comes no later than the next fracture event (at ``lam_next``; element ``e``,
+        -1: none); True if so."""
         st = self.state
-        lam = next_closure(self.lat.fracture, *self.gaps(ua, ub), st.lam, self.flips)
+        lam = next_closure(self.lat.fracture, *gaps, st.lam, self.flips)
         if lam > (lam_next if e >= 0 else 1.0):
             return False
         st.lam = lam
@@ -365,7 +370,8 @@ class CouplingStep:
                 lat.safe_point(self.state.as_dict)
             ua, ub, sa, sb = self._current()
             self._place(ua, ub, sa, sb)
-            if self.closing and self._closures_now(ua, ub):
+            gaps = self.gaps(ua, ub) if self.closing else None
+            if self.closing and self._closures_now(*gaps):
                 continue
             e, advance, lam_next = -1, False, 1.0
             if fractures:
@@ -373,9 +379,8 @@ class CouplingStep:
                 s_solid = self.solid(sa, sb, st.lam, st.dp)
                 # each process searches its share of the elements; the reductions
                 # make the choice the same on any number of processes
-                share = slice(self.mine.start, self.mine.stop)
-                rho = (stress_measure(s_solid, g, cmin, lat.fracture, share)
-                       / strength[share])
+                rho = (stress_measure(s_solid, g, cmin, lat.fracture, self.mine)
+                       / strength[self.mine.start:self.mine.stop])
                 e, top = most_stressed(rho, self.mine.start)
                 advance = top < 1.0 - TOLERANCE          # no element at its strength yet
                 lam_next = st.lam
@@ -387,7 +392,7 @@ class CouplingStep:
                 self.settle(SLIP_EVENT_RTOL, SLIP_EVENT_ITERATIONS,
                             f"after fracture event {st.broken} of the step")
                 continue
-            if self.closing and self._closure_comes_first(ua, ub, lam_next, e):
+            if self.closing and self._closure_comes_first(gaps, lam_next, e):
                 continue                         # the cracks switch at the loop's top
             if e < 0:
                 break

@@ -15,7 +15,8 @@ The parts, each in its module:
 - :mod:`lattice.material`: springs (Eq. 1), strengths and fracture energies;
 - :mod:`lattice.fracture`: the saw-tooth state, the stress measure (Eqs. 3–4) and the
   search for the next critical element;
-- :mod:`lattice.slip`: the slip caps of sliding bases;
+- :mod:`lattice.slip`: the slip caps of sliding bases (secant law);
+- :mod:`lattice.friction`: the frictional contacts of sliding bases (Coulomb law);
 - :mod:`lattice.stiffness`: assembly (dolfinx), solves and Woodbury updates;
 - :mod:`lattice.step`: the event loop of one coupling step.
 
@@ -41,11 +42,12 @@ from coupler.interface import Component, StepReport
 
 from . import elements as el
 from .fracture import FractureState
+from .friction import FrictionalContact
+from .slip import SlipCaps
 from .loading import FluidLoading, element_mean, pore_pressure
 from .material import Material
 from .measures import volumetric_strain
 from .rbsn_keys import INPUTS, LOAD_OUTPUTS, OUTPUTS, SCHEMA, VARIABLES
-from .slip import SlipCaps
 from .stiffness import LatticeGeometry, Stiffness
 from .step import CouplingStep
 from .supports import ends_in, layer_membership, read_supports, read_tractions
@@ -85,9 +87,11 @@ class RBSN(Component):
             self.output_var_names = type(self).output_var_names + LOAD_OUTPUTS
         m = g.n_elements
         self.compliant_members = layer_membership(g, self.supports.compliant)
-        self.slip = SlipCaps(self.supports.sliding,
-                             layer_membership(g, self.supports.sliding), np.ones(m))
+        secant = [b for b in self.supports.sliding if b.law == "secant"]
+        self.slip = SlipCaps(secant, layer_membership(g, secant), np.ones(m))
         self.slip_every = int(config["solver"]["slip_check_every"])
+        self.contact = FrictionalContact.of(g, self.supports.sliding, self.geometry.R,
+                                            self.geometry.ndof)
         self.over_crack_band = 0              # elements longer than 2 l_ch (last step)
         self.fracture = self._intact()
         self.dfn_factor = np.ones(m)          # strength factor of the DFN facets
@@ -136,13 +140,16 @@ class RBSN(Component):
     def _excluded(self) -> np.ndarray:
         """Elements left out of the fracture search: one between two nodes whose every
         DOF is held carries nothing to the rest of the lattice, and one bonded to an
-        unbreakable support must not break."""
+        unbreakable support must not break, nor one in series with a frictional
+        contact (a Coulomb base: it slides)."""
         g, nd = self.grid, self.geometry.ndof
         held = np.zeros(g.n_nodes * nd, bool)
         held[self.supports.rows] = True
         node_held = held.reshape(-1, nd).all(axis=1)
-        return (node_held[g.element_nodes].all(axis=1)
-                | self.supports.bonded[g.element_nodes].any(axis=1))
+        out = (node_held[g.element_nodes].all(axis=1)
+               | self.supports.bonded[g.element_nodes].any(axis=1))
+        out[self.contact.elements] = True
+        return out
 
     def law_of(self, e: int):
         """The saw-tooth law of element ``e`` (its contact layer's, or the material's)."""
@@ -258,13 +265,17 @@ class RBSN(Component):
 
     def statistics(self) -> dict:
         """The run's work so far: ``fracture_events``, ``factorisations`` of the stiffness
-        matrix, ``slip_updates`` (times slip caps were lowered), ``over_crack_band``
+        matrix, ``slip_updates`` (times slip caps were lowered), ``contact_slips`` and
+        ``contact_sticks`` (frictional contacts of Coulomb bases that began to slide,
+        and that stuck again), ``over_crack_band``
         (elements longer than 2 l_ch in the last step: their strength is capped with
         ``strength_cap: crack_band``, as given with ``none``) and ``crack_closures``
         (cracks closed or opened again, ``crack_closure: true``)."""
         return {"fracture_events": len(self.events),
                 "factorisations": self.stiffness.solver.factorisations,
-                "slip_updates": self.slip.updates, "over_crack_band": self.over_crack_band,
+                "slip_updates": self.slip.updates,
+                "contact_slips": self.contact.slips, "contact_sticks": self.contact.sticks,
+                "over_crack_band": self.over_crack_band,
                 "crack_closures": self.fracture.closures}
 
     def normal_strain(self, u: np.ndarray | None = None) -> np.ndarray:
@@ -387,7 +398,7 @@ class RBSN(Component):
                 "eps_step_start": (None if self.eigenstrain_at_step_start is None
                                    else self.eigenstrain_at_step_start.copy()),
                 "k_prev": self.springs_before, "load": self.load,
-                "slip_factor": self.slip.factor.copy(),
+                "slip_factor": self.slip.factor.copy(), "contact": self.contact.state(),
                 "events": list(self.events), "path": list(self.path),
                 "initiation": None if self.initiation is None
                 else (self.initiation[0], self.initiation[1].copy()),
@@ -414,6 +425,8 @@ class RBSN(Component):
         self.springs_before = state["k_prev"]
         self.load = state["load"]
         self.slip.factor = state["slip_factor"].copy()
+        if "contact" in state:
+            self.contact.restore(state["contact"])
         self.events[:] = state["events"]
         self.path[:] = state["path"]
         ini = state["initiation"]

@@ -65,21 +65,34 @@ def support_item() -> Section:
                                                  "and x, y, z",
                                    unit="Pa/m", names=("S",), default=None,
                                    exclusive_minimum=0.0),
-        "interface_yield": Key("expression", "shear stress τ_y, per unit of the layer's "
-                                             "plan area, at which the soil slides on these "
-                                             "nodes (any bond): the elements from them to "
-                                             "free nodes carry at most τ_y a A for their "
-                                             "slip, the in-plan part of the relative "
-                                             "displacement at their facet (a and A as for "
-                                             "interface_stiffness); past it their "
-                                             "translational springs soften in proportion "
-                                             "(secant, irreversible), iterated on each "
-                                             "coupling step's end state and checked again "
-                                             "after each element that breaks (through "
-                                             "its saw-teeth; every N-th with "
-                                             "solver.slip_check_every); may use S and "
-                                             "x, y, z",
+        "interface_yield": Key("expression", "shear stress τ_y (the cohesion c with "
+                                             "interface_law: coulomb), per unit of the "
+                                             "layer's plan area, at which the soil "
+                                             "slides on these nodes: the elements from "
+                                             "them to free nodes carry at most τ_y a A "
+                                             "for their slip (a and A as for "
+                                             "interface_stiffness), by interface_law; "
+                                             "may use S and x, y, z",
                                unit="Pa", names=("S",), default=None, exclusive_minimum=0.0),
+        "interface_law": Key("string", "interface_yield: secant: past τ_y the elements' "
+                                       "translational springs soften in proportion to "
+                                       "the in-plan part of the relative displacement "
+                                       "at their facet (irreversible), iterated on each "
+                                       "coupling step's end state and checked again "
+                                       "after each element that breaks (every N-th "
+                                       "with solver.slip_check_every); coulomb: each "
+                                       "element is in series with a zero-thickness "
+                                       "Coulomb contact in the plan, sliding where its "
+                                       "in-plan force reaches (c + μ σ_n) a A (σ_n the "
+                                       "normal compression, μ interface_friction), its "
+                                       "springs and prestress untouched; each slip and "
+                                       "stick an event of the step; those elements do "
+                                       "not fracture, and must be normal to the plan "
+                                       "(a regular grid's bottom row)",
+                             default="secant", choices=("secant", "coulomb")),
+        "interface_friction": Key("number", "interface_law: coulomb: friction "
+                                            "coefficient μ (0: Tresca)", default=0.0,
+                                  minimum=0.0),
     })
 
 

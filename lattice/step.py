@@ -9,8 +9,12 @@ factorisation (Woodbury, :class:`lattice.stiffness.Stiffness`) and goes on from 
 
 Around the fracture events:
 
-- sliding bases (:mod:`lattice.slip`): their caps are lowered on the end state at the
-  step's start, and checked again once an element that broke is through its teeth;
+- sliding bases with the secant law (:mod:`lattice.slip`): their caps are lowered on
+  the end state at the step's start, and checked again once an element that broke is
+  through its teeth;
+- sliding bases with the Coulomb law (:mod:`lattice.friction`): a stuck contact begins
+  to slide where its in-plan force reaches its cap, and a sliding one sticks where its
+  slip would turn back; each switch is an event of the same loop (a low-rank change);
 - fluid in the fracture cells (``fracture_fluid: volume``) keeps its volume through an
   event: its pressure drops by ``dp``, the same on every wet facet, as the crack widens;
 - cracks close and open (``crack_closure: true``): a damaged element whose gap (its
@@ -31,6 +35,7 @@ from coupler import parallel
 
 from .fracture import (closure_due, most_stressed, next_closure, next_critical,
                        stress_measure)
+from .friction import ContactEnds
 from .slip import SLIP_EVENT_ITERATIONS, SLIP_EVENT_RTOL, SLIP_ITERATIONS, SLIP_RTOL
 
 __all__ = ["InStep", "CouplingStep", "BEAT_EVERY"]
@@ -52,6 +57,7 @@ class InStep:
     unsettled : element broken since the slip caps were checked (-1: none).
     through : elements through their teeth since then.
     switches : cracks closed or opened in this step.
+    slides : frictional contacts that began to slide or stuck in this step.
     """
     dt: float
     lam: float = 0.0
@@ -61,6 +67,7 @@ class InStep:
     unsettled: int = -1
     through: int = 0
     switches: int = 0
+    slides: int = 0
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -72,7 +79,7 @@ class InStep:
                              f"not {dt:g} s")
         return cls(**{k: state[k] for k in ("dt", "lam", "dp", "v_held", "broken",
                                             "unsettled", "through")},
-                   switches=state.get("switches", 0))
+                   switches=state.get("switches", 0), slides=state.get("slides", 0))
 
 
 @dataclass
@@ -107,6 +114,10 @@ class CouplingStep:
         self.tensile, self.energy, lat.over_crack_band = lat.material.strengths(
             g, S_b, lat.time, lat.excluded, lat.dfn_factor, lat.supports.contacts,
             lat.fracture.contact, self.raw_springs)
+        self.contact = lat.contact if lat.contact else None     # sliding bases
+        if self.contact is not None:     # its elements never fracture: springs intact
+            self.contact.prepare(lat.springs, S_b, g, lat.time, lat.forces,
+                                 refresh=resume is None)
         self.eps_a, self.eps_b = lat.step_eigenstrains(
             self.inp_a, self.inp_b, lat.springs,
             start=None if resume is None else lat.eigenstrain_at_step_start)
@@ -116,6 +127,10 @@ class CouplingStep:
         self.force_a, self.force_b = ((lat.external(self.t_a), lat.external(self.t_a + dt))
                                       if lat.tractions else (0.0, 0.0))
         self.K = lat.stiffness.matrix(lat.fracture.damaged(lat.springs))
+        if self.contact is not None and self.contact.sliding.any():
+            on = np.flatnonzero(self.contact.sliding)
+            axes, dk = self.contact.stiffness_change(on)
+            lat.stiffness.add(self.contact.elements[on], dk, self.K, axes)
         self.p_ref = lat.reference_pressure()        # the same all step
         self.qa, self.qb = self.prestresses()
         pf = self.inp_b.get("fracture_liquid_pressure")
@@ -128,8 +143,12 @@ class CouplingStep:
         self.closing = lat.config["crack_closure"]
         self.mine = parallel.my_share(g.n_elements)   # the elements this process searches
         self.flips = np.zeros(g.n_elements, np.int64)        # closure switches this step
+        n_contact = 0 if self.contact is None else self.contact.elements.size
+        self.slide_flips = np.zeros(n_contact, np.int64)     # contact switches this step
+        self.just_slid = np.zeros(n_contact, bool)           # … at this λ
         self.just_closed = np.zeros(g.n_elements, bool)      # cracks switched at this λ
         self.lam_of_just = -1.0
+        self.lam_of_slide = -1.0
         self.gap_offsets = None     # the stress-free parts of the gaps at both ends
         self.state = InStep(dt) if resume is None else InStep.from_dict(resume, dt)
         if resume is not None:    # inside this step (a restart file): factorise afresh
@@ -145,9 +164,13 @@ class CouplingStep:
 
     # ----------------------------------------------------------- solves
     def prestresses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Prestress forces (m, ndof) at both ends, the Coulomb contacts' included."""
         lat = self.lat
-        return (lat.prestress(self.inp_a, lat.springs, self.eps_a, self.p_ref),
-                lat.prestress(self.inp_b, lat.springs, self.eps_b, self.p_ref))
+        q = (lat.prestress(self.inp_a, lat.springs, self.eps_a, self.p_ref),
+             lat.prestress(self.inp_b, lat.springs, self.eps_b, self.p_ref))
+        if self.contact is None:
+            return q
+        return tuple(self.contact.prestress(qq) for qq in q)
 
     def solve(self, factorise: bool = True) -> EndStates:
         """The end states of the step (and the unit fluid response, with fluid)."""
@@ -162,29 +185,45 @@ class CouplingStep:
         return EndStates.of(lat.stiffness.solve(self.K, rhs, held, lat.supports.rows,
                                                 factorise=factorise))
 
-    def respring(self, e: np.ndarray, dk: np.ndarray) -> None:
-        """After the springs of elements ``e`` (k,) changed by ``dk`` (k, ndof): only
-        their prestress changes, and the Woodbury update's own columns give the end
-        states without a solve (None without Woodbury: solve afresh)."""
+    def forces(self, u, q, k) -> np.ndarray:
+        """(m, ndof) element forces for displacements ``u``, prestress ``q`` and springs
+        ``k``, the sliding contacts' lost stiffness included."""
+        f = self.lat.geometry.forces(u, q, k)
+        if self.contact is not None:
+            self.contact.correct_forces(f, self.lat.geometry, u)
+        return f
+
+    def respring(self, e: np.ndarray, dk: np.ndarray, axes=None) -> None:
+        """After the springs of elements ``e`` (k,) changed by ``dk`` (k, ndof; along
+        ``axes``, see :meth:`lattice.stiffness.Stiffness.change`): only their prestress
+        changes, and the Woodbury update's own columns give the end states without a
+        solve (None without Woodbury: solve afresh)."""
         lat = self.lat
         qa_new, qb_new = self.prestresses()
         dq = np.stack([qa_new[e] - self.qa[e], qb_new[e] - self.qb[e]], axis=2)
         self.qa, self.qb = qa_new, qb_new
-        self.U = self.resolve(e, dk, dq) if lat.stiffness.woodbury else None
+        self.U = self.resolve(e, dk, dq, axes) if lat.stiffness.woodbury else None
 
-    def resolve(self, e, dk, dq) -> EndStates | None:
+    def resolve(self, e, dk, dq, axes=None) -> EndStates | None:
         """The end states (and the unit response, if solved for) after the springs of
-        elements ``e`` (k,) changed by ``dk`` (k, ndof), from the Woodbury update's own
-        columns: the right-hand sides changed by ``B_eᵀ c`` only (their prestress change
-        ``dq`` (k, ndof, 2) and their share of the prescribed displacements; nothing for
-        the unit response, whose prestress does not depend on damage)."""
+        elements ``e`` (k,) changed by ``dk`` (along ``axes``), from the Woodbury
+        update's own columns: the right-hand sides changed by ``B_eᵀ c`` only (their
+        prestress change ``dq`` (k, ndof, 2) and their share of the prescribed
+        displacements, both along the update's axes; nothing for the unit response,
+        whose prestress does not depend on damage)."""
         lat = self.lat
         pos = lat.supports.position[lat.geometry.edofs[e]]   # (k, 2 ndof) among the held
         held = pos >= 0
         uD = np.zeros(pos.shape + (2,))
         uD[held] = np.column_stack([self.held_a, self.held_b])[pos[held]]
-        c = (-dq - dk[:, :, None] * np.einsum("kai,kic->kac", lat.geometry.B[e], uD)
-             ).reshape(-1, 2)
+        BuD = np.einsum("kai,kic->kac", lat.geometry.B[e], uD)
+        if axes is None:
+            c = -dq - dk[:, :, None] * BuD
+        else:   # dq lies along the axes: its coefficients, and those of the lifting
+            gram = np.einsum("kar,kas->krs", axes, axes)
+            c = (np.linalg.solve(gram, -np.einsum("kar,kac->krc", axes, dq))
+                 - dk[:, :, None] * np.einsum("kar,kac->krc", axes, BuD))
+        c = c.reshape(-1, 2)
         if self.unit_push is not None:     # the unit-push column solved with the end states
             c = np.column_stack([c, np.zeros(c.shape[0])])
         U = lat.stiffness.resolve(c)
@@ -225,15 +264,14 @@ class CouplingStep:
         lat, st = self.lat, self.state
         if self.U is None:
             # woodbury: factorise once per step, fracture events update the factors
-            self.U = self.solve(factorise=(st.broken == 0 and not lat.slip)
-                                or not lat.stiffness.woodbury)
+            fresh = st.broken == st.switches == st.slides == 0 and not lat.slip
+            self.U = self.solve(factorise=fresh or not lat.stiffness.woodbury)
         k = lat.fracture.damaged(lat.springs)
         ua, ub = self.U.start, self.U.end
-        forces = lat.geometry.forces
-        sa, sb = forces(ua, self.qa, k), forces(ub, self.qb, k)
+        sa, sb = self.forces(ua, self.qa, k), self.forces(ub, self.qb, k)
         if self.unit_push is None:
             return ua, ub, sa, sb
-        uu, su = self.U.unit, forces(self.U.unit, self.unit_push, k)
+        uu, su = self.U.unit, self.forces(self.U.unit, self.unit_push, k)
         if st.v_held is not None:   # the volume before the event, at this λ
             mask = self.wet & (lat.fracture.factor() < 1.0)
             su_solid = su.copy()
@@ -314,12 +352,49 @@ class CouplingStep:
             return True
         return False
 
-    def _closure_comes_first(self, gaps, lam_next: float, e: int) -> bool:
-        """Advance to the next crack to close or open (``gaps``: at both ends) where it
-        comes no later than the next fracture event (at ``lam_next``; element ``e``,
-        -1: none); True if so."""
+    def _contact_ends(self, ua, ub, sa, sb) -> ContactEnds:
+        """The contact elements' relative displacements, and the forces, at both
+        ends."""
+        lat, e = self.lat, self.contact.elements
+        B, edofs = lat.geometry.B[e], lat.geometry.edofs[e]
+        return ContactEnds(np.einsum("kai,ki->ka", B, ua[edofs]),
+                           np.einsum("kai,ki->ka", B, ub[edofs]), sa, sb)
+
+    def _slides_now(self, ends: ContactEnds) -> bool:
+        """Let the stuck contacts at their cap slide and the sliding ones whose slip
+        turns back stick (the springs changed by Woodbury); True where any did."""
+        lat, st, c = self.lat, self.state, self.contact
+        if st.lam != self.lam_of_slide:
+            self.just_slid[:], self.lam_of_slide = False, st.lam
+        slide, stick = c.due(ends, st.lam, self.just_slid, self.slide_flips)
+        if not (slide.size or stick.size):
+            return False
+        which = np.concatenate([slide, stick])
+        axes, dk = c.stiffness_change(which)
+        dk[slide.size:] *= -1.0                     # sticking gives the stiffness back
+        c.switch(slide, stick, ends, st.lam)
+        e = c.elements[which]
+        lat.stiffness.change(e, dk, self.K, axes)
+        self.respring(e, dk, axes)
+        self.just_slid[which] = True
+        self.slide_flips[which] += 1
+        st.slides += which.size
+        if st.slides > 4 * lat.config["max_events"]:
+            raise RuntimeError(f"more than {4 * lat.config['max_events']} slips and "
+                               f"sticks of the sliding bases in one step at t = "
+                               f"{self.t_a:g} s: shorten the coupling step")
+        return True
+
+    def _switch_comes_first(self, gaps, ends, lam_next: float, e: int) -> bool:
+        """Advance to the next crack to close or open, or contact to slide (``gaps``,
+        ``ends``: at both ends), where it comes no later than the next fracture event
+        (at ``lam_next``; element ``e``, -1: none); True if so."""
         st = self.state
-        lam = next_closure(self.lat.fracture, *gaps, st.lam, self.flips)
+        lam = np.inf
+        if self.closing:
+            lam = next_closure(self.lat.fracture, *gaps, st.lam, self.flips)
+        if self.contact is not None:
+            lam = min(lam, self.contact.next_slip(ends, st.lam))
         if lam > (lam_next if e >= 0 else 1.0):
             return False
         st.lam = lam
@@ -366,13 +441,18 @@ class CouplingStep:
         cmin = lat.material.min_projection
         fractures = np.isfinite(self.tensile).any()
         while True:
-            if lat.safe_point is not None and (st.broken or st.switches):  # between events
+            if lat.safe_point is not None and (st.broken or st.switches or st.slides):
                 lat.safe_point(self.state.as_dict)
             ua, ub, sa, sb = self._current()
             self._place(ua, ub, sa, sb)
             gaps = self.gaps(ua, ub) if self.closing else None
             if self.closing and self._closures_now(*gaps):
                 continue
+            ends = None
+            if self.contact is not None:
+                ends = self._contact_ends(ua, ub, sa, sb)
+                if self._slides_now(ends):
+                    continue
             e, advance, lam_next = -1, False, 1.0
             if fractures:
                 strength = lat.fracture.strength(self.tensile)
@@ -392,8 +472,9 @@ class CouplingStep:
                 self.settle(SLIP_EVENT_RTOL, SLIP_EVENT_ITERATIONS,
                             f"after fracture event {st.broken} of the step")
                 continue
-            if self.closing and self._closure_comes_first(gaps, lam_next, e):
-                continue                         # the cracks switch at the loop's top
+            if ((self.closing or self.contact is not None)
+                    and self._switch_comes_first(gaps, ends, lam_next, e)):
+                continue                   # cracks and contacts switch at the loop's top
             if e < 0:
                 break
             if advance:

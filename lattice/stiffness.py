@@ -129,19 +129,32 @@ class Stiffness:
         to = self.assembler.to_grid
         return tuple(to(U[:, k]).ravel() for k in range(U.shape[1]))
 
-    def change(self, e: np.ndarray, dk: np.ndarray, K) -> None:
+    def add(self, e: np.ndarray, dk: np.ndarray, K, axes=None):
+        """Add the change of :meth:`change` to ``K`` alone (the factors as they are);
+        returns each element's columns ``B_cᵀ v`` (k, 2 ndof, r) and DOFs (PETSc
+        order)."""
+        from petsc4py import PETSc
+
+        B = self.geometry.B[e]
+        cols = (np.swapaxes(B, 1, 2) if axes is None
+                else np.einsum("kai,kar->kir", B, axes))            # (k, 2 ndof, r)
+        dofs = self.perm[self.geometry.edofs[e]].astype(PETSc.IntType)   # (k, 2 ndof)
+        if K.getComm().getRank() == 0:      # every process holds the change: one adds it
+            for rows, dK in zip(dofs, np.einsum("kir,kr,kjr->kij", cols, dk, cols)):
+                K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
+        K.assemble()
+        return cols, dofs
+
+    def change(self, e: np.ndarray, dk: np.ndarray, K, axes=None) -> None:
         """Change the springs of elements ``e`` (k,) by ``dk`` (k, ndof): ``K`` in place
         and the solver's factors with it, by one Woodbury update for all of them (their
         DOFs in order of first appearance, each element's own columns), or by a
-        factorisation where the solver does not take that many columns."""
-        from petsc4py import PETSc
+        factorisation where the solver does not take that many columns.
 
-        B = self.geometry.B
-        dofs = self.perm[self.geometry.edofs[e]].astype(PETSc.IntType)   # (k, 2 ndof)
-        if K.getComm().getRank() == 0:      # every process holds the change: one adds it
-            for rows, dK in zip(dofs, el.element_stiffness(B[e], dk)):
-                K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
-        K.assemble()
+        With ``axes`` (k, ndof, r) the change of element c is ``Σ_a dk[c, a] v vᵀ`` over
+        its axes ``v = axes[c, :, a]`` in the local frame (``dk`` (k, r)): a frictional
+        contact's (:mod:`lattice.friction`); without, the springs' own axes."""
+        cols, dofs = self.add(e, dk, K, axes)
         if not self.woodbury:
             return
         if not self.solver.takes_update(int(np.count_nonzero(dk))):
@@ -153,8 +166,8 @@ class Stiffness:
         rank = np.empty_like(order)
         rank[order] = np.arange(order.size)
         inv = rank[inv].reshape(dofs.shape)
-        nd = self.geometry.ndof
-        Bt = np.zeros((uniq.size, e.size * nd))
-        for c, i in enumerate(e):
-            np.add.at(Bt, (inv[c], slice(c * nd, (c + 1) * nd)), B[i].T)
+        r = cols.shape[2]
+        Bt = np.zeros((uniq.size, e.size * r))
+        for c in range(e.size):
+            np.add.at(Bt, (inv[c], slice(c * r, (c + 1) * r)), cols[c])
         self.solver.add_update(uniq[order], Bt, dk.ravel())

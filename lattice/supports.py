@@ -8,7 +8,9 @@ prescribed values; it may carry a layer between its nodes and the free ones:
 - a compliant layer (``interface_stiffness``, :class:`CompliantLayer`): those elements
   in series with a stiffness per unit plan area;
 - a sliding base (``interface_yield``, :class:`SlidingBase`): those elements carry at
-  most a shear stress for their slip (:mod:`lattice.slip`).
+  most a shear stress for their slip, by a secant cap (:mod:`lattice.slip`) or, with
+  ``interface_law: coulomb``, in series with a Coulomb contact in the base's plan
+  (:mod:`lattice.friction`).
 
 Everything here is read once from the case and never changes during a run.
 """
@@ -52,10 +54,14 @@ class CompliantLayer:
 
 @dataclass(frozen=True)
 class SlidingBase:
-    """A base on which the soil slides past the shear stress τ_y [Pa] per unit plan area."""
+    """A base on which the soil slides past the shear stress ``c + μ σ_n`` per unit plan
+    area (``yield_stress`` c [Pa], ``friction`` μ, σ_n the normal compression)."""
     path: str
     nodes: np.ndarray
     yield_stress: Expression
+    friction: float = 0.0
+    plan_normal: np.ndarray | None = None   # a planar surface's (into the sample)
+    law: str = "secant"                     # or coulomb (:mod:`lattice.friction`)
 
 
 @dataclass(frozen=True)
@@ -148,13 +154,37 @@ def _block(grid, path: str, sup, nodes: np.ndarray) -> PrescribedBlock:
     return PrescribedBlock(nodes, np.array(comps), values)
 
 
-def _layers(path: str, sup, nodes: np.ndarray, supports: Supports) -> None:
+def _plane_of(grid, surface) -> np.ndarray | None:
+    """The unit normal (into the sample) of the boundary ``surface`` where it is a
+    plane; None where it is not (or none is named)."""
+    if surface is None or surface == "boundary":
+        return None
+    facets = grid.boundary_facets(surface)
+    n = grid.boundary_normal[facets]
+    mean = (grid.boundary_area[facets, None] * n).sum(axis=0)
+    mean /= np.linalg.norm(mean)
+    return -mean if np.all(n @ mean > 1.0 - 1e-9) else None
+
+
+def _layers(grid, path: str, sup, nodes: np.ndarray, supports: Supports) -> None:
     if sup["interface_stiffness"] is not None:
         supports.compliant.append(CompliantLayer(
             path, nodes, Expression(sup["interface_stiffness"], names=("S",))))
     if sup["interface_yield"] is not None:
         supports.sliding.append(SlidingBase(
-            path, nodes, Expression(sup["interface_yield"], names=("S",))))
+            path, nodes, Expression(sup["interface_yield"], names=("S",)),
+            float(sup["interface_friction"]), _plane_of(grid, sup["surface"]),
+            sup["interface_law"]))
+        if sup["interface_friction"] and sup["interface_law"] != "coulomb":
+            raise CaseError(f"{path}.interface_friction", "only with interface_law: "
+                                                          "coulomb")
+    elif sup["interface_friction"]:
+        raise CaseError(f"{path}.interface_friction", "only with interface_yield")
+    if (sup["interface_yield"] is not None and sup["interface_law"] == "coulomb"
+            and sup["bond"] == "interface"):
+        raise CaseError(f"{path}.interface_yield", "a sliding base does not take bond: "
+                                                   "interface (its elements slide, they "
+                                                   "do not fracture); use one or the other")
     if sup["bond"] == "unbreakable":
         supports.bonded[nodes] = True
     elif sup["bond"] == "interface":
@@ -194,7 +224,7 @@ def read_supports(config, grid, ndof: int) -> Supports:
     supports = Supports(blocks, rows, keep, position, np.zeros(grid.n_nodes, bool),
                         load_support=ls)
     for name, sup in config["supports"].items():
-        _layers(f"mechanics.supports.{name}", sup, blocks[name].nodes, supports)
+        _layers(grid, f"mechanics.supports.{name}", sup, blocks[name].nodes, supports)
     return supports
 
 

@@ -53,3 +53,27 @@ def run_to_end(case, output, **options):
     outcome = run(case, output, **options)
     assert outcome.status == "completed", outcome.message
     return outcome
+
+
+class StopAfterSteps:
+    """A progress display that asks the run to stop (as Ctrl-C) after ``n`` coupling
+    steps; ``stop`` is the token to pass to :func:`coupler.run`."""
+
+    def __init__(self, n: int):
+        from coupler import runloop
+
+        self.n, self.stop = n, runloop.StopToken()
+
+    def start(self, end):
+        pass
+
+    def note(self, t, text):
+        pass
+
+    def step(self, *args):
+        self.n -= 1
+        if self.n == 0:
+            self.stop.request()
+
+    def finish(self, outcome):
+        pass

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from coupler import load_case, prepare
-from tests.conftest import CASES, run_to_end
+from tests.conftest import CASES, StopAfterSteps, run_to_end
 
 BACK = "1.0e-6 * min(t, 150) - 2.0e-6 * max(t - 150, 0)"   # [m] out to 1.5e-4, back to −7e-5
 
@@ -46,34 +46,15 @@ def test_closed_cracks_are_kept_through_a_restart(tmp_path):
     last bit, the same closings and openings counted: the restart file holds which
     cracks are closed."""
     from coupler import restart, run
-    from coupler import runloop as runner
     from coupler.restart import restart_path
     from coupler.results import open_results
-
-    class StopAfter:
-        def __init__(self, n):
-            self.n, self.stop = n, runner.StopToken()
-
-        def start(self, end):
-            pass
-
-        def note(self, t, text):
-            pass
-
-        def step(self, *args):
-            self.n -= 1
-            if self.n == 0:
-                self.stop.request()
-
-        def finish(self, outcome):
-            pass
 
     overrides = [f"mechanics.supports.top.displacement.uy={BACK}", "time.end=260",
                  "mechanics.crack_closure=true"]
     full = prepare(load_case(CASES / "uniaxial_tension_2d.yaml", overrides))
     run_to_end(full.case, tmp_path / "full.nc", setup=full)
     part = prepare(load_case(CASES / "uniaxial_tension_2d.yaml", overrides))
-    shows = StopAfter(120)                                  # t = 240 s: u = −4e-5 m
+    shows = StopAfterSteps(120)                                  # t = 240 s: u = −4e-5 m
     outcome = run(part.case, tmp_path / "part.nc", setup=part, progress=shows,
                   stop=shows.stop)
     assert outcome.status == "interrupted"

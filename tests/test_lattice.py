@@ -568,10 +568,12 @@ def test_compliant_layer_adds_its_compliance(grid, bottom, tmp_path):
 
 
 def _bar_on_a_base(L, width, H, nz, E, alpha_s, dS, end, step, base, material="",
-                   solver=""):
+                   solver="", plane=False):
     """A bar 2L long (x), ``width`` wide, H high in ``nz`` cells (2 mm cells along x),
     its bottom row of nodes held by ``base`` (extra support keys), drying uniformly by
-    dS up to t = 1 s, then held."""
+    dS up to t = 1 s, then held; ``plane``: every node held in y (no shrinkage across
+    the bar: its base slides along x only)."""
+    held_in_y = '\n    plane: {nodes: "1", fix: [uy]}' if plane else ""
     return prepare(load_text(f"""
 grid: {{type: regular, size: [{2 * L}, {width}, {H}], cells: [200, 2, {nz}], origin: [{-L}, 0, 0]}}
 time: {{end: {end}, step: {step}}}
@@ -581,7 +583,7 @@ mechanics:
   material: {{youngs_modulus: {E}{material}}}
   coupling: {{swelling_coefficient: {alpha_s}}}
   supports:
-    base: {{nodes: "z < {H / nz}", bond: unbreakable{base}}}
+    base: {{nodes: "z < {H / nz}", bond: unbreakable{base}}}{held_in_y}
   {solver}
 """))
 
@@ -612,8 +614,9 @@ def test_layer_on_a_compliant_base_follows_the_shear_lag_solution(tmp_path):
         assert sigma[along][sel].mean() == pytest.approx(exact[sel].mean(), abs=0.02)
 
 
+@pytest.mark.parametrize("law", ["secant", "coulomb"])
 @pytest.mark.slow
-def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(tmp_path):
+def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(law, tmp_path):
     """A bar 2L long shrinking (α_s ΔS) on a base that it slides on under the shear
     stress τ_y (``interface_yield``): force balance over the slipping end zones,
     h dσ/dx = τ_y, gives σ = τ_y d / h at a distance d from a free end, up to the
@@ -623,7 +626,9 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(tmp_path)
     L_s + 5h (the elastic transfer through the bar's thickness rounds the corner
     over about 2h, as it does at the free end of the bar held rigidly: restrained
     within 2 % past 4h of its ends). The drying comes in 20 steps and two more hold
-    it; the caps are iterated on each step's end state."""
+    it; the secant caps are iterated on each step's end state; the Coulomb contacts
+    begin to slide as events of the step (the bar held in y: with a free width its
+    base slides across first, which takes the whole cap of an isotropic contact)."""
     E, alpha_s, dS = 1.0e6, 0.358, 0.05
     L, H, nz = 0.2, 0.012, 6
     dz = H / nz
@@ -632,7 +637,8 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(tmp_path)
     tau = E * alpha_s * dS * h / L_s
 
     def bar(extra):
-        setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.1, 0.05, extra)
+        setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.1, 0.05, extra,
+                               plane=law == "coulomb")
         run_to_end(setup.case, tmp_path / "slip_bar.nc", setup=setup)
         g = setup.grid
         sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
@@ -643,7 +649,7 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(tmp_path)
         s = np.array([sigma[along][columns == c].mean() for c in np.unique(columns)])
         return d, s, setup.mechanics
 
-    d, s, _ = bar(f", interface_yield: {tau}")
+    d, s, _ = bar(f", interface_yield: {tau}, interface_law: {law}")
     exact = np.minimum(d / L_s, 1.0)
     zone = (d > h) & (d < L_s - 3 * h)
     assert zone.sum() > 20
@@ -653,12 +659,13 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(tmp_path)
     assert s0[d0 > 4 * h].min() == pytest.approx(1.0, abs=0.02)
 
 
-@pytest.mark.parametrize("updates, teeth, every", [("woodbury", 1, 1), ("refactor", 1, 1),
-                                                   ("woodbury", 2, 1), ("woodbury", 2, 2)])
+@pytest.mark.parametrize("law, updates, teeth, every", [
+    ("secant", "woodbury", 1, 1), ("secant", "refactor", 1, 1), ("secant", "woodbury", 2, 1),
+    ("secant", "woodbury", 2, 2), ("coulomb", "woodbury", 1, 1), ("coulomb", "refactor", 1, 1),
+    ("coulomb", "woodbury", 2, 1)])
 @pytest.mark.slow
-def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_long(updates,
-                                                                                    teeth,
-                                                                                    every, tmp_path):
+def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_long(
+        law, updates, teeth, every, tmp_path):
     """A brittle bar (f_t = E α_s ΔS / 2) shrinking on a base it slides on above τ_y:
     next to a crack or a free end the stress builds back as τ_y d / h, so it reaches
     f_t only L_s = f_t h / τ_y away (here 40 mm) and no crack forms nearer; a segment
@@ -669,19 +676,21 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
     again after every element that breaks (held where they were through the step, the
     segments came out 0.55 L_s); with two saw-teeth, once the element is through both
     (the second follows the first at once), or after every second such element
-    (``slip_check_every: 2``). Woodbury updates and refactorisation give the same
-    cracks."""
+    (``slip_check_every: 2``). With the Coulomb contacts (the bar held in y) the slips
+    are events of the same loop as the fracture events. Woodbury updates and
+    refactorisation give the same cracks."""
     E, alpha_s, dS = 1.0e6, 0.358, 0.05
     L, H, nz = 0.2, 0.006, 3
     dz = H / nz
     h = H - dz
     ft, L_s = 0.5 * E * alpha_s * dS, 0.04
     setup = _bar_on_a_base(L, 0.004, H, nz, E, alpha_s, dS, 1.1, 0.05,
-                           f", interface_yield: {ft * h / L_s}",
+                           f", interface_yield: {ft * h / L_s}, interface_law: {law}",
                            f", tensile_strength: {ft}, fracture_energy: 1.0e-3, teeth: {teeth}",
                            f"solver: {{fracture_updates: {updates}, "
-                           f"slip_check_every: {every}}}")
-    run_to_end(setup.case, tmp_path / f"slip_cracks_{updates}_{teeth}_{every}.nc", setup=setup)
+                           f"slip_check_every: {every}}}", plane=law == "coulomb")
+    run_to_end(setup.case, tmp_path / f"slip_cracks_{law}_{updates}_{teeth}_{every}.nc",
+               setup=setup)
     g, m = setup.grid, setup.mechanics
     along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
     x = g.facet_centroid[along, 0]

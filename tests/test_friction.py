@@ -1,0 +1,153 @@
+"""Sliding bases as frictional contacts (``interface_yield`` c, ``interface_friction`` μ):
+a block pressed onto its base and sheared slides at ``(c + μ σ_n) A``, sticks when the
+shear turns back and slides the other way at the same force (the Coulomb law, exactly,
+but for the hardening η = 1e-6 that keeps a sliding piece from being a mechanism)."""
+import numpy as np
+import pytest
+
+from coupler import CaseError, load_text, prepare
+from lattice.friction import HARDENING
+from tests.conftest import StopAfterSteps, run_to_end
+
+W, H = 0.02, 0.004            # [m] the block's side and height
+C = 2000.0                    # [Pa] cohesion
+#: [m] the top's shear displacement: out to 2e-5 and back to −2e-5
+THERE_AND_BACK = "2.0e-6 * min(t, 10) - 2.0e-6 * max(t - 10, 0)"
+
+BLOCK = """
+grid: {{type: regular, size: [{W}, {W}, {H}], cells: [4, 4, 2]}}
+time: {{end: 30, step: 0.5}}
+flow: {{model: prescribed}}
+mechanics:
+  model: rbsn
+  material: {{youngs_modulus: 1.0e6}}
+  supports:
+    base: {{nodes: "z < 0.002", bond: unbreakable, interface_yield: {c},
+            interface_law: coulomb{friction}}}
+    top: {{surface: top, fix: [ux, rx, ry, rz], displacement: {{ux: "{ux}"}}}}
+  loads:
+    press: {{surface: top, traction: {{uz: "-{p}"}}}}
+  load_support: top
+"""
+
+
+def _sheared_block(mu: float, p: float, tmp_path):
+    """(top displacement [m], shear load [N]) of every solve, and the component."""
+    friction = f", interface_friction: {mu}" if mu else ""
+    setup = prepare(load_text(BLOCK.format(W=W, H=H, c=C, friction=friction, p=p,
+                                           ux=THERE_AND_BACK)))
+    run_to_end(setup.case, tmp_path / f"block_{mu}_{p}.nc", setup=setup)
+    path = np.array(setup.mechanics.path)
+    return path[:, 1], path[:, 2], setup.mechanics
+
+
+@pytest.mark.parametrize("mu, p", [(0.0, 5.0e3), (0.5, 5.0e3), (0.5, 1.2e4)])
+def test_a_pressed_block_slides_at_the_coulomb_force_and_back(mu, p, tmp_path):
+    """A block on a regular grid (its 16 base elements alike) pressed by p and sheared
+    to and fro: elastic up to F_y = (c + μ p) W² (each element slides at c A + μ |N|,
+    and the normal forces sum to p W²), the onset exactly there (the event is placed
+    at the root of |τ| = τ_c); then F_y while it slides (to η); sticking when the shear
+    turns back, it unloads with the elastic slope (the slip kept) down to −F_y, and
+    slides back at −F_y. Tresca (μ = 0) does not feel p."""
+    u, F, m = _sheared_block(mu, p, tmp_path)
+    Fy = (C + mu * p) * W * W
+    first = np.flatnonzero(u > 0)[0]
+    slope = F[first] / u[first]
+    out = np.arange(u.size) <= u.argmax()
+    onset = np.flatnonzero(out & (F >= Fy * (1 - 1e-9)))[0]
+    assert F[onset] == pytest.approx(Fy, rel=1e-12)
+    elastic = out & (np.arange(u.size) < onset) & (u > 0)
+    np.testing.assert_allclose(F[elastic], slope * u[elastic], rtol=1e-9)
+    assert F[out & (np.arange(u.size) >= onset)] == pytest.approx(Fy, rel=10 * HARDENING)
+    back = (np.arange(u.size) > u.argmax()) & (F > -Fy * (1 - 1e-6))
+    turning = np.flatnonzero(back)
+    assert turning.size > 5
+    unload = np.polyfit(u[turning[1:]], F[turning[1:]], 1)[0]
+    assert unload == pytest.approx(slope, rel=1e-6)
+    assert F[-1] == pytest.approx(-Fy, rel=10 * HARDENING)
+    stats = m.statistics()
+    assert stats["contact_slips"] == 32 and stats["contact_sticks"] == 16
+
+
+def test_a_coulomb_base_on_a_random_node_sheet_is_refused():
+    """On a node sheet 0.1 mm above the base the elements from the sheet to the soil are
+    tilted every way; each would carry the layer's in-plane stress across its own
+    contact (a reduced 16 mm desiccation disk shattered so: 3 626 fracture events
+    against 578 with the secant caps), so the Coulomb law is refused there, at its
+    key, with the tilt it found."""
+    text = f"""
+grid:
+  type: voronoi
+  sample: {{shape: box, size: [0.03, 0.03, 0.008]}}
+  l_m: 0.004
+  seed: 3
+  sheets:
+    base: {{surface: bottom, offset: 1.0e-4}}
+time: {{end: 1, step: 1}}
+flow: {{model: prescribed}}
+mechanics:
+  model: rbsn
+  material: {{youngs_modulus: 1.0e6}}
+  supports:
+    base: {{surface: bottom, nodes: "z < 2.0e-4", bond: unbreakable, interface_yield: {C},
+            interface_law: coulomb}}
+    top: {{surface: top, fix: [ux, uy, rx, ry, rz]}}
+"""
+    with pytest.raises(CaseError) as err:
+        prepare(load_text(text))
+    assert "interface_law" in str(err.value) and "off" in str(err.value)
+
+
+def test_sliding_contacts_are_kept_through_a_restart(tmp_path):
+    """Stopped between two steps while its contacts slide back (t = 22 s), the block
+    resumes from its restart file to the uninterrupted run's results to the last bit,
+    the same slips and sticks counted: the restart file holds which contacts slide,
+    their slips and their held forces."""
+    from coupler import restart, run
+    from coupler.restart import restart_path
+    from coupler.results import open_results
+
+    text = BLOCK.format(W=W, H=H, c=C, friction=", interface_friction: 0.5", p=5.0e3,
+                        ux=THERE_AND_BACK)
+    full = prepare(load_text(text))
+    run_to_end(full.case, tmp_path / "full.nc", setup=full)
+    part = prepare(load_text(text))
+    shows = StopAfterSteps(44)
+    outcome = run(part.case, tmp_path / "part.nc", setup=part, progress=shows,
+                  stop=shows.stop)
+    assert outcome.status == "interrupted"
+    held = restart.read(restart_path(tmp_path / "part.nc"))["mechanics"]["contact"]
+    assert held["sliding"].all() and held["sticks"] == 16
+    again = prepare(load_text(text))
+    assert run(again.case, tmp_path / "part.nc", setup=again,
+               resume=True).status == "completed"
+    assert again.mechanics.statistics() == full.mechanics.statistics()
+    assert again.mechanics.path == full.mechanics.path
+    a, b = open_results(tmp_path / "full.nc"), open_results(tmp_path / "part.nc")
+    for name in a.data_vars:
+        if a[name].dtype.kind == "f" and name != "wall_time":
+            np.testing.assert_array_equal(b[name].values, a[name].values, err_msg=name)
+
+
+@pytest.mark.parametrize("keys, where, message", [
+    ("bond: unbreakable, interface_friction: 0.5", "interface_friction",
+     "only with interface_yield"),
+    ("bond: unbreakable, interface_yield: 1.0e3, interface_friction: 0.5",
+     "interface_friction", "only with interface_law: coulomb"),
+    ("bond: unbreakable, interface_yield: 1.0e3, interface_law: coulomb, "
+     "interface_friction: -0.1", "interface_friction", "outside ≥ 0"),
+    ("interface_yield: 1.0e3, interface_law: coulomb, bond: interface, "
+     "interface_strength: 1.0e3, interface_slip: 1.0e-4", "interface_yield",
+     "does not take bond: interface"),
+])
+def test_bad_sliding_bases_are_refused(keys, where, message):
+    """Friction without a cohesion or a Coulomb law to go with it, a negative μ and a
+    Coulomb base that would both slide and break are refused before anything runs, at
+    their key."""
+    text = BLOCK.format(W=W, H=H, c=C, friction="", p=1.0, ux="0")
+    start = text.index("    base: {{".replace("{{", "{"))
+    end = text.index("\n    top:")
+    text = text[:start] + f'    base: {{nodes: "z < 0.002", {keys}}}' + text[end:]
+    with pytest.raises(CaseError) as err:
+        prepare(load_text(text))
+    assert where in str(err.value) and message in str(err.value)

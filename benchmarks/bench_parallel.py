@@ -194,26 +194,14 @@ def _launch(processes: int, kind: str, size: int, direct: bool = True,
 
 
 def _case_differences(one: Path, two: Path) -> float:
-    """max over the numeric variables of max |a − b| / max |a| (NaN where both are NaN;
-    not the run's wall time, nor the mass balance error, which is rounding)."""
+    """The largest of :func:`coupler.results.differences` of the two results files (not
+    the run's wall time, nor the mass balance error, which is rounding)."""
     import xarray as xr
 
-    a, b = xr.load_dataset(one), xr.load_dataset(two)
-    worst = 0.0
-    for name, var in a.data_vars.items():
-        x, y = var.values, b[name].values
-        if x.dtype.kind != "f" or not x.size or name in _NOT_RESULTS:
-            continue
-        if not np.array_equal(np.isnan(x), np.isnan(y)):
-            return float("inf")
-        x, y = x[~np.isnan(x)], y[~np.isnan(y)]
-        if x.size:
-            scale = np.abs(x).max()
-            with np.errstate(invalid="ignore"):     # inf − inf: an unbounded measure
-                diff = np.where(x == y, 0.0, np.abs(x - y)).max()
-            worst = max(worst, float(diff / (scale if np.isfinite(scale) and scale > 0
-                                             else 1.0)))
-    return worst
+    from coupler.results import differences
+
+    worst = differences(xr.load_dataset(one), xr.load_dataset(two), skip=_NOT_RESULTS)
+    return max(worst.values(), default=0.0)
 
 
 def _output_times(path: Path) -> int:

@@ -50,6 +50,18 @@ def _check_signalled() -> None:
         raise KeyboardInterrupt
 
 
+def _quiet_interrupts(previous):
+    """A ``sys.unraisablehook`` that stays silent about the interruption a signal raised
+    inside a C callback (numba's compilation cache, gmsh): the interpreter would print
+    it, traceback and all, as "ignored"; :func:`_check_signalled` raises it again.
+    Everything else goes to ``previous``."""
+    def hook(unraisable):
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and _SIGNALLED:
+            return
+        previous(unraisable)
+    return hook
+
+
 def main(argv=None) -> int:
     """Entry point of the ``coupler`` command; returns the exit code.
 
@@ -63,6 +75,7 @@ def main(argv=None) -> int:
         previous = {s: signal.signal(s, _terminate) for s in (signal.SIGTERM, signal.SIGINT)}
     except ValueError:                   # not in the main thread
         previous = None
+    hook, sys.unraisablehook = sys.unraisablehook, _quiet_interrupts(sys.unraisablehook)
     try:
         if parallel.size() == 1:
             return _main(argv)
@@ -83,6 +96,7 @@ def main(argv=None) -> int:
     finally:
         for s, handler in (previous or {}).items():
             signal.signal(s, handler)
+        sys.unraisablehook = hook
         _forget_interrupts_caught_in_exec()
 
 

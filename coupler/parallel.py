@@ -20,7 +20,7 @@ from __future__ import annotations
 import os
 
 __all__ = ["size", "rank", "is_first", "any_of", "first_says", "on_first", "OnFirst",
-           "abort", "gather_rows", "my_share", "smallest", "largest"]
+           "abort", "gather_rows", "summed", "my_share", "smallest", "largest"]
 
 #: the launchers' variables for the number of processes and this one's rank (Open MPI,
 #: MPICH/Hydra and Intel MPI, Slurm's PMI)
@@ -158,6 +158,22 @@ def gather_rows(comm, rows):
         return np.array(rows)             # (a PETSc communicator: mpi4py not loaded)
     comm = comm.tompi4py() if hasattr(comm, "tompi4py") else comm
     return np.concatenate(comm.allgather(np.asarray(rows)))
+
+
+def summed(comm, partial):
+    """``partial`` (an array, each process its own share) summed over the processes of
+    ``comm`` (mpi4py, or one with ``tompi4py``, as PETSc's), on every process."""
+    import numpy as np
+
+    if (comm.getSize() if hasattr(comm, "getSize") else comm.size) == 1:
+        return np.array(partial)          # (a PETSc communicator: mpi4py not loaded)
+    from mpi4py import MPI
+
+    comm = comm.tompi4py() if hasattr(comm, "tompi4py") else comm
+    partial = np.ascontiguousarray(partial, dtype=float)
+    out = np.empty_like(partial)
+    comm.Allreduce(partial, out, op=MPI.SUM)
+    return out
 
 
 def my_share(n: int):

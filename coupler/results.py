@@ -28,7 +28,7 @@ from .interface import Variable
 from .outputs import HDF5_SIGNATURE
 from .schema import CaseError
 
-__all__ = ["ResultsWriter", "ResultsFileError", "open_results"]
+__all__ = ["ResultsWriter", "ResultsFileError", "open_results", "differences"]
 
 
 class ResultsWriter:
@@ -269,3 +269,29 @@ def variables_for(components: Iterable, selected: Sequence[str] = ()) -> list[Va
                                                 f"available: {', '.join(out)}")
         out = {k: out[k] for k in selected}
     return list(out.values())
+
+
+def differences(a, b, skip=()) -> dict[str, float]:
+    """How far results dataset ``b`` is from ``a``: per numeric variable (but those in
+    ``skip``), ``max |a − b| / max |a|`` (absolute where a is all zero; equal values,
+    infinities included, differ by 0), inf where their NaNs are not in the same places.
+    Two runs of a case on different numbers of processes are compared so."""
+    import numpy as np
+
+    out = {}
+    for name, var in a.data_vars.items():
+        x, y = var.values, b[name].values
+        if x.dtype.kind != "f" or not x.size or name in skip:
+            continue
+        if x.shape != y.shape or not np.array_equal(np.isnan(x), np.isnan(y)):
+            out[name] = float("inf")
+            continue
+        x, y = x[~np.isnan(x)], y[~np.isnan(y)]
+        if not x.size:
+            out[name] = 0.0
+            continue
+        scale = np.abs(x).max()
+        with np.errstate(invalid="ignore"):          # inf − inf: an unbounded measure
+            diff = np.where(x == y, 0.0, np.abs(x - y)).max()
+        out[name] = float(diff / (scale if np.isfinite(scale) and scale > 0 else 1.0))
+    return out

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coupler.parallel import gather_rows
+from coupler.parallel import gather_rows, summed
 
 __all__ = ["LatticeSolver", "rigid_body_modes"]
 
@@ -146,7 +146,7 @@ class LatticeSolver:
         own = self._own_rows(dofs)
         new_rows = Bt[own].T @ self._Wbuf[dofs[own] - self._first, :r1]   # (k, r_old + k)
         old_new = (self._Ut_own() @ W if r0 else np.zeros((0, dD.size)))
-        blocks = self._summed(np.concatenate([old_new.ravel(), new_rows.ravel()]))
+        blocks = summed(self._comm, np.concatenate([old_new.ravel(), new_rows.ravel()]))
         self._dofs.append(dofs)
         self._Bt.append(Bt)
         self._Ut = None
@@ -178,16 +178,6 @@ class LatticeSolver:
         """(len(dofs),) bool: the DOFs (PETSc order) among this process's rows."""
         return (dofs >= self._first) & (dofs < self._first + self._n_own)
 
-    def _summed(self, partial: np.ndarray) -> np.ndarray:
-        """``partial`` summed over the processes (each its own rows' share)."""
-        if self._comm.size == 1:
-            return partial
-        from mpi4py import MPI
-
-        out = np.empty_like(partial)
-        self._comm.Allreduce(np.ascontiguousarray(partial), out, op=MPI.SUM)
-        return out
-
     def _Ut_own(self):
         """Ûᵀ on this process's rows, for the updates recorded so far: one sparse matrix
         (rank, n_own) (a loop over hundreds of updates cost more than the products)."""
@@ -201,7 +191,7 @@ class LatticeSolver:
         """``Ûᵀ X`` (rank, columns of X) from this process's rows of X."""
         if not self._dofs:
             return np.zeros((0, X_own.shape[1]))
-        return self._summed(self._Ut_own() @ X_own)
+        return summed(self._comm, self._Ut_own() @ X_own)
 
     def _solve0_many(self, B: np.ndarray) -> np.ndarray:
         """This process's rows of ``A₀⁻¹ B`` for the columns of B (n, k): one
@@ -242,7 +232,7 @@ class LatticeSolver:
         old = [m for m in (self.K, getattr(self, "A", None)) if m is not None and m is not K]
         self.K = K
         self.rows = np.asarray(rows, dtype=PETSc.IntType)
-        self._comm = K.getComm().tompi4py()
+        self._comm = K.getComm()          # PETSc's: mpi4py loads only on several
         r0, r1 = K.getOwnershipRange()
         self._first, self._n_own = r0, r1 - r0
         A = K.copy()

@@ -677,8 +677,9 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
     segments came out 0.55 L_s); with two saw-teeth, once the element is through both
     (the second follows the first at once), or after every second such element
     (``slip_check_every: 2``). With the Coulomb contacts (the bar held in y) the slips
-    are events of the same loop as the fracture events. Woodbury updates and
-    refactorisation give the same cracks."""
+    are events of the same loop as the fracture events; held in y, the bar also cracks
+    along its middle, between its two columns of cells (the sections across are what
+    is measured). Woodbury updates and refactorisation give the same cracks."""
     E, alpha_s, dS = 1.0e6, 0.358, 0.05
     L, H, nz = 0.2, 0.006, 3
     dz = H / nz

@@ -59,16 +59,10 @@ def serial(tmp_path_factory):
 
 
 def _differences(a: xr.Dataset, b: xr.Dataset) -> dict[str, float]:
-    """max |a − b| / max |a| of every numeric variable (absolute where a is all zero)."""
-    out = {}
-    for name, var in a.data_vars.items():
-        x, y = var.values, b[name].values
-        if x.dtype.kind != "f" or not x.size:
-            continue
-        assert x.shape == y.shape, name
-        scale = np.nanmax(np.abs(x))
-        out[name] = float(np.nanmax(np.abs(x - y)) / (scale if scale > 0 else 1.0))
-    return out
+    """max |a − b| / max |a| of every numeric variable (:func:`coupler.results.differences`)."""
+    from coupler.results import differences
+
+    return differences(a, b)
 
 
 def _same_events(a: np.ndarray, b: np.ndarray) -> None:
@@ -123,6 +117,23 @@ def test_mirror_images_and_closing_cracks_on_several_processes(tmp_path, n):
     assert max(worst.values()) < 1e-10, worst
     _same_events(ref_events, events)
     assert "crack_closures = 4" in res.attrs["mechanics_statistics"]
+
+
+def test_a_coulomb_base_slides_alike_on_two_processes(tmp_path):
+    """The pressed block of tests/test_friction.py sheared to and fro (its 16 Coulomb
+    contacts slide, stick and slide back, each switch an event): every field within
+    1e-10 on two processes as on one, the same slips and sticks."""
+    from tests.test_friction import BLOCK, C, H, THERE_AND_BACK, W
+
+    case = tmp_path / "block.yaml"
+    case.write_text(BLOCK.format(W=W, H=H, c=C, friction=", interface_friction: 0.5",
+                                 p=5.0e3, ux=THERE_AND_BACK))
+    ref, _ = _case_run((case, []), tmp_path / "one.nc", 1)
+    res, _ = _case_run((case, []), tmp_path / "two.nc", 2)
+    worst = _differences(ref, res)
+    assert max(worst.values()) < 1e-10, worst
+    for ds in (ref, res):
+        assert "contact_slips = 32, contact_sticks = 16" in ds.attrs["mechanics_statistics"]
 
 
 @pytest.mark.parametrize("solver", [["flow.solver.type=direct", "grid.l_m=0.0068"],

@@ -157,3 +157,24 @@ def test_sigkill_keeps_flushed_outputs(tmp_path):
     proc.communicate(timeout=60)
     ds = _check_prefix(out, written)
     assert "status" not in ds.attrs  # never closed
+
+
+def test_differences_of_two_results_are_relative_to_the_first():
+    """coupler.results.differences: max |a − b| / max |a| per numeric variable
+    (absolute where a is all zero), 0 for equal values and infinities, inf where the
+    NaNs are not in the same places; other variables and those skipped are left out."""
+    import xarray as xr
+
+    from coupler.results import differences
+
+    a = xr.Dataset({"u": ("n", [1.0, -4.0, 2.0]), "z": ("n", [0.0, 0.0, 0.0]),
+                    "w": ("n", [np.inf, np.nan, 1.0]), "k": ("n", [1, 2, 3]),
+                    "t": ("n", [1.0, 2.0, 3.0])})
+    b = a.copy(deep=True)
+    b["u"][1] = -4.0 + 4.0e-3
+    b["z"][0] = 2.0e-12
+    b["t"][0] = 5.0
+    assert differences(a, b, skip=("t",)) == {"u": pytest.approx(1e-3, rel=1e-9),
+                                              "z": pytest.approx(2e-12), "w": 0.0}
+    b["w"][1] = 0.0
+    assert differences(a, b)["w"] == np.inf and differences(a, b)["t"] == pytest.approx(4 / 3)

@@ -366,6 +366,33 @@ def test_interruption_in_awkward_places_exits_130(tmp_path, body):
     assert proc.stderr == "interrupted before the run started: nothing was written\n"
 
 
+def test_an_interruption_raised_inside_a_c_callback_is_not_printed():
+    """A signal during the set-up raises KeyboardInterrupt wherever Python runs; inside
+    a C callback (numba's compilation cache) the interpreter reports it as "ignored",
+    traceback and all (once seen in the SIGTERM test below, under load). During the
+    command that report is silent while the signal is recorded (the command raises it
+    again as it goes on); any other report is printed as before."""
+    import ctypes
+
+    from coupler import cli
+
+    seen = []
+    callback = ctypes.CFUNCTYPE(None)(lambda: (_ for _ in ()).throw(KeyboardInterrupt))
+    boom = ctypes.CFUNCTYPE(None)(lambda: 1 / 0)
+    previous = sys.unraisablehook
+    sys.unraisablehook = cli._quiet_interrupts(lambda u: seen.append(type(u.exc_value)))
+    try:
+        cli._SIGNALLED.append(signal.SIGTERM)
+        callback()
+        boom()
+        cli._SIGNALLED.clear()
+        callback()
+    finally:
+        sys.unraisablehook = previous
+        cli._SIGNALLED.clear()
+    assert seen == [ZeroDivisionError, KeyboardInterrupt]
+
+
 @pytest.mark.parametrize("delay", [0.0, 0.4, 0.8])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 @pytest.mark.slow

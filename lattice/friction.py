@@ -235,7 +235,8 @@ class FrictionalContact:
         :attr:`elements`), at λ = ``lam`` of the step's ``ends``
         (:class:`ContactEnds`). A stuck element slides where its in-plan force is at
         its cap and rising, or past it; a sliding one sticks where its slip goes
-        against its force. ``just`` (k,): switched at this λ already; ``flips`` (k,):
+        against its force, or that slid with no force once its cap is back. ``just``
+        (k,): switched at this λ already; ``flips`` (k,):
         switches in this step (past :data:`MAX_FLIPS` an element stays sliding)."""
         f = ends.fa + lam * (ends.fb - ends.fa)
         tau, cap = self.in_plan(f), self.cap(f)
@@ -250,9 +251,13 @@ class FrictionalContact:
         sl = self.sliding
         if sl.any():
             rate = self._slip_of(ends.db) - self._slip_of(ends.da)
+            held = np.linalg.norm(self.held_force[sl], axis=1)
             against = np.einsum("kr,kr->k", rate, self.held_force[sl])
-            scale = np.linalg.norm(rate, axis=1) * np.linalg.norm(self.held_force[sl], axis=1)
-            stick[sl] = (against < -SLIP_RTOL * scale) & ~just[sl] & (flips[sl] < MAX_FLIPS)
+            back = against < -SLIP_RTOL * np.linalg.norm(rate, axis=1) * held
+            # one that slid with no force (its cap at zero: μ > 0 under tension) holds
+            # again once its cap is back, and slides anew in the direction it is pushed
+            free = (held == 0.0) & (cap[sl] > tol[sl])
+            stick[sl] = (back | free) & ~just[sl] & (flips[sl] < MAX_FLIPS)
         return np.flatnonzero(slide), np.flatnonzero(stick)
 
     def switch(self, slide, stick, ends, lam: float) -> None:

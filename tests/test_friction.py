@@ -69,6 +69,26 @@ def test_a_pressed_block_slides_at_the_coulomb_force_and_back(mu, p, tmp_path):
     assert stats["contact_slips"] == 32 and stats["contact_sticks"] == 16
 
 
+def test_a_block_lifted_past_its_cohesion_slides_free_and_holds_again(tmp_path):
+    """Sheared steadily while its pressure turns to a pull past c/μ (the Coulomb cap at
+    zero: the block slides with no force) and back to a 5 kPa push, held there: once
+    pressed again the contacts hold, load elastically and slide at (c + μ p) W² again
+    (to η); without holding again they would slide on with no force."""
+    c, mu = 500.0, 0.5
+    pull = "-5000 + 4000 * min(t, 5) - 4000 * min(max(t - 5, 0), 5)"   # [Pa] on the top
+    text = BLOCK.format(W=W, H=H, c=c, friction=f", interface_friction: {mu}", p="0",
+                        ux="1.0e-6 * t").replace('uz: "-0"', f'uz: "{pull}"').replace(
+        "time: {end: 30, step: 0.5}", "time: {end: 20, step: 0.5}")
+    setup = prepare(load_text(text))
+    run_to_end(setup.case, tmp_path / "lifted.nc", setup=setup)
+    path = np.array(setup.mechanics.path)
+    t, F = path[:, 0], path[:, 2]
+    lifted = (t > 2.0) & (t < 7.5)                  # the pull past c / μ = 1 kPa
+    assert np.abs(F[lifted]).max() < 10 * HARDENING * (c + mu * 5000) * W * W   # η M Δs
+    assert F[-1] == pytest.approx((c + mu * 5000) * W * W, rel=10 * HARDENING)
+    assert setup.mechanics.statistics()["contact_sticks"] >= 16
+
+
 def test_a_coulomb_base_on_a_random_node_sheet_is_refused():
     """On a node sheet 0.1 mm above the base the elements from the sheet to the soil are
     tilted every way; each would carry the layer's in-plane stress across its own

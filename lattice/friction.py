@@ -50,6 +50,7 @@ import numpy as np
 
 from coupler.schema import CaseError
 
+from . import elements as el
 from .supports import ends_in, layer_membership
 
 __all__ = ["FrictionalContact", "SLIP_RTOL", "MAX_FLIPS"]
@@ -124,12 +125,12 @@ class FrictionalContact:
                 continue
             # tension positive: from the base to the free node along the local axis i → j
             sign = np.where(ends_in(grid, base.nodes)[e[sel], 0], 1.0, -1.0)
-            nrm = members.normals[n]
+            nrm = members.normals[n] if base.plan_normal is None else base.plan_normal
+            along = sign * (R[e[sel], 0] @ nrm)        # axis (base → free) · normal
             if base.plan_normal is not None:     # a planar face: its plan exactly
-                nrm = base.plan_normal
                 A = grid.area[e[sel]]
-                share[sel] = (A * sign * (R[e[sel], 0] @ nrm)).sum() / A.sum()
-            tilt = np.degrees(np.arccos(np.clip(sign * (R[e[sel], 0] @ nrm), -1.0, 1.0)))
+                share[sel] = (A * along).sum() / A.sum()
+            tilt = np.degrees(np.arccos(np.clip(along, -1.0, 1.0)))
             if tilt.max() > MAX_TILT:
                 raise CaseError(f"{base.path}.interface_law",
                                 f"coulomb needs the elements from the base's nodes normal "
@@ -213,7 +214,7 @@ class FrictionalContact:
         sl = self.sliding
         if sl.any():
             e = self.elements[sl]
-            delta = np.einsum("kai,ki->ka", geometry.B[e], u[geometry.edofs[e]])
+            delta = el.element_deformation(geometry.B[e], u[geometry.edofs[e]])
             V = self._V[sl]
             forces[e] -= np.einsum("kar,kr->ka", V, np.einsum("kar,ka->kr", V, delta)) \
                 / (1.0 + HARDENING)

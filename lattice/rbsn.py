@@ -43,11 +43,11 @@ from coupler.interface import Component, StepReport
 from . import elements as el
 from .fracture import FractureState
 from .friction import FrictionalContact
-from .slip import SlipCaps
 from .loading import FluidLoading, element_mean, pore_pressure
 from .material import Material
 from .measures import volumetric_strain
 from .rbsn_keys import INPUTS, LOAD_OUTPUTS, OUTPUTS, SCHEMA, VARIABLES
+from .slip import SlipCaps
 from .stiffness import LatticeGeometry, Stiffness
 from .step import CouplingStep
 from .supports import ends_in, layer_membership, read_supports, read_tractions

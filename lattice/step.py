@@ -33,6 +33,7 @@ import numpy as np
 
 from coupler import parallel
 
+from . import elements as el
 from .fracture import (closure_due, most_stressed, next_closure, next_critical,
                        stress_measure)
 from .friction import ContactEnds
@@ -355,10 +356,10 @@ class CouplingStep:
     def _contact_ends(self, ua, ub, sa, sb) -> ContactEnds:
         """The contact elements' relative displacements, and the forces, at both
         ends."""
-        lat, e = self.lat, self.contact.elements
-        B, edofs = lat.geometry.B[e], lat.geometry.edofs[e]
-        return ContactEnds(np.einsum("kai,ki->ka", B, ua[edofs]),
-                           np.einsum("kai,ki->ka", B, ub[edofs]), sa, sb)
+        geo, e = self.lat.geometry, self.contact.elements
+        B, edofs = geo.B[e], geo.edofs[e]
+        return ContactEnds(el.element_deformation(B, ua[edofs]),
+                           el.element_deformation(B, ub[edofs]), sa, sb)
 
     def _slides_now(self, ends: ContactEnds) -> bool:
         """Let the stuck contacts at their cap slide and the sliding ones whose slip

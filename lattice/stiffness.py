@@ -140,7 +140,7 @@ class Stiffness:
                 else np.einsum("kai,kar->kir", B, axes))            # (k, 2 ndof, r)
         dofs = self.perm[self.geometry.edofs[e]].astype(PETSc.IntType)   # (k, 2 ndof)
         if K.getComm().getRank() == 0:      # every process holds the change: one adds it
-            for rows, dK in zip(dofs, np.einsum("kir,kr,kjr->kij", cols, dk, cols)):
+            for rows, dK in zip(dofs, el.element_stiffness(np.swapaxes(cols, 1, 2), dk)):
                 K.setValues(rows, rows, dK.ravel(), addv=PETSc.InsertMode.ADD_VALUES)
         K.assemble()
         return cols, dofs

@@ -53,7 +53,8 @@ from coupler.schema import CaseError
 from . import elements as el
 from .supports import ends_in, layer_membership
 
-__all__ = ["FrictionalContact", "SLIP_RTOL", "MAX_FLIPS"]
+__all__ = ["FrictionalContact", "ContactEnds", "SpringChange", "switches_due",
+           "first_onset", "SLIP_RTOL", "MAX_FLIPS"]
 
 SLIP_RTOL = 1e-9    # an in-plan force within this (relative) of the cap is at the cap
 MAX_FLIPS = 4       # an element that switched this often in one step stays sliding
@@ -113,7 +114,7 @@ class FrictionalContact:
         those of ``interface_law: coulomb``) on ``grid``, the elements' frames ``R``
         (m, dim, dim). Refuses a base whose elements are not normal to its plan."""
         dim = grid.dim
-        bases = [b for b in bases if b.law == "coulomb"]
+        bases = [b for b in bases if b.law == "coulomb" and b.contact == "elements"]
         members = layer_membership(grid, bases)
         e = np.flatnonzero(members.layer >= 0)
         k, r = e.size, dim - 1
@@ -137,8 +138,9 @@ class FrictionalContact:
                                 f"to its plan (within {MAX_TILT:g}°); here they are up to "
                                 f"{tilt.max():.0f}° off (a node sheet's are tilted every "
                                 f"way, and each would carry the layer's in-plane stress "
-                                f"across its contact): use interface_law: secant, or a "
-                                f"regular grid whose bottom row is the base")
+                                f"across its contact): put the contact at the nodes "
+                                f"(interface_contact: nodes), or use a regular grid "
+                                f"whose bottom row is the base")
             normal[sel, :dim] = np.einsum("kab,b->ka", R[e[sel]], nrm) * sign[:, None]
             plan[sel, :dim] = np.einsum("kab,br->kar", R[e[sel]], _plan_axes(nrm))
         return cls(e, plan, normal, share * grid.area[e], members.layer[e],
@@ -233,37 +235,34 @@ class FrictionalContact:
 
     def due(self, ends, lam: float, just, flips) -> tuple[np.ndarray, np.ndarray]:
         """Stuck elements that slide now and sliding ones that stick now (indices into
-        :attr:`elements`), at λ = ``lam`` of the step's ``ends``
-        (:class:`ContactEnds`). A stuck element slides where its in-plan force is at
-        its cap and rising, or past it; a sliding one sticks where its slip goes
-        against its force, or that slid with no force once its cap is back. ``just``
-        (k,): switched at this λ already; ``flips`` (k,):
-        switches in this step (past :data:`MAX_FLIPS` an element stays sliding)."""
+        :attr:`elements`), at λ = ``lam`` of the step's ``ends`` (:class:`ContactEnds`;
+        :func:`switches_due`)."""
         f = ends.fa + lam * (ends.fb - ends.fa)
-        tau, cap = self.in_plan(f), self.cap(f)
-        dtau = self.in_plan(ends.fb) - self.in_plan(ends.fa)
-        dcap = self.cap(ends.fb) - self.cap(ends.fa)      # affine where the cap is > 0
-        size = np.linalg.norm(tau, axis=1)
-        rising = np.einsum("kr,kr->k", tau, dtau) - cap * dcap > 0
-        tol = SLIP_RTOL * (cap + size) + 1e-300
-        stuck = ~self.sliding & ~just
-        slide = stuck & ((size > cap + tol) | ((size >= cap - tol) & rising))
-        stick = np.zeros_like(slide)
         sl = self.sliding
-        if sl.any():
-            rate = self._slip_of(ends.db) - self._slip_of(ends.da)
-            held = np.linalg.norm(self.held_force[sl], axis=1)
-            against = np.einsum("kr,kr->k", rate, self.held_force[sl])
-            back = against < -SLIP_RTOL * np.linalg.norm(rate, axis=1) * held
-            # one that slid with no force (its cap at zero: μ > 0 under tension) holds
-            # again once its cap is back, and slides anew in the direction it is pushed
-            free = (held == 0.0) & (cap[sl] > tol[sl])
-            stick[sl] = (back | free) & ~just[sl] & (flips[sl] < MAX_FLIPS)
-        return np.flatnonzero(slide), np.flatnonzero(stick)
+        rate = (self._slip_of(ends.db) - self._slip_of(ends.da)) if sl.any() else None
+        return switches_due(self.in_plan(f), self.cap(f),
+                            self.in_plan(ends.fb) - self.in_plan(ends.fa),
+                            self.cap(ends.fb) - self.cap(ends.fa), sl, self.held_force,
+                            rate, just, flips)
 
-    def switch(self, slide, stick, ends, lam: float) -> None:
+    def ends(self, geometry, ua, ub, sa, sb) -> ContactEnds:
+        """The step's :class:`ContactEnds` from the displacements (grid order) and the
+        element forces at both ends (``geometry``: :class:`lattice.stiffness.LatticeGeometry`)."""
+        B, edofs = geometry.B[self.elements], geometry.edofs[self.elements]
+        return ContactEnds(el.element_deformation(B, ua[edofs]),
+                           el.element_deformation(B, ub[edofs]), sa, sb)
+
+    def switch(self, slide, stick, ends, lam: float) -> SpringChange:
         """Elements ``slide`` start sliding at their present in-plan force (brought to
-        the cap where past it) and ``stick`` stick at their present slip."""
+        the cap where past it) and ``stick`` stick at their present slip; returns the
+        change of their stiffness."""
+        which = np.concatenate([slide, stick])
+        axes, dk = self.stiffness_change(which)
+        dk[slide.size:] *= -1.0                     # sticking gives the stiffness back
+        self._switch_state(slide, stick, ends, lam)
+        return SpringChange(dk, elements=self.elements[which], axes=axes)
+
+    def _switch_state(self, slide, stick, ends, lam: float) -> None:
         f = ends.fa + lam * (ends.fb - ends.fa)
         if stick.size:
             on = np.flatnonzero(self.sliding)
@@ -284,31 +283,12 @@ class FrictionalContact:
 
     def next_slip(self, ends, lam0: float) -> float:
         """Smallest λ in (λ0, 1] at which a stuck element's in-plan force reaches its
-        cap, rising (``|τ|² = τ_c²``, quadratic in λ); inf where none does."""
+        cap, rising (:func:`first_onset`); inf where none does."""
         stuck = ~self.sliding
         if not stuck.any():
             return np.inf
-        ta, tb = self.in_plan(ends.fa)[stuck], self.in_plan(ends.fb)[stuck]
-        ca, cb = self.cap(ends.fa)[stuck], self.cap(ends.fb)[stuck]
-        dt, dc = tb - ta, cb - ca
-        a = np.einsum("kr,kr->k", dt, dt) - dc * dc
-        b = 2.0 * (np.einsum("kr,kr->k", ta, dt) - ca * dc)
-        c = np.einsum("kr,kr->k", ta, ta) - ca * ca
-        disc2 = b * b - 4.0 * a * c
-        with np.errstate(divide="ignore", invalid="ignore"):
-            disc = np.sqrt(np.maximum(disc2, 0.0))
-            q = -0.5 * (b + np.copysign(disc, b))
-            roots = (np.where(a != 0, q / a, np.where(b != 0, -c / b, np.inf)),
-                     np.where(q != 0, c / q, np.inf))
-        best = np.inf
-        for r in roots:
-            r = np.where(np.isfinite(r), r, np.inf)
-            ok = np.isfinite(r) & (r > lam0) & (r <= 1.0 + 1e-12) & (disc2 >= 0)
-            r0 = np.where(ok, r, 0.0)
-            ok &= (2.0 * a * r0 + b > 0) & (ca + r0 * dc >= 0)
-            if ok.any():
-                best = min(best, float(r[ok].min()))
-        return best
+        return first_onset(self.in_plan(ends.fa)[stuck], self.in_plan(ends.fb)[stuck],
+                           self.cap(ends.fa)[stuck], self.cap(ends.fb)[stuck], lam0)
 
     # ------------------------------------------------------------ state
     def state(self) -> dict:
@@ -332,3 +312,68 @@ class ContactEnds:
     db: np.ndarray
     fa: np.ndarray
     fb: np.ndarray
+
+
+@dataclass
+class SpringChange:
+    """A change of the lattice's stiffness that contacts switching make: of the springs
+    of ``elements`` by ``dk`` along ``axes`` (:meth:`lattice.stiffness.Stiffness.change`),
+    or of springs to the ground at grid DOFs ``dofs`` by ``dk`` (k,), whose loads change
+    by ``dload`` (k,) [N] (:meth:`lattice.stiffness.Stiffness.change_nodal`)."""
+    dk: np.ndarray
+    elements: np.ndarray | None = None
+    axes: np.ndarray | None = None
+    dofs: np.ndarray | None = None
+    dload: np.ndarray | None = None
+
+
+def switches_due(tau, cap, dtau, dcap, sliding, held_force, rate, just,
+                 flips) -> tuple[np.ndarray, np.ndarray]:
+    """The contacts that begin to slide now and those that stick now (indices).
+
+    ``tau`` (k, r) in-plan forces [N] and ``cap`` (k,) Coulomb caps at this λ, ``dtau``
+    and ``dcap`` their changes over the step (both affine in λ for the present
+    stiffness); ``held_force`` (k, r) the sliding ones' τ*, ``rate`` (j, r) their slip's
+    change over the step (None: none slides). A stuck contact slides where its in-plan
+    force is at its cap and rising, or past it; a sliding one sticks where its slip goes
+    against its force, or where it slid with no force (its cap at zero: μ > 0 under
+    tension) and its cap is back. ``just`` (k,): switched at this λ already; ``flips``
+    (k,): switches in this step (past :data:`MAX_FLIPS` a contact stays sliding)."""
+    size = np.linalg.norm(tau, axis=1)
+    rising = np.einsum("kr,kr->k", tau, dtau) - cap * dcap > 0
+    tol = SLIP_RTOL * (cap + size) + 1e-300
+    stuck = ~sliding & ~just
+    slide = stuck & ((size > cap + tol) | ((size >= cap - tol) & rising))
+    stick = np.zeros_like(slide)
+    if sliding.any():
+        held = np.linalg.norm(held_force[sliding], axis=1)
+        against = np.einsum("kr,kr->k", rate, held_force[sliding])
+        back = against < -SLIP_RTOL * np.linalg.norm(rate, axis=1) * held
+        free = (held == 0.0) & (cap[sliding] > tol[sliding])
+        stick[sliding] = (back | free) & ~just[sliding] & (flips[sliding] < MAX_FLIPS)
+    return np.flatnonzero(slide), np.flatnonzero(stick)
+
+
+def first_onset(ta, tb, ca, cb, lam0: float) -> float:
+    """Smallest λ in (λ0, 1] at which an in-plan force ``ta + λ (tb − ta)`` (k, r)
+    reaches its cap ``ca + λ (cb − ca)`` (k,), rising: a root of ``|τ|² = τ_c²``
+    (quadratic in λ) where the cap is not negative; inf where none does."""
+    dt, dc = tb - ta, cb - ca
+    a = np.einsum("kr,kr->k", dt, dt) - dc * dc
+    b = 2.0 * (np.einsum("kr,kr->k", ta, dt) - ca * dc)
+    c = np.einsum("kr,kr->k", ta, ta) - ca * ca
+    disc2 = b * b - 4.0 * a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = np.sqrt(np.maximum(disc2, 0.0))
+        q = -0.5 * (b + np.copysign(disc, b))
+        roots = (np.where(a != 0, q / a, np.where(b != 0, -c / b, np.inf)),
+                 np.where(q != 0, c / q, np.inf))
+    best = np.inf
+    for r in roots:
+        r = np.where(np.isfinite(r), r, np.inf)
+        ok = np.isfinite(r) & (r > lam0) & (r <= 1.0 + 1e-12) & (disc2 >= 0)
+        r0 = np.where(ok, r, 0.0)
+        ok &= (2.0 * a * r0 + b > 0) & (ca + r0 * dc >= 0)
+        if ok.any():
+            best = min(best, float(r[ok].min()))
+    return best

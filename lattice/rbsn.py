@@ -16,7 +16,9 @@ The parts, each in its module:
 - :mod:`lattice.fracture`: the saw-tooth state, the stress measure (Eqs. 3–4) and the
   search for the next critical element;
 - :mod:`lattice.slip`: the slip caps of sliding bases (secant law);
-- :mod:`lattice.friction`: the frictional contacts of sliding bases (Coulomb law);
+- :mod:`lattice.friction`, :mod:`lattice.node_contact`: the frictional contacts of
+  sliding bases (Coulomb law) at their elements or their nodes
+  (:mod:`lattice.contact_events`: their events);
 - :mod:`lattice.stiffness`: assembly (dolfinx), solves and Woodbury updates;
 - :mod:`lattice.step`: the event loop of one coupling step.
 
@@ -43,6 +45,7 @@ from coupler.interface import Component, StepReport
 from . import elements as el
 from .fracture import FractureState
 from .friction import FrictionalContact
+from .node_contact import NodeContact
 from .loading import FluidLoading, element_mean, pore_pressure
 from .material import Material
 from .measures import volumetric_strain
@@ -55,6 +58,13 @@ from .supports import ends_in, layer_membership, read_supports, read_tractions
 __all__ = ["RBSN", "pore_pressure"]
 
 _AMBIENT = 101325.0    # [Pa] gas and liquid pressure before the flow sets any
+#: the springs between two nodes of a base whose contact is at its nodes, per unit of
+#: their own: they carry nothing, as between two held nodes (the base's nodes are the
+#: soil's feet on the plate, each sliding on its own; a node sheet's elements among
+#: its nodes, held by the contact's stiff springs, would carry the restrained
+#: shrinkage and crack through the sheet), and no spring is zero (ratios of springs
+#: stay finite)
+HELD_BETWEEN = 1.0e-9
 
 
 def _copy(fields: dict | None) -> dict | None:
@@ -92,6 +102,10 @@ class RBSN(Component):
         self.slip_every = int(config["solver"]["slip_check_every"])
         self.contact = FrictionalContact.of(g, self.supports.sliding, self.geometry.R,
                                             self.geometry.ndof)
+        self.node_contact = NodeContact.of(g, self.supports.sliding, self.geometry.ndof)
+        on = np.zeros(g.n_nodes, bool)
+        on[self.node_contact.nodes] = True
+        self.between_contact_nodes = on[g.element_nodes].all(axis=1)
         self.over_crack_band = 0              # elements longer than 2 l_ch (last step)
         self.fracture = self._intact()
         self.dfn_factor = np.ones(m)          # strength factor of the DFN facets
@@ -140,16 +154,28 @@ class RBSN(Component):
     def _excluded(self) -> np.ndarray:
         """Elements left out of the fracture search: one between two nodes whose every
         DOF is held carries nothing to the rest of the lattice, and one bonded to an
-        unbreakable support must not break, nor one in series with a frictional
-        contact (a Coulomb base: it slides)."""
+        unbreakable support must not break, nor one in series with a frictional contact
+        (a Coulomb base at its elements: it slides), nor one between two nodes of a
+        base whose contact is at its nodes (it carries nothing, as between held
+        nodes)."""
         g, nd = self.grid, self.geometry.ndof
         held = np.zeros(g.n_nodes * nd, bool)
         held[self.supports.rows] = True
         node_held = held.reshape(-1, nd).all(axis=1)
         out = (node_held[g.element_nodes].all(axis=1)
-               | self.supports.bonded[g.element_nodes].any(axis=1))
+               | self.supports.bonded[g.element_nodes].any(axis=1)
+               | self.between_contact_nodes)
         out[self.contact.elements] = True
         return out
+
+    def element_springs(self, saturation: np.ndarray) -> np.ndarray:
+        """Undamaged springs (m, ndof) at the element ``saturation`` (m,)
+        (:meth:`lattice.material.Material.springs`), those between two nodes of a base
+        whose contact is at its nodes all but none (:data:`HELD_BETWEEN`)."""
+        k = self.material.springs(self.grid, saturation, self.time, self.supports.compliant,
+                                  self.compliant_members)
+        k[self.between_contact_nodes] *= HELD_BETWEEN
+        return k
 
     def law_of(self, e: int):
         """The saw-tooth law of element ``e`` (its contact layer's, or the material's)."""
@@ -170,7 +196,8 @@ class RBSN(Component):
             fint = el.internal_forces(self.geometry.B, self.forces, g.element_nodes,
                                       g.n_nodes)
             reactions = np.zeros((g.n_nodes, nd))
-            rows = self.supports.rows
+            # the held DOFs', and the node contacts' (the plate's force on the node)
+            rows = np.concatenate([self.supports.rows, self.node_contact.dofs.ravel()])
             reactions.ravel()[rows] = fint[rows]         # free DOFs are in equilibrium
             return el.nodal_stress(g, self.geometry.R, self.forces, reactions[:, :g.dim])
         if name == "normal_stress":
@@ -266,15 +293,16 @@ class RBSN(Component):
     def statistics(self) -> dict:
         """The run's work so far: ``fracture_events``, ``factorisations`` of the stiffness
         matrix, ``slip_updates`` (times slip caps were lowered), ``contact_slips`` and
-        ``contact_sticks`` (frictional contacts of Coulomb bases that began to slide,
-        and that stuck again), ``over_crack_band``
+        ``contact_sticks`` (frictional contacts of Coulomb bases, at their elements or
+        their nodes, that began to slide, and that stuck again), ``over_crack_band``
         (elements longer than 2 l_ch in the last step: their strength is capped with
         ``strength_cap: crack_band``, as given with ``none``) and ``crack_closures``
         (cracks closed or opened again, ``crack_closure: true``)."""
         return {"fracture_events": len(self.events),
                 "factorisations": self.stiffness.solver.factorisations,
                 "slip_updates": self.slip.updates,
-                "contact_slips": self.contact.slips, "contact_sticks": self.contact.sticks,
+                "contact_slips": self.contact.slips + self.node_contact.slips,
+                "contact_sticks": self.contact.sticks + self.node_contact.sticks,
                 "over_crack_band": self.over_crack_band,
                 "crack_closures": self.fracture.closures}
 
@@ -381,9 +409,8 @@ class RBSN(Component):
             return
         self.inputs_at_start = _copy(self.inputs)
         self.inputs_before = _copy(self.inputs)
-        self.springs = self.material.springs(
-            self.grid, self.element_mean(self.inputs_at_start["saturation"]), self.time,
-            self.supports.compliant, self.compliant_members)
+        self.springs = self.element_springs(
+            self.element_mean(self.inputs_at_start["saturation"]))
         self.forces = self.prestress(self.inputs_at_start, self.springs,
                                      self.eigenstrain_now).copy()
 
@@ -399,6 +426,7 @@ class RBSN(Component):
                                    else self.eigenstrain_at_step_start.copy()),
                 "k_prev": self.springs_before, "load": self.load,
                 "slip_factor": self.slip.factor.copy(), "contact": self.contact.state(),
+                "node_contact": self.node_contact.state(),
                 "events": list(self.events), "path": list(self.path),
                 "initiation": None if self.initiation is None
                 else (self.initiation[0], self.initiation[1].copy()),
@@ -427,6 +455,8 @@ class RBSN(Component):
         self.slip.factor = state["slip_factor"].copy()
         if "contact" in state:
             self.contact.restore(state["contact"])
+        if "node_contact" in state:
+            self.node_contact.restore(state["node_contact"])
         self.events[:] = state["events"]
         self.path[:] = state["path"]
         ini = state["initiation"]

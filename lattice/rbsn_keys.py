@@ -88,8 +88,20 @@ def support_item() -> Section:
                                        "springs and prestress untouched; each slip and "
                                        "stick an event of the step; those elements do "
                                        "not fracture, and must be normal to the plan "
-                                       "(a regular grid's bottom row)",
+                                       "(a regular grid's bottom row); or, with "
+                                       "interface_contact: nodes, the contact at each "
+                                       "of these nodes",
                              default="secant", choices=("secant", "coulomb")),
+        "interface_contact": Key("string", "interface_law: coulomb: where the contact "
+                                           "is: elements (in series with each element "
+                                           "from these nodes) or nodes (between each "
+                                           "node and the plate: its in-plan DOFs held "
+                                           "by a stiff spring that slides where the "
+                                           "node's reaction reaches (c + μ σ_n) times "
+                                           "its footprint on the surface; for a node "
+                                           "sheet, whose elements are tilted; the base "
+                                           "a planar surface normal to x, y or z)",
+                                 default="elements", choices=("elements", "nodes")),
         "interface_friction": Key("number", "interface_law: coulomb: friction "
                                             "coefficient μ (0: Tresca)", default=0.0,
                                   minimum=0.0),

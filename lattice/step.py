@@ -12,9 +12,11 @@ Around the fracture events:
 - sliding bases with the secant law (:mod:`lattice.slip`): their caps are lowered on
   the end state at the step's start, and checked again once an element that broke is
   through its teeth;
-- sliding bases with the Coulomb law (:mod:`lattice.friction`): a stuck contact begins
-  to slide where its in-plan force reaches its cap, and a sliding one sticks where its
-  slip would turn back; each switch is an event of the same loop (a low-rank change);
+- sliding bases with the Coulomb law (:mod:`lattice.friction` at the elements,
+  :mod:`lattice.node_contact` at the nodes; :mod:`lattice.contact_events`): a stuck
+  contact begins to slide where its in-plan force reaches its cap, and a sliding one
+  sticks where its slip would turn back; each switch is an event of the same loop (a
+  low-rank change);
 - fluid in the fracture cells (``fracture_fluid: volume``) keeps its volume through an
   event: its pressure drops by ``dp``, the same on every wet facet, as the crack widens;
 - cracks close and open (``crack_closure: true``): a damaged element whose gap (its
@@ -33,10 +35,9 @@ import numpy as np
 
 from coupler import parallel
 
-from . import elements as el
 from .fracture import (closure_due, most_stressed, next_closure, next_critical,
                        stress_measure)
-from .friction import ContactEnds
+from .contact_events import ContactEvents
 from .slip import SLIP_EVENT_ITERATIONS, SLIP_EVENT_RTOL, SLIP_ITERATIONS, SLIP_RTOL
 
 __all__ = ["InStep", "CouplingStep", "BEAT_EVERY"]
@@ -96,7 +97,7 @@ class EndStates:
         return cls(*solutions)
 
 
-class CouplingStep:
+class CouplingStep(ContactEvents):
     """The step from the lattice's present state over ``dt`` [s] (``lattice``: the
     :class:`lattice.rbsn.RBSN` component, whose state it advances)."""
 
@@ -107,18 +108,14 @@ class CouplingStep:
         self.inp_a, self.inp_b = lat.inputs_before, lat.inputs
         # stiffness and strength from the saturation at the end of the step (staggered)
         self.saturation = S_b = lat.element_mean(self.inp_b["saturation"])
-        self.raw_springs = lat.material.springs(g, S_b, lat.time, lat.supports.compliant,
-                                                lat.compliant_members)
+        self.raw_springs = lat.element_springs(S_b)
         lat.springs = self.raw_springs
         if lat.slip:
             lat.springs = lat.slip.apply(self.raw_springs, g.dim)
         self.tensile, self.energy, lat.over_crack_band = lat.material.strengths(
             g, S_b, lat.time, lat.excluded, lat.dfn_factor, lat.supports.contacts,
             lat.fracture.contact, self.raw_springs)
-        self.contact = lat.contact if lat.contact else None     # sliding bases
-        if self.contact is not None:     # its elements never fracture: springs intact
-            self.contact.prepare(lat.springs, S_b, g, lat.time, lat.forces,
-                                 refresh=resume is None)
+        self._init_contacts(lat, S_b, lat.springs, refresh=resume is None)
         self.eps_a, self.eps_b = lat.step_eigenstrains(
             self.inp_a, self.inp_b, lat.springs,
             start=None if resume is None else lat.eigenstrain_at_step_start)
@@ -128,10 +125,7 @@ class CouplingStep:
         self.force_a, self.force_b = ((lat.external(self.t_a), lat.external(self.t_a + dt))
                                       if lat.tractions else (0.0, 0.0))
         self.K = lat.stiffness.matrix(lat.fracture.damaged(lat.springs))
-        if self.contact is not None and self.contact.sliding.any():
-            on = np.flatnonzero(self.contact.sliding)
-            axes, dk = self.contact.stiffness_change(on)
-            lat.stiffness.add(self.contact.elements[on], dk, self.K, axes)
+        self._contacts_in_matrix()
         self.p_ref = lat.reference_pressure()        # the same all step
         self.qa, self.qb = self.prestresses()
         pf = self.inp_b.get("fracture_liquid_pressure")
@@ -144,12 +138,8 @@ class CouplingStep:
         self.closing = lat.config["crack_closure"]
         self.mine = parallel.my_share(g.n_elements)   # the elements this process searches
         self.flips = np.zeros(g.n_elements, np.int64)        # closure switches this step
-        n_contact = 0 if self.contact is None else self.contact.elements.size
-        self.slide_flips = np.zeros(n_contact, np.int64)     # contact switches this step
-        self.just_slid = np.zeros(n_contact, bool)           # … at this λ
         self.just_closed = np.zeros(g.n_elements, bool)      # cracks switched at this λ
         self.lam_of_just = -1.0
-        self.lam_of_slide = -1.0
         self.gap_offsets = None     # the stress-free parts of the gaps at both ends
         self.state = InStep(dt) if resume is None else InStep.from_dict(resume, dt)
         if resume is not None:    # inside this step (a restart file): factorise afresh
@@ -180,6 +170,7 @@ class CouplingStep:
         rhs = [lat.stiffness.load_vector(self.qa, k) + self.force_a,
                lat.stiffness.load_vector(self.qb, k) + self.force_b]
         held = [self.held_a, self.held_b]
+        self._contact_loads(rhs)
         if self.unit_push is not None:
             rhs.append(lat.stiffness.load_vector(self.unit_push, k))
             held.append(np.zeros_like(self.held_a))
@@ -227,7 +218,11 @@ class CouplingStep:
         c = c.reshape(-1, 2)
         if self.unit_push is not None:     # the unit-push column solved with the end states
             c = np.column_stack([c, np.zeros(c.shape[0])])
-        U = lat.stiffness.resolve(c)
+        return self.states_of(lat.stiffness.resolve(c))
+
+    @staticmethod
+    def states_of(U) -> EndStates | None:
+        """The :class:`EndStates` of the solutions ``U`` (None: none)."""
         return None if U is None else EndStates.of(U)
 
     def settle(self, rtol: float, iterations: int, what: str) -> None:
@@ -353,39 +348,6 @@ class CouplingStep:
             return True
         return False
 
-    def _contact_ends(self, ua, ub, sa, sb) -> ContactEnds:
-        """The contact elements' relative displacements, and the forces, at both
-        ends."""
-        geo, e = self.lat.geometry, self.contact.elements
-        B, edofs = geo.B[e], geo.edofs[e]
-        return ContactEnds(el.element_deformation(B, ua[edofs]),
-                           el.element_deformation(B, ub[edofs]), sa, sb)
-
-    def _slides_now(self, ends: ContactEnds) -> bool:
-        """Let the stuck contacts at their cap slide and the sliding ones whose slip
-        turns back stick (the springs changed by Woodbury); True where any did."""
-        lat, st, c = self.lat, self.state, self.contact
-        if st.lam != self.lam_of_slide:
-            self.just_slid[:], self.lam_of_slide = False, st.lam
-        slide, stick = c.due(ends, st.lam, self.just_slid, self.slide_flips)
-        if not (slide.size or stick.size):
-            return False
-        which = np.concatenate([slide, stick])
-        axes, dk = c.stiffness_change(which)
-        dk[slide.size:] *= -1.0                     # sticking gives the stiffness back
-        c.switch(slide, stick, ends, st.lam)
-        e = c.elements[which]
-        lat.stiffness.change(e, dk, self.K, axes)
-        self.respring(e, dk, axes)
-        self.just_slid[which] = True
-        self.slide_flips[which] += 1
-        st.slides += which.size
-        if st.slides > 4 * lat.config["max_events"]:
-            raise RuntimeError(f"more than {4 * lat.config['max_events']} slips and "
-                               f"sticks of the sliding bases in one step at t = "
-                               f"{self.t_a:g} s: shorten the coupling step")
-        return True
-
     def _switch_comes_first(self, gaps, ends, lam_next: float, e: int) -> bool:
         """Advance to the next crack to close or open, or contact to slide (``gaps``,
         ``ends``: at both ends), where it comes no later than the next fracture event
@@ -394,8 +356,8 @@ class CouplingStep:
         lam = np.inf
         if self.closing:
             lam = next_closure(self.lat.fracture, *gaps, st.lam, self.flips)
-        if self.contact is not None:
-            lam = min(lam, self.contact.next_slip(ends, st.lam))
+        if self.contacts:
+            lam = min(lam, self._next_slip(ends))
         if lam > (lam_next if e >= 0 else 1.0):
             return False
         st.lam = lam
@@ -450,7 +412,7 @@ class CouplingStep:
             if self.closing and self._closures_now(*gaps):
                 continue
             ends = None
-            if self.contact is not None:
+            if self.contacts:
                 ends = self._contact_ends(ua, ub, sa, sb)
                 if self._slides_now(ends):
                     continue
@@ -473,7 +435,7 @@ class CouplingStep:
                 self.settle(SLIP_EVENT_RTOL, SLIP_EVENT_ITERATIONS,
                             f"after fracture event {st.broken} of the step")
                 continue
-            if ((self.closing or self.contact is not None)
+            if ((self.closing or self.contacts)
                     and self._switch_comes_first(gaps, ends, lam_next, e)):
                 continue                   # cracks and contacts switch at the loop's top
             if e < 0:

@@ -155,10 +155,7 @@ class Stiffness:
         its axes ``v = axes[c, :, a]`` in the local frame (``dk`` (k, r)): a frictional
         contact's (:mod:`lattice.friction`); without, the springs' own axes."""
         cols, dofs = self.add(e, dk, K, axes)
-        if not self.woodbury:
-            return
-        if not self.solver.takes_update(int(np.count_nonzero(dk))):
-            self.solver.set_operator(K, self.solver.rows)          # many: factorise again
+        if not self._takes(dk, K):
             return
         flat = dofs.ravel()
         uniq, first, inv = np.unique(flat, return_index=True, return_inverse=True)
@@ -171,3 +168,34 @@ class Stiffness:
         for c in range(e.size):
             np.add.at(Bt, (inv[c], slice(c * r, (c + 1) * r)), cols[c])
         self.solver.add_update(uniq[order], Bt, dk.ravel())
+
+    def add_nodal(self, dofs: np.ndarray, dk: np.ndarray, K) -> np.ndarray:
+        """Add springs to the ground ``dk`` (k,) [N/m] at grid DOFs ``dofs`` (k,) to ``K``
+        alone; returns their PETSc DOFs."""
+        from petsc4py import PETSc
+
+        rows = self.perm[np.asarray(dofs)].astype(PETSc.IntType)
+        if K.getComm().getRank() == 0:      # every process holds the change: one adds it
+            for r, d in zip(rows, np.asarray(dk, dtype=float)):
+                K.setValue(r, r, d, addv=PETSc.InsertMode.ADD_VALUES)
+        K.assemble()
+        return rows
+
+    def change_nodal(self, dofs: np.ndarray, dk: np.ndarray, K) -> None:
+        """Change springs to the ground at grid DOFs ``dofs`` (k,) by ``dk`` (k,): ``K``
+        in place and the factors with it (one Woodbury update of unit columns, or a
+        factorisation where the solver does not take that many)."""
+        rows = self.add_nodal(dofs, dk, K)
+        if self._takes(dk, K):
+            self.solver.add_update(rows, np.eye(rows.size), np.asarray(dk, dtype=float))
+
+    def _takes(self, dk: np.ndarray, K) -> bool:
+        """Whether a change ``dk`` already in ``K`` goes to the factors by Woodbury;
+        False without Woodbury, or where the solver does not take that many columns
+        (then ``K`` is factorised again here)."""
+        if not self.woodbury:
+            return False
+        if not self.solver.takes_update(int(np.count_nonzero(dk))):
+            self.solver.set_operator(K, self.solver.rows)          # many: factorise again
+            return False
+        return True

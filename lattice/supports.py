@@ -62,6 +62,8 @@ class SlidingBase:
     friction: float = 0.0
     plan_normal: np.ndarray | None = None   # a planar surface's (into the sample)
     law: str = "secant"                     # or coulomb (:mod:`lattice.friction`)
+    contact: str = "elements"               # coulomb: or nodes (:mod:`lattice.node_contact`)
+    surface: str | None = None
 
 
 @dataclass(frozen=True)
@@ -174,12 +176,18 @@ def _layers(grid, path: str, sup, nodes: np.ndarray, supports: Supports) -> None
         supports.sliding.append(SlidingBase(
             path, nodes, Expression(sup["interface_yield"], names=("S",)),
             float(sup["interface_friction"]), _plane_of(grid, sup["surface"]),
-            sup["interface_law"]))
+            sup["interface_law"], sup["interface_contact"], sup["surface"]))
+        if sup["interface_contact"] == "nodes" and sup["interface_law"] != "coulomb":
+            raise CaseError(f"{path}.interface_contact", "nodes only with interface_law: "
+                                                         "coulomb")
         if sup["interface_friction"] and sup["interface_law"] != "coulomb":
             raise CaseError(f"{path}.interface_friction", "only with interface_law: "
                                                           "coulomb")
-    elif sup["interface_friction"]:
-        raise CaseError(f"{path}.interface_friction", "only with interface_yield")
+    else:
+        for key, default in (("interface_friction", 0.0), ("interface_law", "secant"),
+                             ("interface_contact", "elements")):
+            if sup[key] != default:
+                raise CaseError(f"{path}.{key}", "only with interface_yield")
     if (sup["interface_yield"] is not None and sup["interface_law"] == "coulomb"
             and sup["bond"] == "interface"):
         raise CaseError(f"{path}.interface_yield", "a sliding base does not take bond: "
@@ -225,7 +233,39 @@ def read_supports(config, grid, ndof: int) -> Supports:
                         load_support=ls)
     for name, sup in config["supports"].items():
         _layers(grid, f"mechanics.supports.{name}", sup, blocks[name].nodes, supports)
+    released = [_released(grid, b, blocks, all_rows, ndof) for b in supports.sliding
+                if b.law == "coulomb" and b.contact == "nodes"]
+    if released:
+        free = np.isin(rows, np.concatenate(released))
+        supports.keep, supports.rows = keep[~free], rows[~free]
+        supports.position = np.full(grid.n_nodes * ndof, -1)
+        supports.position[supports.rows] = np.arange(supports.rows.size)
     return supports
+
+
+def _released(grid, base: SlidingBase, blocks, all_rows, ndof: int) -> np.ndarray:
+    """The grid DOFs that a base with its contact at the nodes no longer holds: its
+    nodes' in-plan translations, which it must hold and not move, and no other support
+    may hold."""
+    from .node_contact import in_plan_dofs
+
+    dofs, _, _ = in_plan_dofs(base, grid, ndof)
+    block = blocks[base.path.rsplit(".", 1)[1]]
+    held = (block.nodes[:, None] * ndof + block.components[None]).ravel()
+    names = DOF_NAMES[grid.dim]
+    if not np.isin(dofs, held).all():
+        raise CaseError(f"{base.path}.interface_contact",
+                        f"nodes needs the base to fix its nodes' in-plan translations "
+                        f"({', '.join(names[a] for a in np.unique(dofs % ndof))})")
+    for c, expr in zip(block.components, block.values):
+        if expr is not None and np.isin(c, dofs % ndof):
+            raise CaseError(f"{base.path}.displacement.{names[c]}",
+                            "a base whose contact is at its nodes does not move in its "
+                            "plan")
+    if np.count_nonzero(np.isin(all_rows, dofs)) > dofs.size:
+        raise CaseError(f"{base.path}.interface_contact",
+                        "another support holds some of its nodes' in-plan translations")
+    return dofs.ravel()
 
 
 def read_tractions(config, grid, ndof: int) -> list[Traction]:

@@ -572,8 +572,12 @@ def _bar_on_a_base(L, width, H, nz, E, alpha_s, dS, end, step, base, material=""
     """A bar 2L long (x), ``width`` wide, H high in ``nz`` cells (2 mm cells along x),
     its bottom row of nodes held by ``base`` (extra support keys), drying uniformly by
     dS up to t = 1 s, then held; ``plane``: every node held in y (no shrinkage across
-    the bar: its base slides along x only)."""
-    held_in_y = '\n    plane: {nodes: "1", fix: [uy]}' if plane else ""
+    the bar: its base slides along x only), but for the base's with ``plane="above"``
+    (a base with its contact at its nodes holds their y itself)."""
+    held_in_y = ""
+    if plane:
+        which = "1" if plane is True else f"z > {H / nz}"
+        held_in_y = f'\n    plane: {{nodes: "{which}", fix: [uy]}}'
     return prepare(load_text(f"""
 grid: {{type: regular, size: [{2 * L}, {width}, {H}], cells: [200, 2, {nz}], origin: [{-L}, 0, 0]}}
 time: {{end: {end}, step: {step}}}
@@ -614,7 +618,15 @@ def test_layer_on_a_compliant_base_follows_the_shear_lag_solution(tmp_path):
         assert sigma[along][sel].mean() == pytest.approx(exact[sel].mean(), abs=0.02)
 
 
-@pytest.mark.parametrize("law", ["secant", "coulomb"])
+#: a sliding base's law and where its contact is: the keys, and whether the bar is held
+#: in y ("above": but for the base's nodes, whose contacts hold them)
+LAWS = {"secant": ("interface_law: secant", False),
+        "coulomb": ("interface_law: coulomb", True),
+        "coulomb-nodes": ("interface_law: coulomb, surface: bottom, "
+                          "interface_contact: nodes", "above")}
+
+
+@pytest.mark.parametrize("law", list(LAWS))
 @pytest.mark.slow
 def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(law, tmp_path):
     """A bar 2L long shrinking (α_s ΔS) on a base that it slides on under the shear
@@ -628,17 +640,19 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(law, tmp_
     within 2 % past 4h of its ends). The drying comes in 20 steps and two more hold
     it; the secant caps are iterated on each step's end state; the Coulomb contacts
     begin to slide as events of the step (the bar held in y: with a free width its
-    base slides across first, which takes the whole cap of an isotropic contact)."""
+    base slides across first, which takes the whole cap of an isotropic contact), at
+    the elements or at the base's nodes."""
     E, alpha_s, dS = 1.0e6, 0.358, 0.05
     L, H, nz = 0.2, 0.012, 6
     dz = H / nz
+    keys, plane = LAWS[law]
     h = H - dz
     L_s = L / 2
     tau = E * alpha_s * dS * h / L_s
 
     def bar(extra):
         setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.1, 0.05, extra,
-                               plane=law == "coulomb")
+                               plane=plane if "interface" in extra else False)
         run_to_end(setup.case, tmp_path / "slip_bar.nc", setup=setup)
         g = setup.grid
         sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
@@ -649,7 +663,7 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(law, tmp_
         s = np.array([sigma[along][columns == c].mean() for c in np.unique(columns)])
         return d, s, setup.mechanics
 
-    d, s, _ = bar(f", interface_yield: {tau}, interface_law: {law}")
+    d, s, _ = bar(f", interface_yield: {tau}, {keys}")
     exact = np.minimum(d / L_s, 1.0)
     zone = (d > h) & (d < L_s - 3 * h)
     assert zone.sum() > 20
@@ -662,7 +676,8 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(law, tmp_
 @pytest.mark.parametrize("law, updates, teeth, every", [
     ("secant", "woodbury", 1, 1), ("secant", "refactor", 1, 1), ("secant", "woodbury", 2, 1),
     ("secant", "woodbury", 2, 2), ("coulomb", "woodbury", 1, 1), ("coulomb", "refactor", 1, 1),
-    ("coulomb", "woodbury", 2, 1)])
+    ("coulomb", "woodbury", 2, 1), ("coulomb-nodes", "woodbury", 1, 1),
+    ("coulomb-nodes", "refactor", 1, 1)])
 @pytest.mark.slow
 def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_long(
         law, updates, teeth, every, tmp_path):
@@ -685,11 +700,12 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
     dz = H / nz
     h = H - dz
     ft, L_s = 0.5 * E * alpha_s * dS, 0.04
+    keys, plane = LAWS[law]
     setup = _bar_on_a_base(L, 0.004, H, nz, E, alpha_s, dS, 1.1, 0.05,
-                           f", interface_yield: {ft * h / L_s}, interface_law: {law}",
+                           f", interface_yield: {ft * h / L_s}, {keys}",
                            f", tensile_strength: {ft}, fracture_energy: 1.0e-3, teeth: {teeth}",
                            f"solver: {{fracture_updates: {updates}, "
-                           f"slip_check_every: {every}}}", plane=law == "coulomb")
+                           f"slip_check_every: {every}}}", plane=plane)
     run_to_end(setup.case, tmp_path / f"slip_cracks_{law}_{updates}_{teeth}_{every}.nc",
                setup=setup)
     g, m = setup.grid, setup.mechanics

@@ -119,15 +119,17 @@ def test_mirror_images_and_closing_cracks_on_several_processes(tmp_path, n):
     assert "crack_closures = 4" in res.attrs["mechanics_statistics"]
 
 
-def test_a_coulomb_base_slides_alike_on_two_processes(tmp_path):
+@pytest.mark.parametrize("contact", ["elements", "nodes"])
+def test_a_coulomb_base_slides_alike_on_two_processes(contact, tmp_path):
     """The pressed block of tests/test_friction.py sheared to and fro (its 16 Coulomb
-    contacts slide, stick and slide back, each switch an event): every field within
-    1e-10 on two processes as on one, the same slips and sticks."""
-    from tests.test_friction import BLOCK, C, H, THERE_AND_BACK, W
+    contacts, at its base's elements or nodes, slide, stick and slide back, each switch
+    an event): every field within 1e-10 on two processes as on one, the same slips and
+    sticks."""
+    from tests.test_friction import C, THERE_AND_BACK, _block
 
     case = tmp_path / "block.yaml"
-    case.write_text(BLOCK.format(W=W, H=H, c=C, friction=", interface_friction: 0.5",
-                                 p=5.0e3, ux=THERE_AND_BACK))
+    case.write_text(_block(contact, c=C, friction=", interface_friction: 0.5", p=5.0e3,
+                           ux=THERE_AND_BACK))
     ref, _ = _case_run((case, []), tmp_path / "one.nc", 1)
     res, _ = _case_run((case, []), tmp_path / "two.nc", 2)
     worst = _differences(ref, res)

@@ -35,10 +35,12 @@ criteria of the events are those of :mod:`lattice.friction` (:func:`switches_due
 
 The base must be a planar ``surface`` normal to a coordinate axis, hold the in-plan DOFs
 of its nodes and prescribe no displacement along them. The elements between two of its
-nodes carry nothing (:data:`lattice.rbsn.HELD_BETWEEN`), as between two held nodes; so
-a node sheet's thin cells lack their lateral facets in the sum above, and each node's
-reaction carries a part of the layer's in-plane stress that is not the interface's
-(the stress times the net area of the missing facets).
+nodes keep their springs and prestress (a node sheet's cells are closed by their
+lateral facets, so that the sum above cancels the layer's in-plane stress; with those
+elements carrying nothing, on the desiccation disks' sheet, the reaction of a node in
+the disk's centre carried 4.3 kPa r.m.s. before it cracked, at f_t ≈ 17 kPa in the
+layer, and 0.41 kPa with them). They are the soil's own and break as the soil does
+where the base's bond is breakable.
 """
 from __future__ import annotations
 
@@ -220,13 +222,33 @@ class NodeContact:
         """(k, r) [N] the in-plan forces τ for the nodes' in-plan displacements."""
         return self.springs() * u_plan - self.loads()
 
+    def _internal_forces(self, forces: np.ndarray) -> np.ndarray:
+        """(n ndof,) [N] the internal forces of the elements at the base's nodes."""
+        g, geo = self._geometry.grid, self._geometry
+        return el.internal_forces(geo.B[self.near], forces[self.near],
+                                  g.element_nodes[self.near], g.n_nodes)
+
     def normal_force(self, forces: np.ndarray) -> np.ndarray:
         """(k,) [N] the held normal DOFs' reactions N under the element ``forces``
         (m, ndof), tension positive."""
-        g, geo = self._geometry.grid, self._geometry
-        fint = el.internal_forces(geo.B[self.near], forces[self.near],
-                                  g.element_nodes[self.near], g.n_nodes)
-        return -self.normal_sign * fint[self.normal_dof]
+        return -self.normal_sign * self._internal_forces(forces)[self.normal_dof]
+
+    def traction(self, forces: np.ndarray, dim: int) -> np.ndarray:
+        """(k, dim) [Pa] the traction each node puts on the plate, over its footprint,
+        under the element ``forces`` (m, ndof): in plan the contact force τ, along the
+        normal the held reaction N (tension positive); zero before the first step.
+        τ is the elements' internal force on the node (equal to the ground spring's
+        at equilibrium, without the rounding that its stiffness, 10³ the soil's,
+        multiplies)."""
+        out = np.zeros((self.nodes.size, dim))
+        if not self.nodes.size or not hasattr(self, "_geometry"):
+            return out
+        ndof = el.ndof_per_node(dim)
+        rows = np.arange(self.nodes.size)
+        fint = self._internal_forces(forces)
+        out[rows[:, None], self.dofs % ndof] = -fint[self.dofs]
+        out[rows, self.normal_dof % ndof] = -self.normal_sign * fint[self.normal_dof]
+        return out / self.footprint[:, None]
 
     def cap(self, N: np.ndarray) -> np.ndarray:
         """(k,) the Coulomb cap τ_c [N] for the normal reactions ``N``."""

@@ -49,7 +49,7 @@ from .node_contact import NodeContact
 from .loading import FluidLoading, element_mean, pore_pressure
 from .material import Material
 from .measures import volumetric_strain
-from .rbsn_keys import INPUTS, LOAD_OUTPUTS, OUTPUTS, SCHEMA, VARIABLES
+from .rbsn_keys import CONTACT_OUTPUTS, INPUTS, LOAD_OUTPUTS, OUTPUTS, SCHEMA, VARIABLES
 from .slip import SlipCaps
 from .stiffness import LatticeGeometry, Stiffness
 from .step import CouplingStep
@@ -58,13 +58,6 @@ from .supports import ends_in, layer_membership, read_supports, read_tractions
 __all__ = ["RBSN", "pore_pressure"]
 
 _AMBIENT = 101325.0    # [Pa] gas and liquid pressure before the flow sets any
-#: the springs between two nodes of a base whose contact is at its nodes, per unit of
-#: their own: they carry nothing, as between two held nodes (the base's nodes are the
-#: soil's feet on the plate, each sliding on its own; a node sheet's elements among
-#: its nodes, held by the contact's stiff springs, would carry the restrained
-#: shrinkage and crack through the sheet), and no spring is zero (ratios of springs
-#: stay finite)
-HELD_BETWEEN = 1.0e-9
 
 
 def _copy(fields: dict | None) -> dict | None:
@@ -103,9 +96,8 @@ class RBSN(Component):
         self.contact = FrictionalContact.of(g, self.supports.sliding, self.geometry.R,
                                             self.geometry.ndof)
         self.node_contact = NodeContact.of(g, self.supports.sliding, self.geometry.ndof)
-        on = np.zeros(g.n_nodes, bool)
-        on[self.node_contact.nodes] = True
-        self.between_contact_nodes = on[g.element_nodes].all(axis=1)
+        if self.node_contact:
+            self.output_var_names = self.output_var_names + CONTACT_OUTPUTS
         self.over_crack_band = 0              # elements longer than 2 l_ch (last step)
         self.fracture = self._intact()
         self.dfn_factor = np.ones(m)          # strength factor of the DFN facets
@@ -155,27 +147,21 @@ class RBSN(Component):
         """Elements left out of the fracture search: one between two nodes whose every
         DOF is held carries nothing to the rest of the lattice, and one bonded to an
         unbreakable support must not break, nor one in series with a frictional contact
-        (a Coulomb base at its elements: it slides), nor one between two nodes of a
-        base whose contact is at its nodes (it carries nothing, as between held
-        nodes)."""
+        (a Coulomb base at its elements: it slides)."""
         g, nd = self.grid, self.geometry.ndof
         held = np.zeros(g.n_nodes * nd, bool)
         held[self.supports.rows] = True
         node_held = held.reshape(-1, nd).all(axis=1)
         out = (node_held[g.element_nodes].all(axis=1)
-               | self.supports.bonded[g.element_nodes].any(axis=1)
-               | self.between_contact_nodes)
+               | self.supports.bonded[g.element_nodes].any(axis=1))
         out[self.contact.elements] = True
         return out
 
     def element_springs(self, saturation: np.ndarray) -> np.ndarray:
         """Undamaged springs (m, ndof) at the element ``saturation`` (m,)
-        (:meth:`lattice.material.Material.springs`), those between two nodes of a base
-        whose contact is at its nodes all but none (:data:`HELD_BETWEEN`)."""
-        k = self.material.springs(self.grid, saturation, self.time, self.supports.compliant,
-                                  self.compliant_members)
-        k[self.between_contact_nodes] *= HELD_BETWEEN
-        return k
+        (:meth:`lattice.material.Material.springs`)."""
+        return self.material.springs(self.grid, saturation, self.time,
+                                     self.supports.compliant, self.compliant_members)
 
     def law_of(self, e: int):
         """The saw-tooth law of element ``e`` (its contact layer's, or the material's)."""
@@ -208,6 +194,10 @@ class RBSN(Component):
             return self._crack_opening()
         if name == "volumetric_strain":
             return volumetric_strain(self.geometry, self.u)
+        if name == "base_traction":
+            out = np.full((g.n_nodes, g.dim), np.nan)
+            out[self.node_contact.nodes] = self.node_contact.traction(self.forces, g.dim)
+            return out
         if name == "load":
             return np.asarray(self.load[1])
         if name == "load_displacement":

@@ -9,8 +9,8 @@ from coupler.fields import CONTRACT
 from coupler.interface import Variable
 from coupler.schema import Key, Section
 
-__all__ = ["SCHEMA", "VARIABLES", "INPUTS", "OUTPUTS", "LOAD_OUTPUTS", "FLOW_INPUTS",
-           "support_item"]
+__all__ = ["SCHEMA", "VARIABLES", "INPUTS", "OUTPUTS", "LOAD_OUTPUTS", "CONTACT_OUTPUTS",
+           "FLOW_INPUTS", "support_item"]
 
 FLOW_INPUTS = CONTRACT[:3]   # saturation, gas and liquid pressure
 
@@ -233,6 +233,10 @@ VARIABLES = FLOW_INPUTS + (
     Variable("damage", "1", "element damage ω", location="element"),
     Variable("crack_opening", "m", "element crack opening", location="element"),
     Variable("volumetric_strain", "1", "volume change of the Voronoi cell over its volume"),
+    Variable("base_traction", "Pa", "traction the soil puts on a Coulomb base at each of "
+             "its nodes (interface_contact: nodes), over the node's footprint: in plan "
+             "the contact's force, along the normal the held reaction (tension "
+             "positive); NaN at the other nodes", components=("dim",)),
     Variable("load", "N", "reaction force of the load support", location="global"),
     Variable("load_displacement", "m", "mean prescribed displacement of the load support",
              location="global"),
@@ -251,3 +255,4 @@ INPUTS = ("saturation", "gas_pressure", "liquid_pressure", "fracture_liquid_pres
 OUTPUTS = ("displacement", "stress", "normal_stress", "damage", "crack_opening",
            "volumetric_strain")
 LOAD_OUTPUTS = ("load", "load_displacement", "load_work")   # with a load support
+CONTACT_OUTPUTS = ("base_traction",)         # with Coulomb contacts at a base's nodes

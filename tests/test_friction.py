@@ -160,6 +160,67 @@ def test_a_block_on_a_random_node_sheet_slides_at_the_coulomb_force(mu, tmp_path
     assert stats["contact_slips"] == np.unique(g.boundary_node[facets][on_sheet]).size
 
 
+SHRINKING_SHEET = """
+grid:
+  type: voronoi
+  sample: {{shape: box, size: [{W}, {W}, {H}]}}
+  l_m: {l_m}
+  seed: 3
+  sheets:
+    base: {{surface: bottom, offset: 1.0e-4}}
+time: {{end: 1, step: 1}}
+flow: {{model: prescribed, fields: {{saturation: "1 - {dS} * t"}}}}
+mechanics:
+  model: rbsn
+  material: {{youngs_modulus: {E}}}
+  coupling: {{swelling_coefficient: {alpha_s}}}
+  supports:
+    base: {{surface: bottom, nodes: "z < 2.0e-4", bond: unbreakable, interface_yield: 1.0e9,
+            interface_law: coulomb, interface_contact: nodes}}
+"""
+
+
+def test_a_shrinking_layer_held_on_a_node_sheet_shears_its_base_only_near_its_sides(
+        tmp_path):
+    """A layer h thick on the seed's random node sheet, its contacts held (c = 1 GPa),
+    shrinking uniformly (α_s ΔS): away from its sides a restrained layer's stress is
+    uniform and puts no shear on its base (the continuum's shear lag dies out within a
+    few h of a free edge), and each node's reaction is that traction over its footprint
+    only where its cell is closed (the sum of a closed cell's facet forces cancels a
+    uniform stress); the elements among the sheet's nodes close the sheet's thin cells.
+    Measured: beyond 3 h from the sides the sheet nodes' in-plan tractions are below 3 %
+    r.m.s. of the layer's mean in-plane stress there (1.2 % here; 17 % with those
+    elements carrying nothing), while near the sides the base holds the layer in: the
+    traction the base puts on the half beyond the middle balances the force across it
+    (``base_traction`` × footprint against the mean stress of the cells across
+    the middle × the section, within 1 %; 0.04 % here)."""
+    W_s, H_s, E, alpha_s, dS = 0.08, 0.006, 1.0e6, 0.358, 0.02
+    setup = prepare(load_text(SHRINKING_SHEET.format(W=W_s, H=H_s, l_m=0.003, E=E,
+                                                     alpha_s=alpha_s, dS=dS)))
+    run_to_end(setup.case, tmp_path / "shrinking.nc", setup=setup)
+    g, mech = setup.grid, setup.mechanics
+    traction = mech.get_value("base_traction")
+    on = ~np.isnan(traction[:, 0])
+    x = g.x
+    assert on.sum() > 300 and np.all(x[on, 2] < 2e-4)
+    assert np.all(np.isnan(traction[~on]))
+    inner = np.all(np.abs(x[:, :2] - W_s / 2) < W_s / 2 - 3 * H_s, axis=1)
+    stress = mech.get_value("stress")
+    volume = g.volume
+    bulk = inner & ~on
+    sigma = 0.5 * np.average(stress[bulk, 0, 0] + stress[bulk, 1, 1], weights=volume[bulk])
+    assert sigma > 0.5 * E * alpha_s * dS            # restrained: in tension
+    rms = np.sqrt(np.mean(np.sum(traction[on & inner, :2] ** 2, axis=1) / 2))
+    assert rms < 0.03 * sigma
+    facets = g.boundary_facets("bottom")
+    footprint = np.bincount(g.boundary_node[facets], g.boundary_area[facets], g.n_nodes)
+    right = on & (x[:, 0] > W_s / 2)
+    pull = -(traction[right, 0] * footprint[right]).sum()    # the plate's on the half
+    middle = np.abs(x[:, 0] - W_s / 2) < 0.005              # the cells across x = W/2
+    across = np.average(stress[middle, 0, 0], weights=volume[middle]) * W_s * H_s
+    assert pull == pytest.approx(across, rel=0.01)
+
+
 def test_a_coulomb_base_on_a_random_node_sheet_is_refused():
     """On a node sheet 0.1 mm above the base the elements from the sheet to the soil are
     tilted every way; each would carry the layer's in-plane stress across its own

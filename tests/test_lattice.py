@@ -6,6 +6,8 @@ with β1 = β2 = 1 a uniform strain ε gives facet tractions E ε n and cell str
 E ε); confined swelling σ = −E α_s ΔS (seed Eqs. 10–11, docs/theory.md §3); the fracture
 energy balance W_ext = G_F × crack area (seed §2.2.2, Fig. 2).
 """
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 
@@ -568,7 +570,7 @@ def test_compliant_layer_adds_its_compliance(grid, bottom, tmp_path):
 
 
 def _bar_on_a_base(L, width, H, nz, E, alpha_s, dS, end, step, base, material="",
-                   solver="", plane=False):
+                   solver="", plane=False, across=2, bond="unbreakable"):
     """A bar 2L long (x), ``width`` wide, H high in ``nz`` cells (2 mm cells along x),
     its bottom row of nodes held by ``base`` (extra support keys), drying uniformly by
     dS up to t = 1 s, then held; ``plane``: every node held in y (no shrinkage across
@@ -579,7 +581,7 @@ def _bar_on_a_base(L, width, H, nz, E, alpha_s, dS, end, step, base, material=""
         which = "1" if plane is True else f"z > {H / nz}"
         held_in_y = f'\n    plane: {{nodes: "{which}", fix: [uy]}}'
     return prepare(load_text(f"""
-grid: {{type: regular, size: [{2 * L}, {width}, {H}], cells: [200, 2, {nz}], origin: [{-L}, 0, 0]}}
+grid: {{type: regular, size: [{2 * L}, {width}, {H}], cells: [200, {across}, {nz}], origin: [{-L}, 0, 0]}}
 time: {{end: {end}, step: {step}}}
 flow: {{model: prescribed, fields: {{saturation: "1 - {dS} * min(t, 1.0)"}}}}
 mechanics:
@@ -587,7 +589,7 @@ mechanics:
   material: {{youngs_modulus: {E}{material}}}
   coupling: {{swelling_coefficient: {alpha_s}}}
   supports:
-    base: {{nodes: "z < {H / nz}", bond: unbreakable{base}}}{held_in_y}
+    base: {{nodes: "z < {H / nz}", bond: {bond}{base}}}{held_in_y}
   {solver}
 """))
 
@@ -618,12 +620,33 @@ def test_layer_on_a_compliant_base_follows_the_shear_lag_solution(tmp_path):
         assert sigma[along][sel].mean() == pytest.approx(exact[sel].mean(), abs=0.02)
 
 
-#: a sliding base's law and where its contact is: the keys, and whether the bar is held
-#: in y ("above": but for the base's nodes, whose contacts hold them)
-LAWS = {"secant": ("interface_law: secant", False),
-        "coulomb": ("interface_law: coulomb", True),
-        "coulomb-nodes": ("interface_law: coulomb, surface: bottom, "
-                          "interface_contact: nodes", "above")}
+@dataclass(frozen=True)
+class BaseLaw:
+    """A sliding base's law in the bars below: its support keys, whether the bar is held
+    in y (``"above"``: but for the base's nodes, whose contacts hold them), its cells
+    across, and whether its bottom row of cells is a part of the sliding layer (a
+    contact at the base's nodes: the row's own springs carry the layer's stress, so
+    the layer is H thick, and it must break with the rest of the section: a breakable
+    bond; one cell across, so that no spring across the row spends the contacts' cap on
+    the shrinkage across the bar)."""
+    keys: str
+    plane: bool | str = False
+    across: int = 2
+    row_slides: bool = False
+
+    def thickness(self, H: float, dz: float) -> float:
+        """The sliding layer's thickness h [m]."""
+        return H if self.row_slides else H - dz
+
+    @property
+    def bond(self) -> str:
+        return "breakable" if self.row_slides else "unbreakable"
+
+
+LAWS = {"secant": BaseLaw("interface_law: secant"),
+        "coulomb": BaseLaw("interface_law: coulomb", plane=True),
+        "coulomb-nodes": BaseLaw("interface_law: coulomb, surface: bottom, "
+                                 "interface_contact: nodes", across=1, row_slides=True)}
 
 
 @pytest.mark.parametrize("law", list(LAWS))
@@ -641,18 +664,22 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(law, tmp_
     it; the secant caps are iterated on each step's end state; the Coulomb contacts
     begin to slide as events of the step (the bar held in y: with a free width its
     base slides across first, which takes the whole cap of an isotropic contact), at
-    the elements or at the base's nodes."""
+    the elements or at the base's nodes (there the bottom row of cells is a part of the
+    sliding layer, h = H; :class:`BaseLaw`)."""
     E, alpha_s, dS = 1.0e6, 0.358, 0.05
     L, H, nz = 0.2, 0.012, 6
     dz = H / nz
-    keys, plane = LAWS[law]
-    h = H - dz
+    base = LAWS[law]
+    h = base.thickness(H, dz)
     L_s = L / 2
     tau = E * alpha_s * dS * h / L_s
 
     def bar(extra):
-        setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.1, 0.05, extra,
-                               plane=plane if "interface" in extra else False)
+        sliding = "interface" in extra
+        setup = _bar_on_a_base(L, 0.01 * base.across / 2, H, nz, E, alpha_s, dS, 1.1, 0.05,
+                               extra, plane=base.plane if sliding else False,
+                               across=base.across if sliding else 2,
+                               bond=base.bond if sliding else "unbreakable")
         run_to_end(setup.case, tmp_path / "slip_bar.nc", setup=setup)
         g = setup.grid
         sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
@@ -663,7 +690,7 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(law, tmp_
         s = np.array([sigma[along][columns == c].mean() for c in np.unique(columns)])
         return d, s, setup.mechanics
 
-    d, s, _ = bar(f", interface_yield: {tau}, {keys}")
+    d, s, _ = bar(f", interface_yield: {tau}, {base.keys}")
     exact = np.minimum(d / L_s, 1.0)
     zone = (d > h) & (d < L_s - 3 * h)
     assert zone.sum() > 20
@@ -694,18 +721,21 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
     (``slip_check_every: 2``). With the Coulomb contacts (the bar held in y) the slips
     are events of the same loop as the fracture events; held in y, the bar also cracks
     along its middle, between its two columns of cells (the sections across are what
-    is measured). Woodbury updates and refactorisation give the same cracks."""
+    is measured); with the contacts at the base's nodes, the bottom row of cells (one
+    across) slides with the layer and cracks with its sections. Woodbury updates and
+    refactorisation give the same cracks."""
     E, alpha_s, dS = 1.0e6, 0.358, 0.05
     L, H, nz = 0.2, 0.006, 3
     dz = H / nz
-    h = H - dz
+    base = LAWS[law]
+    h = base.thickness(H, dz)
     ft, L_s = 0.5 * E * alpha_s * dS, 0.04
-    keys, plane = LAWS[law]
-    setup = _bar_on_a_base(L, 0.004, H, nz, E, alpha_s, dS, 1.1, 0.05,
-                           f", interface_yield: {ft * h / L_s}, {keys}",
+    setup = _bar_on_a_base(L, 0.002 * base.across, H, nz, E, alpha_s, dS, 1.1, 0.05,
+                           f", interface_yield: {ft * h / L_s}, {base.keys}",
                            f", tensile_strength: {ft}, fracture_energy: 1.0e-3, teeth: {teeth}",
                            f"solver: {{fracture_updates: {updates}, "
-                           f"slip_check_every: {every}}}", plane=plane)
+                           f"slip_check_every: {every}}}", plane=base.plane,
+                           across=base.across, bond=base.bond)
     run_to_end(setup.case, tmp_path / f"slip_cracks_{law}_{updates}_{teeth}_{every}.nc",
                setup=setup)
     g, m = setup.grid, setup.mechanics

@@ -94,6 +94,31 @@ def _footprint(grid, base) -> np.ndarray:
     return area
 
 
+def _reaction_map(B: np.ndarray, element_nodes: np.ndarray, dofs: np.ndarray):
+    """The sparse map (k (r + 1), m' s) from the spring forces (m', s) of the elements
+    ``element_nodes`` (m', 2), their ``B`` (m', s, 2 ndof), to their internal forces
+    ``Σ_e B_eᵀ s_e`` (:func:`lattice.elements.internal_forces`) on the grid ``dofs``
+    (k, r + 1), row by row (one product per event instead of the sum over the
+    elements' every DOF)."""
+    from scipy.sparse import csr_matrix
+
+    m, s, two_nd = B.shape
+    nd = two_nd // 2
+    where = np.full((int(element_nodes.max(initial=0)) + 1) * nd, -1)   # grid DOF → row
+    inside = dofs.ravel() < where.size
+    where[dofs.ravel()[inside]] = np.flatnonzero(inside)
+    rows, cols, vals = [], [], []
+    for end in (0, 1):
+        for a in range(nd):
+            row = where[element_nodes[:, end] * nd + a]
+            e = np.flatnonzero(row >= 0)
+            rows.append(np.repeat(row[e], s))
+            cols.append((e[:, None] * s + np.arange(s)).ravel())
+            vals.append(B[e, :, end * nd + a].ravel())
+    return csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(dofs.size, m * s))
+
+
 @dataclass
 class NodeEnds:
     """The node contacts' displacements ``ua``, ``ub`` (k, r) and normal reactions
@@ -184,9 +209,10 @@ class NodeContact:
         for n in range(len(self.paths)):
             sel = self.base == n
             per_area[sel] = own[sel].sum() / self.footprint[sel].sum()
+        self._reactions = _reaction_map(geometry.B[self.near], grid.element_nodes[self.near],
+                                        np.column_stack([self.dofs, self.normal_dof]))
         self._hold = PENALTY * per_area * self.footprint
         self._slack = HARDENING * per_area * self.footprint
-        self._geometry = geometry
         self._cohesion = np.zeros(self.nodes.size)
         self._mu = np.zeros(self.nodes.size)
         for n, tau in enumerate(self.yield_stress):
@@ -223,15 +249,14 @@ class NodeContact:
         return self.springs() * u_plan - self.loads()
 
     def _internal_forces(self, forces: np.ndarray) -> np.ndarray:
-        """(n ndof,) [N] the internal forces of the elements at the base's nodes."""
-        g, geo = self._geometry.grid, self._geometry
-        return el.internal_forces(geo.B[self.near], forces[self.near],
-                                  g.element_nodes[self.near], g.n_nodes)
+        """(k, r + 1) [N] the elements' internal forces on the base nodes' in-plan
+        DOFs and, last, on their normal DOF."""
+        return (self._reactions @ forces[self.near].ravel()).reshape(self.nodes.size, -1)
 
     def normal_force(self, forces: np.ndarray) -> np.ndarray:
         """(k,) [N] the held normal DOFs' reactions N under the element ``forces``
         (m, ndof), tension positive."""
-        return -self.normal_sign * self._internal_forces(forces)[self.normal_dof]
+        return -self.normal_sign * self._internal_forces(forces)[:, -1]
 
     def traction(self, forces: np.ndarray, dim: int) -> np.ndarray:
         """(k, dim) [Pa] the traction each node puts on the plate, over its footprint,
@@ -241,13 +266,13 @@ class NodeContact:
         at equilibrium, without the rounding that its stiffness, 10³ the soil's,
         multiplies)."""
         out = np.zeros((self.nodes.size, dim))
-        if not self.nodes.size or not hasattr(self, "_geometry"):
+        if not self.nodes.size or not hasattr(self, "_reactions"):
             return out
         ndof = el.ndof_per_node(dim)
         rows = np.arange(self.nodes.size)
         fint = self._internal_forces(forces)
-        out[rows[:, None], self.dofs % ndof] = -fint[self.dofs]
-        out[rows, self.normal_dof % ndof] = -self.normal_sign * fint[self.normal_dof]
+        out[rows[:, None], self.dofs % ndof] = -fint[:, :-1]
+        out[rows, self.normal_dof % ndof] = -self.normal_sign * fint[:, -1]
         return out / self.footprint[:, None]
 
     def cap(self, N: np.ndarray) -> np.ndarray:

@@ -192,6 +192,15 @@ def crack_summary(grid, broken: np.ndarray, pixels: int = 800, line_spacing: int
             **crack_network(grid, broken)}
 
 
+def _number(value):
+    """A YAML scalar as a float where it is one (PyYAML reads ``5.0e3`` as a string), an
+    expression's text as it is."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return value
+
+
 def run_settings(ds) -> dict:
     """What a cracking run of a sample was: from a results dataset's case text (as run,
     overrides included) its ``case`` name, ``status``, the sample's ``thickness``
@@ -199,12 +208,20 @@ def run_settings(ds) -> dict:
     spacing ``l_m`` [m], the random grid's ``grid_seed`` (None where the grid has none),
     ``stopped_at_initiation`` (``post.stop_at_initiation``),
     ``crack_surface`` and ``crack_damage`` (``post``), ``slip_check_every``
-    (``mechanics.solver``), and the grid's ``nodes`` and ``elements``."""
+    (``mechanics.solver``), the sliding base's ``base_law`` (``interface_law``, with
+    ``/nodes`` for a contact at the nodes), ``base_yield`` [Pa] (``interface_yield``;
+    both None without a sliding base) and the grid's ``nodes`` and ``elements``."""
     import yaml
 
     case = yaml.safe_load(ds.attrs["case"])
     sample, post = case["grid"].get("sample") or {}, case.get("post") or {}
-    solver = (case.get("mechanics") or {}).get("solver") or {}
+    mechanics = case.get("mechanics") or {}
+    solver = mechanics.get("solver") or {}
+    sliding = [b for b in (mechanics.get("supports") or {}).values()
+               if isinstance(b, dict) and b.get("interface_yield") is not None]
+    base = sliding[0] if sliding else {}
+    law = (base.get("interface_law", "secant")
+           + ("/nodes" if base.get("interface_contact") == "nodes" else "")) if base else None
     return {"case": ds.attrs.get("case_name"), "status": ds.attrs.get("status"),
             "thickness": float(sample.get("height", np.nan)),
             "diameter": 2.0 * float(sample.get("radius", np.nan)),
@@ -214,6 +231,7 @@ def run_settings(ds) -> dict:
             "crack_surface": post.get("crack_surface"),
             "crack_damage": float(post.get("crack_damage", 0.99)),
             "slip_check_every": int(solver.get("slip_check_every", 1)),
+            "base_law": law, "base_yield": _number(base.get("interface_yield")),
             "nodes": int(ds.sizes["node"]), "elements": int(ds.sizes["element"])}
 
 

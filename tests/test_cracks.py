@@ -4,7 +4,7 @@ import pytest
 
 from coupler.cracks import mean_crack_spacing, plan_view
 from geometry import regular_grid
-from tests.conftest import run_to_end
+from tests.conftest import CASES, run_to_end
 
 
 def _pattern(families, pair: bool = False):
@@ -197,6 +197,18 @@ def test_stop_at_initiation_ends_the_run_at_the_first_crack(tmp_path):
     assert rb["crack_surface"] == "top" and rb["slip_check_every"] == 1
     assert rb["nodes"] == full.grid.n_nodes and rb["elements"] == full.grid.n_elements
     assert np.isnan(rb["thickness"])             # a regular grid: no sample to read
+    assert rb["base_law"] is None and rb["base_yield"] is None      # no sliding base
+    from types import SimpleNamespace
+
+    desiccation = (CASES / "desiccation_16mm.yaml").read_text()
+    sliding = SimpleNamespace(attrs={"case": desiccation}, sizes={"node": 1, "element": 1})
+    assert (run_settings(sliding)["base_law"], run_settings(sliding)["base_yield"]) == (
+        "secant", 5.0e3)
+    nodes = desiccation.replace("interface_yield: 5.0e3", "interface_yield: 4.0e3, "
+                                "interface_law: coulomb, interface_contact: nodes")
+    sliding.attrs["case"] = nodes
+    assert (run_settings(sliding)["base_law"], run_settings(sliding)["base_yield"]) == (
+        "coulomb/nodes", 4.0e3)
 
 
 def test_stop_at_initiation_needs_the_crack_measures(tmp_path):

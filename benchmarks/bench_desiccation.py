@@ -5,7 +5,8 @@ Runs ``cases/desiccation_{16,8,4}mm.yaml`` (with ``--base compliant``, the
 results files those runs wrote) and records per case the nodes, elements, fracture events, wall
 time of the run loop, events per second, and the crack measures (initiation time,
 saturation and vertical strain at initiation, mean crack spacing, network fraction,
-triple junctions). Writes ``benchmarks/results/desiccation.json``
+triple junctions), the sliding base's law and τ_y (``interface_yield``) and, with
+Coulomb contacts, their slips and sticks. Writes ``benchmarks/results/desiccation.json``
 (``desiccation_compliant.json``).
 
 Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--base sliding|compliant]
@@ -42,6 +43,10 @@ def row(path) -> dict:
     for name in CRACK_SCALARS:
         if name in ds:
             out[name] = float(ds[name].values)
+    for item in ds.attrs.get("mechanics_statistics", "").split(","):
+        key, _, value = item.partition("=")
+        if key.strip() in ("contact_slips", "contact_sticks"):
+            out[key.strip()] = int(value)
     if out.get("wall_time"):
         out["events_per_s"] = out.get("fracture_events", 0.0) / out["wall_time"]
     return out

@@ -98,11 +98,12 @@ def detail(r: dict, out: Path, half: float = 0.06) -> None:
 
 
 def patterns(rows, out: Path) -> None:
-    """One panel per disk, thickness and node spacing (the first random grid given of
-    each: further draws of the same disk show in the spacing plot and the table)."""
+    """One panel per disk, thickness, node spacing and hold of the base (the first random
+    grid given of each: further draws of the same disk show in the spacing plot and the
+    table)."""
     seen, kept = set(), []
     for r in rows:
-        key = (r["thickness"], r["l_m"], r["diameter"])
+        key = (r["thickness"], r["l_m"], r["diameter"], r.get("base_law"), r.get("base_yield"))
         if r["plan"] is not None and not r["stopped_at_initiation"] and key not in seen:
             seen.add(key)
             kept.append(r)
@@ -111,11 +112,13 @@ def patterns(rows, out: Path) -> None:
         print(f"{out}: not written, no run given that cracked (runs stopped at their first "
               "crack show no pattern)")
         return
-    fig, axes = plt.subplots(1, len(rows), figsize=(4.2 * len(rows), 4.6), squeeze=False)
+    tall = any(_base(r) for r in rows)            # a third line in the titles
+    fig, axes = plt.subplots(1, len(rows), figsize=(4.2 * len(rows), 5.0 if tall else 4.6),
+                             squeeze=False)
     for ax, r in zip(axes[0], rows):
         _plan_panel(ax, r["plan"], r["extent"])
         ax.set_title(f"{1e3 * r['thickness']:g} mm, $l_m$ = {1e3 * r['l_m']:g} mm"
-                     f"{_disk(r)} ({r['nodes']} nodes)\n"
+                     f"{_disk(r)} ({r['nodes']} nodes){_base(r)}\n"
                      f"initiation {r['crack_initiation_time'] / 86400:.1f} d, "
                      f"spacing {1e3 * r['mean_crack_spacing']:.0f} mm", fontsize=9)
     axes[0][0].set_ylabel("y [mm]")
@@ -188,6 +191,15 @@ def _disk(r) -> str:
     """The disk's diameter in a title, where it is not the seed's 225 mm."""
     d = r["diameter"]
     return "" if not np.isfinite(d) or abs(d - 0.225) < 1e-9 else f", disk {1e3 * d:.0f} mm"
+
+
+def _base(r) -> str:
+    """The base's hold in a title, where it is not the cases' secant caps."""
+    law, tau = r.get("base_law"), r.get("base_yield")
+    if law in (None, "secant"):
+        return ""
+    held = f", τ_y = {tau / 1e3:g} kPa" if isinstance(tau, float) else ""
+    return f"\n{law.replace('/', ' at the ')}{held}"
 
 
 def so_far(path, out: Path) -> dict:

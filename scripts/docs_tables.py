@@ -9,6 +9,7 @@ prints one table.
 from __future__ import annotations
 
 import json
+import math
 import re
 import sys
 from pathlib import Path
@@ -81,6 +82,11 @@ TABLES = {
     "desiccation": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
         ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
+    "desiccation_node_contact": ("rows", [
+        ("case", "case", "{}"), ("τ_y [kPa]", lambda r: r["base_yield"] / 1e3, "{:g}"),
+        ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"), ("nodes", "nodes", "{:,}"),
+        *_DISK, ("slips / sticks", lambda r: f"{r['contact_slips']} / {r['contact_sticks']}",
+                 "{}")]),
     "desiccation_compliant": ("rows", [
         ("case", "case", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
     "parallel": ("rows", [
@@ -120,8 +126,8 @@ def _cell(row, key, fmt) -> str:
         value = key(row) if callable(key) else row[key]
     except (KeyError, TypeError):
         return "–"
-    if value is None:
-        return "–"
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"                                     # none, or no crack (NaN, inf)
     return fmt.format(value).replace(",", " ")
 
 

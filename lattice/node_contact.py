@@ -311,8 +311,8 @@ class NodeContact:
         change of the ground springs and of their loads."""
         which = np.concatenate([slide, stick])
         before_k, before_f = self.springs()[which], self.loads()[which]
-        u = (ends.ua + lam * (ends.ub - ends.ua))[which]
-        tau = self.force(ends.ua + lam * (ends.ub - ends.ua))[which]
+        u_now = ends.ua + lam * (ends.ub - ends.ua)
+        u, tau = u_now[which], self.force(u_now)[which]
         n = slide.size
         if stick.size:
             self.anchor[stick] = u[n:] - tau[n:] / self._hold[stick, None]

@@ -10,11 +10,14 @@ Goal of the flow issue: the linear solve dominates (properties and assembly toge
 under a third).
 
 Usage: ``.venv/bin/python benchmarks/bench_flow.py [--sizes 10000 50000]``; writes
-``benchmarks/results/flow.json``.
+``benchmarks/results/flow.json``. ``--newton CELLS SOLVER PRECONDITIONER`` measures one
+run (on every process of ``mpirun``) and prints it as a ``RESULT`` line
+(``benchmarks/compare_flow_parallel.sh``).
 """
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -35,14 +38,14 @@ flow:
   boundaries:
     surface: {{surface: top, type: fixed, saturation: 0.91}}
   time_stepping: {{initial: 60.0, maximum: 60.0}}
-  solver: {{type: {solver}, preconditioner: hypre, rtol: 1.0e-8}}
+  solver: {{type: {solver}, preconditioner: {preconditioner}, rtol: 1.0e-8}}
 """
 
 
-def run(n_target: int, solver: str, grid=None) -> dict:
+def run(n_target: int, solver: str, grid=None, preconditioner: str = "hypre") -> dict:
     l_m = (1.0 / (1.37 * n_target)) ** (1 / 3)
     t0 = time.perf_counter()
-    case = load_text(CASE.format(l_m=l_m, solver=solver))
+    case = load_text(CASE.format(l_m=l_m, solver=solver, preconditioner=preconditioner))
     if grid is None:
         setup = prepare(case)
     else:   # reuse the grid: only the flow component is set up again
@@ -69,11 +72,25 @@ def run(n_target: int, solver: str, grid=None) -> dict:
             "mass_balance_error": float(f.mass_balance_error()[0])}, setup.grid
 
 
+def newton(cells: int, solver: str, preconditioner: str) -> None:
+    """One run on every process; the first prints it (``RESULT {json}``)."""
+    from coupler import parallel
+
+    row, _ = run(cells, solver, preconditioner=preconditioner)
+    if parallel.is_first():
+        row.update(processes=parallel.size(), preconditioner=preconditioner)
+        print("RESULT", json.dumps(row), flush=True)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[10_000, 50_000])
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "flow.json"))
+    ap.add_argument("--newton", nargs=3, metavar=("CELLS", "SOLVER", "PRECONDITIONER"))
     args = ap.parse_args(argv)
+    if args.newton:
+        newton(int(args.newton[0]), args.newton[1], args.newton[2])
+        return 0
     rows = []
     for n in args.sizes:
         grid = None

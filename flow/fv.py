@@ -32,7 +32,7 @@ import scipy.sparse.linalg as spla
 from coupler.parallel import gather_rows
 
 __all__ = ["Connections", "System", "FlowSolver", "TimeStepper", "ConvergenceFailure",
-           "StepStats", "take"]
+           "StepStats", "take", "cell_order"]
 
 
 def take(props: dict, idx) -> dict:
@@ -116,10 +116,16 @@ class FlowSolver:
     so MUMPS keeps its symbolic analysis from one Newton iteration to the next.
     ``iterative`` is PETSc GMRES with ILU(0) or hypre BoomerAMG.
 
-    Under ``mpirun`` every process assembles the whole Jacobian; a PETSc system is
-    distributed by blocks of rows over the processes (each hands PETSc its block, MUMPS
-    or GMRES solve it together, each gets the whole solution back), ILU(0) becoming
-    block Jacobi with ILU(0) blocks; SuperLU's small systems are solved whole on each.
+    A PETSc system is solved in a bandwidth-reducing order of the cells (reverse
+    Cuthill–McKee on the Jacobian's cell graph, :func:`cell_order`, computed once per
+    sparsity pattern): ILU(0) drops less in it than in the grid's random node order,
+    and a contiguous block of it is one region of the grid. Under ``mpirun`` every
+    process assembles the whole Jacobian; a PETSc system is distributed over the
+    processes by contiguous blocks of cells of that order (each hands PETSc its block,
+    MUMPS or GMRES solve it together, each gets the whole solution back), so that a
+    process's rows are one region and few connections cross between processes; ILU(0)
+    becomes block Jacobi with an ILU(0) block per process. SuperLU's small systems are
+    solved whole on each process, in the grid's order.
 
     Parameters
     ----------
@@ -138,52 +144,139 @@ class FlowSolver:
             raise ValueError(f"linear solver must be 'direct' or 'iterative', got {kind!r}")
         self.kind, self.pc, self.rtol = kind, pc, rtol
         self._petsc = None
+        #: iterations of the iterative solver, summed over its solves
+        self.linear_iterations = 0
 
     def uses_petsc(self, n_unknowns: int) -> bool:
         """Whether systems of ``n_unknowns`` go to PETSc (and MPI starts with it)."""
         return self.kind != "direct" or n_unknowns > self.small
 
-    def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, n_var: int = 1) -> np.ndarray:
+        """The solution of ``A x = b``, whole on every process (``n_var`` unknowns per
+        cell, consecutive)."""
         if self.kind == "direct" and A.shape[0] <= self.small:
             return spla.spsolve(A.tocsc(), b)
         from petsc4py import PETSc
 
         comm = PETSc.COMM_WORLD                   # under mpirun: the rows distributed
-        r0, r1 = _row_block(A.shape[0], comm.getSize(), comm.getRank())
-        A = A.tocsr()[r0:r1]
-        A.sort_indices()
-        ip, ix = A.indptr.astype(PETSc.IntType), A.indices.astype(PETSc.IntType)
-        sizes = ((r1 - r0, A.shape[1]), (r1 - r0, A.shape[1]))
-        key = (A.shape, A.nnz)
-        if self._petsc is not None and self._petsc[0] == key:
-            _, M, ksp, x, rhs = self._petsc
-            M.zeroEntries()
-            M.setValuesCSR(ip, ix, A.data)
-            M.assemble()
-            ksp.setOperators(M)
+        A = A.tocsr()
+        if self._petsc is None or not self._petsc.fits(A):
+            self._set_up(A, comm, n_var)
+        sys_ = self._petsc
+        r0, r1 = sys_.rows
+        values = A.data[sys_.positions]            # this process's rows, permuted
+        if sys_.fresh:
+            M = PETSc.Mat().createAIJ(((r1 - r0, A.shape[1]), (r1 - r0, A.shape[1])),
+                                      csr=(sys_.indptr, sys_.indices, values), comm=comm)
+            sys_.start(M, self._ksp(M, comm))
         else:
-            M = PETSc.Mat().createAIJ(sizes, csr=(ip, ix, A.data), comm=comm)
-            ksp = PETSc.KSP().create(comm)
-            ksp.setOperators(M)
-            pc = ksp.getPC()
-            if self.kind == "direct":
-                ksp.setType("preonly")
-                pc.setType("lu")
-                pc.setFactorSolverType("mumps")
-            else:
-                ksp.setType("gmres")
-                ksp.setGMRESRestart(200)
-                # ILU(0) is serial: on several processes, block Jacobi with ILU(0) blocks
-                pc.setType("bjacobi" if self.pc == "ilu" and comm.getSize() > 1 else self.pc)
-                ksp.setTolerances(rtol=self.rtol, atol=0.0, max_it=2000)
-            x, rhs = M.createVecs()
-            self._petsc = (key, M, ksp, x, rhs)
-        rhs.setArray(b[r0:r1])
-        ksp.solve(rhs, x)
-        if ksp.getConvergedReason() < 0:
+            sys_.M.zeroEntries()
+            sys_.M.setValuesCSR(sys_.indptr, sys_.indices, values)
+            sys_.M.assemble()
+            sys_.ksp.setOperators(sys_.M)
+        sys_.rhs.setArray(b[sys_.order[r0:r1]])
+        sys_.ksp.solve(sys_.rhs, sys_.x)
+        self.linear_iterations += sys_.ksp.getIterationNumber()
+        if sys_.ksp.getConvergedReason() < 0:
             raise ConvergenceFailure(f"linear solver failed (PETSc reason "
-                                     f"{ksp.getConvergedReason()})")
-        return gather_rows(comm, x.getArray())
+                                     f"{sys_.ksp.getConvergedReason()})")
+        out = np.empty_like(b)
+        out[sys_.order] = gather_rows(comm, sys_.x.getArray())
+        return out
+
+    def _set_up(self, A: sp.csr_matrix, comm, n_var: int) -> None:
+        """The order, this process's rows and where their entries lie in ``A.data``,
+        for the sparsity pattern of ``A`` (the same for every Newton iteration)."""
+        from petsc4py import PETSc
+
+        if self._petsc is not None:
+            self._petsc.destroy()
+        cells = cell_order(A, n_var)
+        order = (cells[:, None] * n_var + np.arange(n_var)).ravel()
+        c0, c1 = _row_block(cells.size, comm.getSize(), comm.getRank())
+        r0, r1 = c0 * n_var, c1 * n_var
+        # the positions of A's entries, permuted as the values will be (1-based: no
+        # entry is an explicit zero that indexing might drop)
+        probe = sp.csr_matrix((np.arange(1.0, A.nnz + 1.0), A.indices, A.indptr),
+                              shape=A.shape)
+        mine = probe[order[r0:r1]][:, order]
+        mine.sort_indices()
+        self._petsc = _PetscSystem(
+            shape=A.shape, pattern=(A.indptr.copy(), A.indices.copy()), order=order,
+            rows=(r0, r1), positions=mine.data.astype(np.int64) - 1,
+            indptr=mine.indptr.astype(PETSc.IntType),
+            indices=mine.indices.astype(PETSc.IntType))
+
+    def _ksp(self, M, comm):
+        from petsc4py import PETSc
+
+        ksp = PETSc.KSP().create(comm)
+        ksp.setOperators(M)
+        pc = ksp.getPC()
+        if self.kind == "direct":
+            ksp.setType("preonly")
+            pc.setType("lu")
+            pc.setFactorSolverType("mumps")
+        else:
+            ksp.setType("gmres")
+            ksp.setGMRESRestart(200)
+            # ILU(0) is serial: on several processes, block Jacobi with ILU(0) blocks
+            pc.setType("bjacobi" if self.pc == "ilu" and comm.getSize() > 1 else self.pc)
+            ksp.setTolerances(rtol=self.rtol, atol=0.0, max_it=2000)
+        return ksp
+
+
+@dataclass
+class _PetscSystem:
+    """The PETSc objects of one sparsity pattern: its order of the unknowns, this
+    process's rows ``[r0, r1)`` in that order (their CSR structure, and the positions
+    of their values in the Jacobian's ``data``), the matrix, solver and vectors."""
+
+    shape: tuple
+    pattern: tuple
+    order: np.ndarray
+    rows: tuple[int, int]
+    positions: np.ndarray
+    indptr: np.ndarray
+    indices: np.ndarray
+    M: object = None
+    ksp: object = None
+    x: object = None
+    rhs: object = None
+
+    def fits(self, A: sp.csr_matrix) -> bool:
+        """Whether ``A`` has this system's sparsity pattern, entry for entry."""
+        return (A.shape == self.shape and np.array_equal(A.indptr, self.pattern[0])
+                and np.array_equal(A.indices, self.pattern[1]))
+
+    @property
+    def fresh(self) -> bool:
+        return self.M is None
+
+    def start(self, M, ksp) -> None:
+        self.M, self.ksp = M, ksp
+        self.x, self.rhs = M.createVecs()
+
+    def destroy(self) -> None:
+        for obj in (self.ksp, self.M, self.x, self.rhs):
+            if obj is not None:
+                obj.destroy()
+
+
+def cell_order(A: sp.csr_matrix, n_var: int = 1) -> np.ndarray:
+    """A bandwidth-reducing order of the cells (reverse Cuthill–McKee) of the Jacobian
+    ``A`` (``n_var`` unknowns per cell): the cells' new positions read ``order[k]``
+    (old index of the k-th cell). Its contiguous blocks are regions of the grid (a
+    level-set sweep from a peripheral cell), whatever the grid's own numbering."""
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    n = A.shape[0] // n_var
+    coo = A.tocoo()
+    graph = sp.csr_matrix((np.ones(coo.nnz), (coo.row // n_var, coo.col // n_var)),
+                          shape=(n, n))
+    graph = graph + graph.T                       # symmetric: upstream terms are not
+    return np.asarray(reverse_cuthill_mckee(graph.tocsr(), symmetric_mode=True),
+                      dtype=np.int64)
 
 
 def _row_block(n: int, size: int, rank: int) -> tuple[int, int]:
@@ -310,7 +403,7 @@ class System:
 
     def solve(self, J, R) -> np.ndarray:
         t0 = _time.perf_counter()
-        dx = self.solver.solve(J, -R.ravel())
+        dx = self.solver.solve(J, -R.ravel(), self.eq.nvar)
         self.stats.solve += _time.perf_counter() - t0
         self.stats.iterations += 1
         return dx.reshape(-1, self.eq.nvar)

@@ -109,6 +109,13 @@ TABLES = {
         ("largest relative difference, 2", "max_rel_difference_2", "{:.1e}"),
         ("… 3", "max_rel_difference_3", "{:.1e}")]),
     "compare_events_parallel": _COMPARE_EVENTS,
+    "compare_flow_parallel": ("rows", [
+        ("commit", lambda r: r["commit"][:7], "{}"), ("processes", "processes", "{}"),
+        ("solver", "solver", "{}"), ("cells", "cells", "{:,}"),
+        ("Newton iterations", "newton_iterations", "{}"),
+        ("linear iterations", "linear_iterations", "{}"),
+        ("linear solve per Newton iteration [ms], best of 2",
+         lambda r: 1e3 * r["solve_per_newton_s"], "{:.1f}")]),
     "compare_events_search": _COMPARE_EVENTS,
     "desiccation_compliant_mesh": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),

@@ -29,7 +29,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from coupler.parallel import gather_rows
+from coupler import parallel
+from coupler.parallel import gather_rows, summed
 
 __all__ = ["Connections", "System", "FlowSolver", "TimeStepper", "ConvergenceFailure",
            "StepStats", "take", "cell_order"]
@@ -117,15 +118,15 @@ class FlowSolver:
     ``iterative`` is PETSc GMRES with ILU(0) or hypre BoomerAMG.
 
     A PETSc system is solved in a bandwidth-reducing order of the cells (reverse
-    Cuthill–McKee on the Jacobian's cell graph, :func:`cell_order`, computed once per
-    sparsity pattern): ILU(0) drops less in it than in the grid's random node order,
-    and a contiguous block of it is one region of the grid. Under ``mpirun`` every
-    process assembles the whole Jacobian; a PETSc system is distributed over the
-    processes by contiguous blocks of cells of that order (each hands PETSc its block,
-    MUMPS or GMRES solve it together, each gets the whole solution back), so that a
-    process's rows are one region and few connections cross between processes; ILU(0)
-    becomes block Jacobi with an ILU(0) block per process. SuperLU's small systems are
-    solved whole on each process, in the grid's order.
+    Cuthill–McKee on the grid's connections, :func:`cell_order`): ILU(0) drops less in
+    it than in the grid's random node order, and a contiguous block of it is one region
+    of the grid. Under ``mpirun`` a PETSc system is distributed over the processes by
+    contiguous blocks of cells of that order: each process assembles the Jacobian's
+    rows of its block (:class:`System`), hands them to PETSc, MUMPS or GMRES solve
+    together, and each gets the whole solution back; so a process's rows are one
+    region and few connections cross between processes. ILU(0) becomes block Jacobi
+    with an ILU(0) block per process. SuperLU's small systems are assembled and solved
+    whole on each process, in the grid's order.
 
     Parameters
     ----------
@@ -151,9 +152,12 @@ class FlowSolver:
         """Whether systems of ``n_unknowns`` go to PETSc (and MPI starts with it)."""
         return self.kind != "direct" or n_unknowns > self.small
 
-    def solve(self, A: sp.csr_matrix, b: np.ndarray, n_var: int = 1) -> np.ndarray:
-        """The solution of ``A x = b``, whole on every process (``n_var`` unknowns per
-        cell, consecutive)."""
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, order: np.ndarray,
+              n_var: int = 1) -> np.ndarray:
+        """The solution of ``A x = b``, whole on every process: ``order`` (n,) the cells
+        in the order to solve in (:func:`cell_order`), ``n_var`` unknowns per cell
+        (consecutive). Under ``mpirun``, only the rows of this process's cells of ``A``
+        are read (its contiguous block of ``order``); ``b`` is whole."""
         if self.kind == "direct" and A.shape[0] <= self.small:
             return spla.spsolve(A.tocsc(), b)
         from petsc4py import PETSc
@@ -161,7 +165,7 @@ class FlowSolver:
         comm = PETSc.COMM_WORLD                   # under mpirun: the rows distributed
         A = A.tocsr()
         if self._petsc is None or not self._petsc.fits(A):
-            self._set_up(A, comm, n_var)
+            self._set_up(A, comm, order, n_var)
         sys_ = self._petsc
         r0, r1 = sys_.rows
         values = A.data[sys_.positions]            # this process's rows, permuted
@@ -184,17 +188,16 @@ class FlowSolver:
         out[sys_.order] = gather_rows(comm, sys_.x.getArray())
         return out
 
-    def _set_up(self, A: sp.csr_matrix, comm, n_var: int) -> None:
+    def _set_up(self, A: sp.csr_matrix, comm, cells: np.ndarray, n_var: int) -> None:
         """The order, this process's rows and where their entries lie in ``A.data``,
         for the sparsity pattern of ``A`` (the same for every Newton iteration)."""
         from petsc4py import PETSc
 
         if self._petsc is not None:
             self._petsc.destroy()
-        cells = cell_order(A, n_var)
         order = (cells[:, None] * n_var + np.arange(n_var)).ravel()
-        c0, c1 = _row_block(cells.size, comm.getSize(), comm.getRank())
-        r0, r1 = c0 * n_var, c1 * n_var
+        share = _block(cells.size, comm.getSize(), comm.getRank())
+        r0, r1 = share.start * n_var, share.stop * n_var
         # the positions of A's entries, permuted as the values will be (1-based: no
         # entry is an explicit zero that indexing might drop)
         probe = sp.csr_matrix((np.arange(1.0, A.nnz + 1.0), A.indices, A.indptr),
@@ -263,37 +266,66 @@ class _PetscSystem:
                 obj.destroy()
 
 
-def cell_order(A: sp.csr_matrix, n_var: int = 1) -> np.ndarray:
-    """A bandwidth-reducing order of the cells (reverse Cuthill–McKee) of the Jacobian
-    ``A`` (``n_var`` unknowns per cell): the cells' new positions read ``order[k]``
-    (old index of the k-th cell). Its contiguous blocks are regions of the grid (a
-    level-set sweep from a peripheral cell), whatever the grid's own numbering."""
+def cell_order(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A bandwidth-reducing order (reverse Cuthill–McKee) of ``n`` cells joined by the
+    connections ``a → b``: ``order[k]`` is the k-th cell. Its contiguous blocks are
+    regions of the grid (level sets of a sweep from a peripheral cell), whatever the
+    grid's own numbering."""
     from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-    n = A.shape[0] // n_var
-    coo = A.tocoo()
-    graph = sp.csr_matrix((np.ones(coo.nnz), (coo.row // n_var, coo.col // n_var)),
-                          shape=(n, n))
-    graph = graph + graph.T                       # symmetric: upstream terms are not
-    return np.asarray(reverse_cuthill_mckee(graph.tocsr(), symmetric_mode=True),
-                      dtype=np.int64)
+    graph = sp.csr_matrix((np.ones(2 * len(a)), (np.concatenate([a, b]),
+                                                  np.concatenate([b, a]))), shape=(n, n))
+    return np.asarray(reverse_cuthill_mckee(graph, symmetric_mode=True), dtype=np.int64)
 
 
-def _row_block(n: int, size: int, rank: int) -> tuple[int, int]:
-    """The rows ``[r0, r1)`` of process ``rank`` of ``size``: contiguous blocks, the
-    first ``n % size`` one row longer (PETSc's own split)."""
+def _block(n: int, size: int, rank: int) -> range:
+    """The positions of process ``rank`` of ``size`` among ``n`` cells: contiguous
+    blocks, the first ``n % size`` one longer (PETSc's split, and
+    :func:`coupler.parallel.my_share`'s)."""
     base, extra = divmod(n, size)
     r0 = rank * base + min(rank, extra)
-    return r0, r0 + base + (rank < extra)
+    return range(r0, r0 + base + (rank < extra))
+
+
+@dataclass(frozen=True)
+class _Share:
+    """What one process assembles of the Jacobian: its cells (a contiguous block of the
+    cell order), the connections that reach them, and among those the positions whose
+    first (``rows_at_a``) or second (``rows_at_b``) cell is its own."""
+
+    cells: np.ndarray
+    links: np.ndarray
+    rows_at_a: np.ndarray
+    rows_at_b: np.ndarray
+    all_links: bool
+
+    @classmethod
+    def whole(cls, conn: Connections) -> "_Share":
+        every = np.arange(len(conn.a))
+        return cls(np.arange(conn.n_cells), every, every, every, True)
+
+    @classmethod
+    def of(cls, order: np.ndarray, conn: Connections, rank: int, size: int) -> "_Share":
+        own = np.zeros(conn.n_cells, bool)
+        own[order[_block(order.size, size, rank)]] = True
+        links = np.flatnonzero(own[conn.a] | own[conn.b])
+        return cls(np.flatnonzero(own), links, np.flatnonzero(own[conn.a[links]]),
+                   np.flatnonzero(own[conn.b[links]]), False)
 
 
 class System:
     """Backward-Euler residual and differenced Jacobian of a set of balance equations.
 
     ``equations`` provides ``nvar``, ``ncomp``, ``properties(x, state)``,
-    ``accumulation(p)`` (n, ncomp) [kg m⁻³], ``flux(pa, pb, geom)`` (m, ncomp) [kg s⁻¹]
-    from a to b, ``boundary_inflow(p_cells, t)`` (nb, ncomp) [kg s⁻¹] into the domain,
-    ``sources(t)`` (n, ncomp) [kg s⁻¹] and ``perturbation(x, state)`` (n, nvar).
+    ``accumulation(p)`` (n, ncomp) [kg m⁻³], ``flux(pa, pb, links=None)`` (m, ncomp)
+    [kg s⁻¹] from a to b (of every connection, or of those ``links``),
+    ``boundary_inflow(p_cells, t)`` (nb, ncomp) [kg s⁻¹] into the domain, ``sources(t)``
+    (n, ncomp) [kg s⁻¹] and ``perturbation(x, state)`` (n, nvar).
+
+    Under ``mpirun``, where the Newton systems are solved by PETSc, each process
+    differences the Jacobian's rows of its own cells only (a contiguous block of
+    :attr:`order`, the rows PETSc takes from it); the residual, its convergence measure
+    and the update are whole on every process.
     """
 
     def __init__(self, equations, conn: Connections, solver: FlowSolver,
@@ -307,17 +339,25 @@ class System:
         self.roundoff_cells = None
         self.stats = StepStats()
         n, nv, nc = conn.n_cells, equations.nvar, equations.ncomp
-        a, b = conn.a, conn.b
-        cells = np.arange(n)
-        # sparsity pattern of the four connection blocks and the diagonal, once
+        #: (n,) the cells in the order the PETSc systems are solved in (see FlowSolver)
+        self.order = cell_order(n, conn.a, conn.b)
+        self.share = _Share.of(self.order, conn, parallel.rank(), parallel.size()) \
+            if parallel.size() > 1 and solver.uses_petsc(n * nv) else None
+        share = self.share if self.share is not None else _Share.whole(conn)
+        a, b = conn.a[share.links], conn.b[share.links]
+        cells, up, down = share.cells, share.rows_at_a, share.rows_at_b
+        # sparsity pattern of the four connection blocks and the diagonal, once: the
+        # rows of the cells this process assembles (all on one process)
         r = lambda c: (c[:, None, None] * nc + np.arange(nc)[None, :, None])  # noqa: E731
         q = lambda c: (c[:, None, None] * nv + np.arange(nv)[None, None, :])  # noqa: E731
         shape = lambda c: np.broadcast_to(r(c), (len(c), nc, nv))  # noqa: E731
-        rows = [shape(cells), shape(a), shape(a), shape(b), shape(b)]
-        cols = [np.broadcast_to(q(c), (len(c), nc, nv)) for c in (cells, a, b, a, b)]
+        rows = [shape(cells), shape(a[up]), shape(a[up]), shape(b[down]), shape(b[down])]
+        cols = [np.broadcast_to(q(c), (len(c), nc, nv))
+                for c in (cells, a[up], b[up], a[down], b[down])]
         self._rows = np.concatenate([x.ravel() for x in rows])
         self._cols = np.concatenate([x.ravel() for x in cols])
         self._shape = (n * nc, n * nv)
+        self._assembled = share
 
     def residual(self, x, state, m_old, dt, t):
         """Residual [kg s⁻¹] per cell and component, and what the Jacobian reuses."""
@@ -367,15 +407,21 @@ class System:
         return np.abs(R) / (tol * scale / dt + floor)
 
     def jacobian(self, x, state, cache, dt, t) -> sp.csr_matrix:
-        eq, c = self.eq, self.conn
+        """The Jacobian of the residual; under ``mpirun`` with a distributed solve, only
+        the rows of this process's cells (the others are left empty: each process
+        differences the fluxes of the connections that reach its cells)."""
+        eq, c, share = self.eq, self.conn, self._assembled
         p0, acc0, q0, qb0 = cache["p"], cache["acc"], cache["q"], cache["qb"]
         n, nv, nc = c.n_cells, eq.nvar, eq.ncomp
+        links = share.links
+        a, b = c.a[links], c.b[links]
         eps = eq.perturbation(x, state)
         d_acc = np.empty((n, nc, nv))
-        d_qa = np.empty((len(c.a), nc, nv))
-        d_qb = np.empty((len(c.a), nc, nv))
+        d_qa = np.empty((len(a), nc, nv))
+        d_qb = np.empty((len(a), nc, nv))
         d_bnd = np.empty((len(c.b_cell), nc, nv))
-        pa0, pb0 = take(p0, c.a), take(p0, c.b)
+        pa0, pb0, q0 = take(p0, a), take(p0, b), q0[links]
+        flux_links = None if share.all_links else links
         for k in range(nv):
             xk = x.copy()
             xk[:, k] += eps[:, k]
@@ -383,8 +429,8 @@ class System:
             pk = eq.properties(xk, state)
             t1 = _time.perf_counter()
             d_acc[:, :, k] = (eq.accumulation(pk) - acc0) / eps[:, k, None]
-            d_qa[:, :, k] = (eq.flux(take(pk, c.a), pb0) - q0) / eps[c.a, k, None]
-            d_qb[:, :, k] = (eq.flux(pa0, take(pk, c.b)) - q0) / eps[c.b, k, None]
+            d_qa[:, :, k] = (eq.flux(take(pk, a), pb0, flux_links) - q0) / eps[a, k, None]
+            d_qb[:, :, k] = (eq.flux(pa0, take(pk, b), flux_links) - q0) / eps[b, k, None]
             d_bnd[:, :, k] = ((eq.boundary_inflow(take(pk, c.b_cell), t) - qb0)
                               / eps[c.b_cell, k, None])
             self.stats.properties += t1 - t0
@@ -392,18 +438,29 @@ class System:
         t1 = _time.perf_counter()
         diag = c.volume[:, None, None] * d_acc / dt
         # boundary terms enter the diagonal blocks: R_n -= inflow_n
-        for a in range(nc):
+        for i in range(nc):
             for k in range(nv):
-                diag[:, a, k] -= np.bincount(c.b_cell, d_bnd[:, a, k], n)
-        data = np.concatenate([diag.ravel(), d_qa.ravel(), d_qb.ravel(),
-                               (-d_qa).ravel(), (-d_qb).ravel()])
+                diag[:, i, k] -= np.bincount(c.b_cell, d_bnd[:, i, k], n)
+        up, down = share.rows_at_a, share.rows_at_b
+        data = np.concatenate([diag[share.cells].ravel(), d_qa[up].ravel(),
+                               d_qb[up].ravel(), (-d_qa[down]).ravel(),
+                               (-d_qb[down]).ravel()])
         J = sp.csr_matrix((data, (self._rows, self._cols)), shape=self._shape)
         self.stats.assembly += _time.perf_counter() - t1
         return J
 
+    def diagonal(self, J) -> np.ndarray:
+        """The diagonal of a Jacobian from :meth:`jacobian`, whole on every process."""
+        d = J.diagonal()
+        if self.share is None:
+            return d
+        from petsc4py import PETSc
+
+        return summed(PETSc.COMM_WORLD, d)
+
     def solve(self, J, R) -> np.ndarray:
         t0 = _time.perf_counter()
-        dx = self.solver.solve(J, -R.ravel(), self.eq.nvar)
+        dx = self.solver.solve(J, -R.ravel(), self.order, self.eq.nvar)
         self.stats.solve += _time.perf_counter() - t0
         self.stats.iterations += 1
         return dx.reshape(-1, self.eq.nvar)
@@ -472,7 +529,7 @@ class TimeStepper:
                 raise ConvergenceFailure("failure forced by a test")
             J = sysm.jacobian(x, state, cache, h, t_mid)
             if sysm.roundoff_cells is not None and J.shape[0] == J.shape[1]:
-                jx = np.abs(J.diagonal()).reshape(x.shape) * np.abs(x)
+                jx = np.abs(sysm.diagonal(J)).reshape(x.shape) * np.abs(x)
             dx = sysm.solve(J, R)
             if not np.all(np.isfinite(dx)):
                 raise ConvergenceFailure("Newton update is not finite (singular Jacobian)")

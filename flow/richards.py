@@ -131,9 +131,11 @@ class RichardsEquations(MassBalance):
         phi = self.porosity * self.pore_volume_factor(p["P"])
         return (phi * p["S"] * p["rho"])[:, None]
 
-    def flux(self, pa, pb):
-        q, _ = phase_flux(self.trans, self.conn.grav, pa["P"], pb["P"], pa["rho"], pb["rho"],
-                          pa["mob"], pb["mob"])
+    def flux(self, pa, pb, links=None):
+        """(m, 1) [kg s⁻¹] from a to b, of every connection or of those ``links``."""
+        sel = slice(None) if links is None else links
+        q, _ = phase_flux(self.trans[sel], self.conn.grav[sel], pa["P"], pb["P"],
+                          pa["rho"], pb["rho"], pa["mob"], pb["mob"])
         return q[:, None]
 
     def vapour_density(self, p):

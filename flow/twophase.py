@@ -199,9 +199,11 @@ class TwoPhaseEquations(MassBalance):
             air = air - j_v + j_a
         return np.stack([water, air], axis=1)
 
-    def flux(self, pa, pb):
-        c = self.conn
-        return self._flux(pa, pb, self.trans, c.grav, c.area, c.d_a, c.d_b)
+    def flux(self, pa, pb, links=None):
+        """(m, 2) [kg s⁻¹] from a to b, of every connection or of those ``links``."""
+        c, sel = self.conn, slice(None) if links is None else links
+        return self._flux(pa, pb, self.trans[sel], c.grav[sel], c.area[sel], c.d_a[sel],
+                          c.d_b[sel])
 
     def boundary_inflow(self, pc, t):
         c = self.conn

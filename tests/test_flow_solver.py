@@ -7,19 +7,21 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from coupler import load_case, prepare
-from flow.fv import FlowSolver, cell_order
+from flow.fv import FlowSolver, System, cell_order
 from tests.conftest import CASES
 
 
+STEP = 60.0    # s
+
+
 def _jacobian(case_file, *sets):
-    """The first Newton system of a case's flow: (J, R, unknowns per cell, grid)."""
+    """The first Newton system of a case's flow, at the first step of ``STEP``:
+    (J, R, its flow system, grid, what ``residual`` returned for the Jacobian)."""
     setup = prepare(load_case(CASES / case_file, list(sets)))
-    f = setup.flow
-    st, sysm = f.stepper, f.system
-    h = 60.0
-    R, cache = sysm.residual(st.x, st.state, st.m, h, 0.5 * h)
-    J = sysm.jacobian(st.x, st.state, cache, h, 0.5 * h)
-    return J, R.ravel(), f.eq.nvar, setup.grid
+    st, sysm = setup.flow.stepper, setup.flow.system
+    R, cache = sysm.residual(st.x, st.state, st.m, STEP, 0.5 * STEP)
+    J = sysm.jacobian(st.x, st.state, cache, STEP, 0.5 * STEP)
+    return J, R.ravel(), sysm, setup.grid, (st, cache)
 
 
 def _cut(order: np.ndarray, grid, blocks: int) -> float:
@@ -36,8 +38,8 @@ def test_the_cell_order_makes_contiguous_blocks_regions_of_the_grid():
     """On the Voronoi infiltration grid (random node order: 2 and 3 blocks of it cut
     about 1/2 and 2/3 of the connections, as any random split does) the blocks of the
     cell order are regions: under 6 % of the connections cross between them."""
-    J, _, n_var, grid = _jacobian("infiltration_voronoi.yaml")
-    order = cell_order(J, n_var)
+    grid = _jacobian("infiltration_voronoi.yaml")[3]
+    order = cell_order(grid.n_nodes, *grid.element_nodes.T)
     assert np.array_equal(np.sort(order), np.arange(grid.n_nodes))
     natural = np.arange(grid.n_nodes)
     assert _cut(natural, grid, 2) > 0.4 and _cut(natural, grid, 3) > 0.55
@@ -56,11 +58,11 @@ def test_a_system_solved_in_the_cell_order_is_the_system_solved(case, sets, kind
     errors (LU with pivoting is backward stable), GMRES's residual within 1e-10 of the
     right-hand side's (its preconditioned residual stops at 1e-12); and each is
     SuperLU's solution within the system's condition number times that."""
-    J, R, n_var, _ = _jacobian(case, *sets)
+    J, R, sysm, _, _ = _jacobian(case, *sets)
     b = -R
     solver = FlowSolver(kind, "ilu", rtol=1e-12)
     solver.small = 0                              # every size to PETSc
-    x = solver.solve(J, b, n_var)
+    x = solver.solve(J, b, sysm.order, sysm.eq.nvar)
     residual = np.abs(J @ x - b).max()
     if kind == "direct":
         backward = residual / (spla.norm(J, np.inf) * np.abs(x).max())
@@ -72,3 +74,24 @@ def test_a_system_solved_in_the_cell_order_is_the_system_solved(case, sets, kind
     kappa = np.linalg.cond(J.toarray(), np.inf)
     bound = kappa * (100 * np.finfo(float).eps if kind == "direct" else 1e-10)
     assert np.abs(x - reference).max() < bound * np.abs(reference).max()
+
+
+@pytest.mark.parametrize("case", ["infiltration_voronoi.yaml", "imbibition_column.yaml"],
+                         ids=["richards", "two-phase"])
+def test_the_processes_rows_of_the_jacobian_make_the_whole_jacobian(case, monkeypatch):
+    """Each of three processes (as the launcher names them) differences only its own
+    cells' rows of the Jacobian: every row is some process's, and the three parts add
+    up to the Jacobian of one process exactly (the same fluxes, differenced alike)."""
+    J, _, whole, _, (st, cache) = _jacobian(case)
+    parts = []
+    for rank in range(3):
+        monkeypatch.setenv("OMPI_COMM_WORLD_SIZE", "3")
+        monkeypatch.setenv("OMPI_COMM_WORLD_RANK", str(rank))
+        mine = System(whole.eq, whole.conn, FlowSolver("iterative"), whole.floors)
+        parts.append(mine.jacobian(st.x, st.state, cache, STEP, 0.5 * STEP).tocsr())
+    monkeypatch.delenv("OMPI_COMM_WORLD_SIZE")
+    rows = [np.flatnonzero(np.diff(p.indptr)) for p in parts]
+    assert sum(r.size for r in rows) == J.shape[0]
+    assert np.array_equal(np.sort(np.concatenate(rows)), np.arange(J.shape[0]))
+    assert sum(r.size for r in rows[:2]) < J.shape[0]       # none took all
+    assert abs(parts[0] + parts[1] + parts[2] - J).max() == 0.0

@@ -7,7 +7,8 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from coupler import load_case, prepare
-from flow.fv import FlowSolver, System, cell_order
+from flow.fv import System
+from flow.linear import FlowSolver, cell_order
 from tests.conftest import CASES
 
 

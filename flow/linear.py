@@ -1,0 +1,232 @@
+"""The linear solves of the flow's Newton systems, and how they are divided among the
+processes under ``mpirun``.
+
+- :class:`FlowSolver`: scipy's SuperLU for small systems, PETSc's MUMPS LU for large
+  ones, PETSc GMRES with ILU(0) or hypre BoomerAMG as the iterative option.
+- :func:`cell_order`: the cells' bandwidth-reducing order the PETSc systems are solved
+  in; contiguous blocks of it are each process's rows, regions of the grid.
+- :class:`Share`: the cells, and the connections that reach them, whose rows of the
+  Jacobian one process assembles.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from coupler.parallel import gather_rows
+
+__all__ = ["FlowSolver", "ConvergenceFailure", "cell_order", "Share"]
+
+
+class ConvergenceFailure(RuntimeError):
+    """A Newton solve that did not converge (the step is cut and retried)."""
+
+
+class FlowSolver:
+    """Solves the Newton systems ``J dx = −R``.
+
+    ``direct`` uses scipy's SuperLU for small systems (at most ``small`` unknowns:
+    no PETSc objects to build, nothing to tune) and PETSc's MUMPS LU above: on a 3-D
+    grid of 10k cells SuperLU's column ordering fills in five times more and is five
+    times slower (``benchmarks/bench_flow.py``). The Jacobian's sparsity never changes,
+    so MUMPS keeps its symbolic analysis from one Newton iteration to the next.
+    ``iterative`` is PETSc GMRES with ILU(0) or hypre BoomerAMG.
+
+    A PETSc system is solved in a bandwidth-reducing order of the cells (reverse
+    Cuthill–McKee on the grid's connections, :func:`cell_order`): ILU(0) drops less in
+    it than in the grid's random node order, and a contiguous block of it is one region
+    of the grid. Under ``mpirun`` a PETSc system is distributed over the processes by
+    contiguous blocks of cells of that order: each process assembles the Jacobian's
+    rows of its block (:class:`System`), hands them to PETSc, MUMPS or GMRES solve
+    together, and each gets the whole solution back; so a process's rows are one
+    region and few connections cross between processes. ILU(0) becomes block Jacobi
+    with an ILU(0) block per process. SuperLU's small systems are assembled and solved
+    whole on each process, in the grid's order.
+
+    Parameters
+    ----------
+    kind : str
+        ``direct`` or ``iterative``.
+    pc : str
+        Preconditioner of the iterative solver: ``ilu`` or ``hypre``.
+    rtol : float
+        Relative tolerance of the iterative solver.
+    """
+
+    small = 2000
+
+    def __init__(self, kind: str = "direct", pc: str = "ilu", rtol: float = 1e-10):
+        if kind not in ("direct", "iterative"):
+            raise ValueError(f"linear solver must be 'direct' or 'iterative', got {kind!r}")
+        self.kind, self.pc, self.rtol = kind, pc, rtol
+        self._petsc = None
+        #: iterations of the iterative solver, summed over its solves
+        self.linear_iterations = 0
+
+    def uses_petsc(self, n_unknowns: int) -> bool:
+        """Whether systems of ``n_unknowns`` go to PETSc (and MPI starts with it)."""
+        return self.kind != "direct" or n_unknowns > self.small
+
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, order: np.ndarray,
+              n_var: int = 1) -> np.ndarray:
+        """The solution of ``A x = b``, whole on every process: ``order`` (n,) the cells
+        in the order to solve in (:func:`cell_order`), ``n_var`` unknowns per cell
+        (consecutive). Under ``mpirun``, only the rows of this process's cells of ``A``
+        are read (its contiguous block of ``order``); ``b`` is whole."""
+        if self.kind == "direct" and A.shape[0] <= self.small:
+            return spla.spsolve(A.tocsc(), b)
+        from petsc4py import PETSc
+
+        comm = PETSc.COMM_WORLD                   # under mpirun: the rows distributed
+        A = A.tocsr()
+        if self._petsc is None or not self._petsc.fits(A):
+            self._set_up(A, comm, order, n_var)
+        sys_ = self._petsc
+        r0, r1 = sys_.rows
+        values = A.data[sys_.positions]            # this process's rows, permuted
+        if sys_.fresh:
+            M = PETSc.Mat().createAIJ(((r1 - r0, A.shape[1]), (r1 - r0, A.shape[1])),
+                                      csr=(sys_.indptr, sys_.indices, values), comm=comm)
+            sys_.start(M, self._ksp(M, comm))
+        else:
+            sys_.M.zeroEntries()
+            sys_.M.setValuesCSR(sys_.indptr, sys_.indices, values)
+            sys_.M.assemble()
+            sys_.ksp.setOperators(sys_.M)
+        sys_.rhs.setArray(b[sys_.order[r0:r1]])
+        sys_.ksp.solve(sys_.rhs, sys_.x)
+        self.linear_iterations += sys_.ksp.getIterationNumber()
+        if sys_.ksp.getConvergedReason() < 0:
+            raise ConvergenceFailure(f"linear solver failed (PETSc reason "
+                                     f"{sys_.ksp.getConvergedReason()})")
+        out = np.empty_like(b)
+        out[sys_.order] = gather_rows(comm, sys_.x.getArray())
+        return out
+
+    def _set_up(self, A: sp.csr_matrix, comm, cells: np.ndarray, n_var: int) -> None:
+        """The order, this process's rows and where their entries lie in ``A.data``,
+        for the sparsity pattern of ``A`` (the same for every Newton iteration)."""
+        from petsc4py import PETSc
+
+        if self._petsc is not None:
+            self._petsc.destroy()
+        order = (cells[:, None] * n_var + np.arange(n_var)).ravel()
+        share = _block(cells.size, comm.getSize(), comm.getRank())
+        r0, r1 = share.start * n_var, share.stop * n_var
+        # the positions of A's entries, permuted as the values will be (1-based: no
+        # entry is an explicit zero that indexing might drop)
+        probe = sp.csr_matrix((np.arange(1.0, A.nnz + 1.0), A.indices, A.indptr),
+                              shape=A.shape)
+        mine = probe[order[r0:r1]][:, order]
+        mine.sort_indices()
+        self._petsc = _PetscSystem(
+            shape=A.shape, pattern=(A.indptr.copy(), A.indices.copy()), order=order,
+            rows=(r0, r1), positions=mine.data.astype(np.int64) - 1,
+            indptr=mine.indptr.astype(PETSc.IntType),
+            indices=mine.indices.astype(PETSc.IntType))
+
+    def _ksp(self, M, comm):
+        from petsc4py import PETSc
+
+        ksp = PETSc.KSP().create(comm)
+        ksp.setOperators(M)
+        pc = ksp.getPC()
+        if self.kind == "direct":
+            ksp.setType("preonly")
+            pc.setType("lu")
+            pc.setFactorSolverType("mumps")
+        else:
+            ksp.setType("gmres")
+            ksp.setGMRESRestart(200)
+            # ILU(0) is serial: on several processes, block Jacobi with ILU(0) blocks
+            pc.setType("bjacobi" if self.pc == "ilu" and comm.getSize() > 1 else self.pc)
+            ksp.setTolerances(rtol=self.rtol, atol=0.0, max_it=2000)
+        return ksp
+
+
+@dataclass
+class _PetscSystem:
+    """The PETSc objects of one sparsity pattern: its order of the unknowns, this
+    process's rows ``[r0, r1)`` in that order (their CSR structure, and the positions
+    of their values in the Jacobian's ``data``), the matrix, solver and vectors."""
+
+    shape: tuple
+    pattern: tuple
+    order: np.ndarray
+    rows: tuple[int, int]
+    positions: np.ndarray
+    indptr: np.ndarray
+    indices: np.ndarray
+    M: object = None
+    ksp: object = None
+    x: object = None
+    rhs: object = None
+
+    def fits(self, A: sp.csr_matrix) -> bool:
+        """Whether ``A`` has this system's sparsity pattern, entry for entry."""
+        return (A.shape == self.shape and np.array_equal(A.indptr, self.pattern[0])
+                and np.array_equal(A.indices, self.pattern[1]))
+
+    @property
+    def fresh(self) -> bool:
+        return self.M is None
+
+    def start(self, M, ksp) -> None:
+        self.M, self.ksp = M, ksp
+        self.x, self.rhs = M.createVecs()
+
+    def destroy(self) -> None:
+        for obj in (self.ksp, self.M, self.x, self.rhs):
+            if obj is not None:
+                obj.destroy()
+
+
+def cell_order(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A bandwidth-reducing order (reverse Cuthill–McKee) of ``n`` cells joined by the
+    connections ``a → b``: ``order[k]`` is the k-th cell. Its contiguous blocks are
+    regions of the grid (level sets of a sweep from a peripheral cell), whatever the
+    grid's own numbering."""
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    graph = sp.csr_matrix((np.ones(2 * len(a)), (np.concatenate([a, b]),
+                                                  np.concatenate([b, a]))), shape=(n, n))
+    return np.asarray(reverse_cuthill_mckee(graph, symmetric_mode=True), dtype=np.int64)
+
+
+def _block(n: int, size: int, rank: int) -> range:
+    """The positions of process ``rank`` of ``size`` among ``n`` cells: contiguous
+    blocks, the first ``n % size`` one longer (PETSc's split, and
+    :func:`coupler.parallel.my_share`'s)."""
+    base, extra = divmod(n, size)
+    r0 = rank * base + min(rank, extra)
+    return range(r0, r0 + base + (rank < extra))
+
+
+@dataclass(frozen=True)
+class Share:
+    """What one process assembles of the Jacobian: its cells (a contiguous block of the
+    cell order), the connections that reach them, and among those the positions whose
+    first (``rows_at_a``) or second (``rows_at_b``) cell is its own (``conn``: the
+    :class:`flow.fv.Connections`)."""
+
+    cells: np.ndarray
+    links: np.ndarray
+    rows_at_a: np.ndarray
+    rows_at_b: np.ndarray
+    all_links: bool
+
+    @classmethod
+    def whole(cls, conn) -> "Share":
+        every = np.arange(len(conn.a))
+        return cls(np.arange(conn.n_cells), every, every, every, True)
+
+    @classmethod
+    def of(cls, order: np.ndarray, conn, rank: int, size: int) -> "Share":
+        own = np.zeros(conn.n_cells, bool)
+        own[order[_block(order.size, size, rank)]] = True
+        links = np.flatnonzero(own[conn.a] | own[conn.b])
+        return cls(np.flatnonzero(own), links, np.flatnonzero(own[conn.a[links]]),
+                   np.flatnonzero(own[conn.b[links]]), False)

@@ -3,8 +3,9 @@
 # and 3 MPI processes, this checkout's last commit (HEAD) against OTHER_COMMIT, in one
 # run on the same machine, A B A B: per solver (MUMPS; GMRES with ILU(0), block Jacobi
 # on several processes; GMRES with BoomerAMG) the linear iterations (PETSc's
-# -ksp_converged_reason, counted alike for both commits), the linear solve's time per
-# Newton iteration (best of two rounds) and the mean saturation reached.
+# -ksp_converged_reason, counted alike for both commits), and the times per Newton
+# iteration of the linear solve and of the residual's and Jacobian's assembly (best of
+# two rounds).
 # Usage: benchmarks/compare_flow_parallel.sh OTHER_COMMIT [CELLS] [OUT.json]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -25,8 +26,10 @@ for round in 1 2; do
       for solver in "direct hypre" "iterative ilu" "iterative hypre"; do
         set -- $solver
         echo "flow, $which, $P processes, $1 $2 ($round)" >&2
+        # PYTHONPATH: that checkout's packages, not the ones the venv installed
         (cd "$work/$which" && OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 \
-          PETSC_OPTIONS="-ksp_converged_reason" mpirun $root --oversubscribe -n "$P" "$py" \
+          PYTHONPATH="$work/$which" PETSC_OPTIONS="-ksp_converged_reason" \
+          mpirun $root --oversubscribe -x PYTHONPATH -n "$P" "$py" \
           benchmarks/bench_flow.py --newton "$cells" "$1" "$2" \
           > "$work/${which}_${P}_$1_$2_${round}.log")
       done
@@ -56,6 +59,8 @@ for which in ("other", "this"):
                          "solve_per_newton_s": min(x["per_iteration_s"]["solve"]
                                                    for x, _ in runs),
                          "solve_rounds_s": [x["per_iteration_s"]["solve"] for x, _ in runs],
+                         "assembly_per_newton_s": min(x["per_iteration_s"]["assembly"]
+                                                      for x, _ in runs),
                          "mass_balance_error": runs[0][0]["mass_balance_error"]})
 doc = {"other_commit": other, "this_commit": this, "cells_target": int(cells), "rows": rows}
 sys.path.insert(0, "benchmarks")
@@ -63,5 +68,6 @@ from _common import write_result
 write_result(out, doc)
 for r in rows:
     print(f"{r['which']:>5} {r['processes']} {r['solver']:<18} linear {r['linear_iterations']:>4} "
-          f"solve {1e3 * r['solve_per_newton_s']:.1f} ms/Newton")
+          f"solve {1e3 * r['solve_per_newton_s']:.1f} ms/Newton, assembly "
+          f"{1e3 * r['assembly_per_newton_s']:.1f} ms/Newton")
 PY

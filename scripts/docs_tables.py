@@ -115,7 +115,9 @@ TABLES = {
         ("Newton iterations", "newton_iterations", "{}"),
         ("linear iterations", "linear_iterations", "{}"),
         ("linear solve per Newton iteration [ms], best of 2",
-         lambda r: 1e3 * r["solve_per_newton_s"], "{:.1f}")]),
+         lambda r: 1e3 * r["solve_per_newton_s"], "{:.1f}"),
+        ("assembly per Newton iteration [ms], best of 2",
+         lambda r: 1e3 * r["assembly_per_newton_s"], "{:.1f}")]),
     "compare_events_search": _COMPARE_EVENTS,
     "desiccation_compliant_mesh": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),

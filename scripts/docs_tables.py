@@ -119,6 +119,14 @@ TABLES = {
         ("assembly per Newton iteration [ms], best of 2",
          lambda r: 1e3 * r["assembly_per_newton_s"], "{:.1f}")]),
     "compare_events_search": _COMPARE_EVENTS,
+    "compare_flow_parallel_large": ("rows", [
+        ("commit", lambda r: r["commit"][:7], "{}"), ("processes", "processes", "{}"),
+        ("solver", "solver", "{}"), ("cells", "cells", "{:,}"),
+        ("Newton iteration [s]", "per_newton_s", "{:.2f}"),
+        ("… its linear solve [s]", "solve_per_newton_s", "{:.2f}"),
+        ("… properties and assembly [s]", "assembly_per_newton_s", "{:.2f}"),
+        ("peak memory per process [MB]", lambda r: " / ".join(
+            f"{x:.0f}" for x in r["peak_rss_mb_per_process"]), "{}")]),
     "desiccation_compliant_mesh": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
         ("nodes", "nodes", "{:,}"),

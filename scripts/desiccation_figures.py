@@ -103,7 +103,8 @@ def patterns(rows, out: Path) -> None:
     table)."""
     seen, kept = set(), []
     for r in rows:
-        key = (r["thickness"], r["l_m"], r["diameter"], r.get("base_law"), r.get("base_yield"))
+        key = (r["thickness"], r["l_m"], r["diameter"], r.get("base_law"), r.get("base_yield"),
+               r.get("base_bond"), r.get("interface_slip"))
         if r["plan"] is not None and not r["stopped_at_initiation"] and key not in seen:
             seen.add(key)
             kept.append(r)
@@ -196,6 +197,10 @@ def _disk(r) -> str:
 def _base(r) -> str:
     """The base's hold in a title, where it is not the cases' secant caps."""
     law, tau = r.get("base_law"), r.get("base_yield")
+    if r.get("base_bond") == "interface" and law is None:    # the seed's rigid sheet
+        w_c = r.get("interface_slip")
+        return ("\nrigid sheet, breakable elements to it"
+                + (f", $w_c$ = {1e3 * w_c:g} mm" if isinstance(w_c, float) else ""))
     if law in (None, "secant"):
         return ""
     held = f", τ_y = {tau / 1e3:g} kPa" if isinstance(tau, float) else ""

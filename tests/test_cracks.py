@@ -209,6 +209,12 @@ def test_stop_at_initiation_ends_the_run_at_the_first_crack(tmp_path):
     sliding.attrs["case"] = nodes
     assert (run_settings(sliding)["base_law"], run_settings(sliding)["base_yield"]) == (
         "coulomb/nodes", 4.0e3)
+    assert (run_settings(sliding)["base_bond"], run_settings(sliding)["interface_slip"]) == (
+        "unbreakable", None)
+    sliding.attrs["case"] = desiccation.replace("bond: unbreakable", "bond: interface, "
+                                                "interface_slip: 0.4e-3")
+    assert (run_settings(sliding)["base_bond"], run_settings(sliding)["interface_slip"]) == (
+        "interface", 4.0e-4)
 
 
 def test_stop_at_initiation_needs_the_crack_measures(tmp_path):

@@ -10,13 +10,7 @@ other=${1:?give the commit to compare against}
 l_m=${2:-2500}
 end=${3:-44}
 out=${4:-benchmarks/results/compare_events_parallel.json}
-py=$(pwd)/.venv/bin/python
-root=$([ "$(id -u)" = 0 ] && echo --allow-run-as-root || true)
-work=$(mktemp -d)
-trap 'git worktree remove --force "$work/other" >/dev/null 2>&1 || true
-      git worktree remove --force "$work/this" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
-git worktree add -q --detach "$work/other" "$other"
-git worktree add -q --detach "$work/this" HEAD
+source benchmarks/_worktrees.sh
 for round in 1 2; do
   for which in other this; do
     for P in 1 2; do

@@ -12,13 +12,7 @@ cd "$(dirname "$0")/.."
 other=${1:?give the commit to compare against}
 cells=${2:-20000}
 out=${3:-benchmarks/results/compare_flow_parallel.json}
-py=$(pwd)/.venv/bin/python
-root=$([ "$(id -u)" = 0 ] && echo --allow-run-as-root || true)
-work=$(mktemp -d)
-trap 'git worktree remove --force "$work/other" >/dev/null 2>&1 || true
-      git worktree remove --force "$work/this" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
-git worktree add -q --detach "$work/other" "$other"
-git worktree add -q --detach "$work/this" HEAD
+source benchmarks/_worktrees.sh
 cp benchmarks/bench_flow.py "$work/other/benchmarks/bench_flow.py"   # the same worker
 for round in 1 2; do
   for which in other this; do

@@ -132,6 +132,8 @@ class System:
         n, nv, nc = conn.n_cells, equations.nvar, equations.ncomp
         #: (n,) the cells in the order the PETSc systems are solved in (see FlowSolver)
         self.order = cell_order(n, conn.a, conn.b)
+        #: this process's share of the Jacobian's rows under mpirun, where PETSc solves
+        #: (None: it assembles them all)
         self.share = Share.of(self.order, conn, parallel.rank(), parallel.size()) \
             if parallel.size() > 1 and solver.uses_petsc(n * nv) else None
         share = self.share if self.share is not None else Share.whole(conn)

@@ -12,10 +12,10 @@ The machinery that the Richards and two-phase components share (docs/theory.md �
   and once with the downstream-end, so that no Python loop runs over cells or
   connections. ``1 + n_var`` property evaluations and ``1 + 2 n_var`` flux evaluations
   make one Jacobian.
-- :class:`FlowSolver` (:mod:`flow.linear`): sparse LU by default (the Jacobian is non-symmetric, from
-  upstream weighting, and LU never fails to converge): scipy's SuperLU for small
-  systems, PETSc's MUMPS for large ones; PETSc GMRES with ILU(0) or hypre BoomerAMG as
-  the iterative option for large grids.
+- :class:`FlowSolver` (:mod:`flow.linear`): sparse LU by default (the Jacobian is
+  non-symmetric, from upstream weighting, and LU never fails to converge): scipy's
+  SuperLU for small systems, PETSc's MUMPS for large ones; PETSc GMRES with ILU(0) or
+  hypre BoomerAMG as the iterative option for large grids.
 - :class:`TimeStepper`: TOUGH's adaptive steps: grow after a Newton solve that took few
   iterations, cut by a factor and restart from the last converged state after a failed
   one, stop with a clear message below the minimum step.
@@ -132,11 +132,11 @@ class System:
         n, nv, nc = conn.n_cells, equations.nvar, equations.ncomp
         #: (n,) the cells in the order the PETSc systems are solved in (see FlowSolver)
         self.order = cell_order(n, conn.a, conn.b)
-        #: this process's share of the Jacobian's rows under mpirun, where PETSc solves
-        #: (None: it assembles them all)
-        self.share = Share.of(self.order, conn, parallel.rank(), parallel.size()) \
-            if parallel.size() > 1 and solver.uses_petsc(n * nv) else None
-        share = self.share if self.share is not None else Share.whole(conn)
+        #: the Jacobian's rows this process assembles: its share under mpirun, where
+        #: PETSc solves; all of them otherwise
+        self.share = share = (Share.mine(self.order, conn)
+                              if parallel.size() > 1 and solver.uses_petsc(n * nv)
+                              else Share.all_of(conn))
         a, b = conn.a[share.links], conn.b[share.links]
         cells, up, down = share.cells, share.rows_at_a, share.rows_at_b
         # sparsity pattern of the four connection blocks and the diagonal, once: the
@@ -150,7 +150,6 @@ class System:
         self._rows = np.concatenate([x.ravel() for x in rows])
         self._cols = np.concatenate([x.ravel() for x in cols])
         self._shape = (n * nc, n * nv)
-        self._assembled = share
 
     def residual(self, x, state, m_old, dt, t):
         """Residual [kg s⁻¹] per cell and component, and what the Jacobian reuses."""
@@ -203,7 +202,7 @@ class System:
         """The Jacobian of the residual; under ``mpirun`` with a distributed solve, only
         the rows of this process's cells (the others are left empty: each process
         differences the fluxes of the connections that reach its cells)."""
-        eq, c, share = self.eq, self.conn, self._assembled
+        eq, c, share = self.eq, self.conn, self.share
         p0, acc0, q0, qb0 = cache["p"], cache["acc"], cache["q"], cache["qb"]
         n, nv, nc = c.n_cells, eq.nvar, eq.ncomp
         links = share.links
@@ -214,7 +213,7 @@ class System:
         d_qb = np.empty((len(a), nc, nv))
         d_bnd = np.empty((len(c.b_cell), nc, nv))
         pa0, pb0, q0 = take(p0, a), take(p0, b), q0[links]
-        flux_links = None if share.all_links else links
+        flux_links = None if share.whole else links
         for k in range(nv):
             xk = x.copy()
             xk[:, k] += eps[:, k]
@@ -245,7 +244,7 @@ class System:
     def diagonal(self, J) -> np.ndarray:
         """The diagonal of a Jacobian from :meth:`jacobian`, whole on every process."""
         d = J.diagonal()
-        if self.share is None:
+        if self.share.whole:
             return d
         from petsc4py import PETSc
 

@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from coupler.parallel import gather_rows
+from coupler.parallel import gather_rows, my_share
 
 __all__ = ["FlowSolver", "ConvergenceFailure", "cell_order", "Share"]
 
@@ -114,7 +114,7 @@ class FlowSolver:
         if self._petsc is not None:
             self._petsc.destroy()
         order = (cells[:, None] * n_var + np.arange(n_var)).ravel()
-        share = _block(cells.size, comm.getSize(), comm.getRank())
+        share = my_share(cells.size)                # PETSc's split of the rows, too
         r0, r1 = share.start * n_var, share.stop * n_var
         # the positions of A's entries, permuted as the values will be (1-based: no
         # entry is an explicit zero that indexing might drop)
@@ -196,37 +196,29 @@ def cell_order(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.asarray(reverse_cuthill_mckee(graph, symmetric_mode=True), dtype=np.int64)
 
 
-def _block(n: int, size: int, rank: int) -> range:
-    """The positions of process ``rank`` of ``size`` among ``n`` cells: contiguous
-    blocks, the first ``n % size`` one longer (PETSc's split, and
-    :func:`coupler.parallel.my_share`'s)."""
-    base, extra = divmod(n, size)
-    r0 = rank * base + min(rank, extra)
-    return range(r0, r0 + base + (rank < extra))
-
-
 @dataclass(frozen=True)
 class Share:
-    """What one process assembles of the Jacobian: its cells (a contiguous block of the
-    cell order), the connections that reach them, and among those the positions whose
-    first (``rows_at_a``) or second (``rows_at_b``) cell is its own (``conn``: the
-    :class:`flow.fv.Connections`)."""
+    """What one process assembles of the Jacobian: its cells (its contiguous block of
+    the cell order, :func:`coupler.parallel.my_share`), the connections that reach
+    them, and among those the positions whose first (``rows_at_a``) or second
+    (``rows_at_b``) cell is its own; ``whole``: every cell and connection (one process,
+    or systems solved whole). ``conn``: the :class:`flow.fv.Connections`."""
 
     cells: np.ndarray
     links: np.ndarray
     rows_at_a: np.ndarray
     rows_at_b: np.ndarray
-    all_links: bool
+    whole: bool
 
     @classmethod
-    def whole(cls, conn) -> "Share":
+    def all_of(cls, conn) -> "Share":
         every = np.arange(len(conn.a))
         return cls(np.arange(conn.n_cells), every, every, every, True)
 
     @classmethod
-    def of(cls, order: np.ndarray, conn, rank: int, size: int) -> "Share":
+    def mine(cls, order: np.ndarray, conn) -> "Share":
         own = np.zeros(conn.n_cells, bool)
-        own[order[_block(order.size, size, rank)]] = True
+        own[order[my_share(order.size)]] = True
         links = np.flatnonzero(own[conn.a] | own[conn.b])
         return cls(np.flatnonzero(own), links, np.flatnonzero(own[conn.a[links]]),
                    np.flatnonzero(own[conn.b[links]]), False)

@@ -39,15 +39,19 @@ _DISK = [
     ("in one network [%]", lambda r: _pct(r["crack_network_fraction"]), "{:.0f}"),
     ("events", "fracture_events", "{:.0f}"), ("wall [s]", "wall_time", "{:.0f}")]
 
+#: the columns every before/after comparison of two commits has
+_COMMIT = ("commit", lambda r: r["commit"][:7], "{}")
+_MEMORY = ("peak memory per process [MB]", lambda r: " / ".join(
+    f"{x:.0f}" for x in r["peak_rss_mb_per_process"]), "{}")
+
 #: a before/after comparison of fracture events on 1 and 2 processes
 #: (benchmarks/compare_events_parallel.sh)
 _COMPARE_EVENTS = ("rows", [
-    ("commit", lambda r: r["commit"][:7], "{}"), ("processes", "processes", "{}"),
+    _COMMIT, ("processes", "processes", "{}"),
     ("per fracture event [ms], best of 2", "per_event_ms", "{:.1f}"),
     ("rounds [ms]", lambda r: " / ".join(f"{x:.1f}" for x in r["per_event_ms_rounds"]),
      "{}"),
-    ("peak memory per process [MB]", lambda r: " / ".join(
-        f"{x:.0f}" for x in r["peak_rss_mb_per_process"]), "{}")])
+    _MEMORY])
 
 
 #: per results file: the list of rows (key of the JSON document) and the columns,
@@ -110,7 +114,7 @@ TABLES = {
         ("… 3", "max_rel_difference_3", "{:.1e}")]),
     "compare_events_parallel": _COMPARE_EVENTS,
     "compare_flow_parallel": ("rows", [
-        ("commit", lambda r: r["commit"][:7], "{}"), ("processes", "processes", "{}"),
+        _COMMIT, ("processes", "processes", "{}"),
         ("solver", "solver", "{}"), ("cells", "cells", "{:,}"),
         ("Newton iterations", "newton_iterations", "{}"),
         ("linear iterations", "linear_iterations", "{}"),
@@ -120,13 +124,12 @@ TABLES = {
          lambda r: 1e3 * r["assembly_per_newton_s"], "{:.1f}")]),
     "compare_events_search": _COMPARE_EVENTS,
     "compare_flow_parallel_large": ("rows", [
-        ("commit", lambda r: r["commit"][:7], "{}"), ("processes", "processes", "{}"),
+        _COMMIT, ("processes", "processes", "{}"),
         ("solver", "solver", "{}"), ("cells", "cells", "{:,}"),
         ("Newton iteration [s]", "per_newton_s", "{:.2f}"),
         ("… its linear solve [s]", "solve_per_newton_s", "{:.2f}"),
         ("… properties and assembly [s]", "assembly_per_newton_s", "{:.2f}"),
-        ("peak memory per process [MB]", lambda r: " / ".join(
-            f"{x:.0f}" for x in r["peak_rss_mb_per_process"]), "{}")]),
+        _MEMORY]),
     "desiccation_compliant_mesh": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
         ("nodes", "nodes", "{:,}"),

@@ -312,21 +312,22 @@ class Keeper:
         return self.every is not None and time.perf_counter() - self.last >= self.every
 
     def save(self, in_step=None) -> None:
-        """Write the restart file (the first process of several)."""
+        """Write the restart file (the first process of several). What it holds is
+        taken on every process: a component may put its state together from the
+        processes' parts (the flow where each holds its region)."""
         if self.every is not None:
-            on_first(self._write, in_step)
+            on_first(save, self.path, self._payload(in_step))
         self.last = time.perf_counter()
 
-    def _write(self, in_step) -> None:
+    def _payload(self, in_step) -> dict:
         s, mech = self.setup, self.setup.mechanics
         m = None if mech is None else mech.checkpoint()
         if in_step is not None:
             m["in_step"] = in_step()
-        save(self.path, {
-            **self.head, **self.clock, "wall": self.wall,
-            "step_dt": None if in_step is None else self.clock["dt"],
-            "flow": s.flow.checkpoint(), "mechanics": m,
-            "monitor": None if self.monitor is None else self.monitor.state()})
+        return {**self.head, **self.clock, "wall": self.wall,
+                "step_dt": None if in_step is None else self.clock["dt"],
+                "flow": s.flow.checkpoint(), "mechanics": m,
+                "monitor": None if self.monitor is None else self.monitor.state()}
 
     def _out_of_time(self) -> bool:
         return self.max_wall is not None and self.wall - self.wall_start >= self.max_wall

@@ -54,6 +54,13 @@ class BoundarySet:
                 for c in ("water", "air"):
                     spec[f"_{c}"] = _time_function(spec[c], f"{path}.{name}.{c}")
 
+    def restricted(self, facets: np.ndarray) -> "BoundarySet":
+        """The conditions of the boundary facets ``facets`` only (one process's)."""
+        part = object.__new__(BoundarySet)
+        part.names, part.specs = self.names, self.specs
+        part.kind, part.index = self.kind[facets], self.index[facets]
+        return part
+
     def facets(self, kind: BoundaryKind) -> np.ndarray:
         return np.flatnonzero(self.kind == kind)
 
@@ -93,6 +100,16 @@ class Sources:
             node = int(cells[np.argmin(d)])
             self.items.append((node, components.index(spec["component"]),
                                _time_function(spec["rate"], f"{path}.{name}.rate")))
+
+    def restricted(self, local: np.ndarray, n_own: int) -> "Sources":
+        """The sources in one process's own cells, renumbered: ``local`` (n,) the local
+        index of each grid cell (-1 elsewhere), the first ``n_own`` local cells its own."""
+        part = object.__new__(Sources)
+        part.components = self.components
+        part.n = int(local.max()) + 1
+        part.items = [(int(local[node]), comp, rate) for node, comp, rate in self.items
+                      if 0 <= local[node] < n_own]
+        return part
 
     def __call__(self, t: float) -> np.ndarray:
         q = np.zeros((self.n, len(self.components)))

@@ -13,6 +13,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from coupler import parallel
 from coupler.expressions import Expression
 from coupler.interface import Component, StepReport, Variable
 from coupler.schema import CaseError
@@ -21,9 +22,11 @@ from coupler.fields import CONTRACT
 
 from . import properties as props
 from .constitutive import relperm_from, retention_from
-from .fv import Connections, Controls, FlowSolver, System, TimeStepper
+from .fv import Connections, Controls, FlowSolver, System, TimeStepper, cell_order
+from .region import Region
 from .boundaries import BoundarySet, Sources
-from .options import EVAPORATION, FIXED, FLUX, FlowOptions, boundary_schema, common_schema
+from .options import (EVAPORATION, FIXED, FLUX, FlowOptions, boundary_schema, check_range,
+                      common_schema)
 
 __all__ = ["FiniteVolumeFlow", "boundary_schema", "common_schema", "BoundarySet",
            "FIXED", "EVAPORATION", "FLUX"]
@@ -100,8 +103,9 @@ class FiniteVolumeFlow(Component):
                                  tolerance=ts["tolerance"])
         self._build(porosity, k_cell)
         x, state = self._initial_state(config["initial"], f"{path}.initial")
-        R, cache = self.system.residual(x, state, np.zeros((grid.n_nodes, len(self.components))),
-                                        1.0, 0.0)
+        x, state = self._local(x), self._local(state)
+        R, cache = self.system.residual(
+            x, state, np.zeros((self.conn.n_cells, len(self.components))), 1.0, 0.0)
         self.stepper = TimeStepper(self.system, self.controls, x, state, cache["acc"],
                                    on_step=self._account)
         self._props = cache["p"]
@@ -118,18 +122,52 @@ class FiniteVolumeFlow(Component):
 
     def _build(self, porosity, k_cell) -> None:
         """Connections, boundaries, sources, equations and Newton system of the flow
-        grid ``self.flow_grid`` with these cell porosities and permeabilities."""
+        grid ``self.flow_grid`` with these cell porosities and permeabilities; of this
+        process's region of it where it holds one (:meth:`_region`)."""
         config, grid, path, opts = self.config, self.flow_grid, "flow", self.options
         self.conn = Connections.from_grid(grid, opts.gravity)
         self.boundaries = BoundarySet(config["boundaries"], grid, f"{path}.boundaries",
                                       n_matrix=self.grid.n_nodes, growing=opts.growing)
         self.sources = Sources(config["sources"], grid, self.components, f"{path}.sources",
                                n_matrix=self.grid.n_nodes, growing=opts.growing)
+        # built whole first, on every process: bad input is found alike everywhere
         self.eq = self.equations_class(self, porosity, k_cell)
         solver = FlowSolver(opts.solver, opts.preconditioner, opts.rtol)
-        self.system = System(self.eq, self.conn, solver, np.array(self.floors))
+        self.region = region = self._region(solver)
+        if region is not None:
+            self.conn = region.connections(self.conn)
+            self.boundaries = self.boundaries.restricted(region.facets)
+            self.sources = self.sources.restricted(region.local_of(), region.n_own)
+            self.eq = self.equations_class(self, porosity[region.cells],
+                                           k_cell[region.cells])
+        self.system = System(self.eq, self.conn, solver, np.array(self.floors), region)
         if self.fractures is not None:
             self.system.roundoff_cells = np.arange(grid.n_nodes) >= self.fractures.n_matrix
+
+    def _region(self, solver) -> Region | None:
+        """This process's region of the flow grid (:class:`flow.region.Region`), where
+        it holds one: on several processes, where the Newton systems go to PETSc and no
+        fracture cells come and go (those keep the whole flow on every process)."""
+        n = self.conn.n_cells
+        if (parallel.size() == 1 or self.options.fracture_facets != "none"
+                or not solver.uses_petsc(n * len(self.components))):
+            return None
+        return Region.mine(cell_order(n, self.conn.a, self.conn.b), self.conn)
+
+    # ------------------------------------ the whole and this process's region
+    def _local(self, values):
+        """A whole array of the grid's cells restricted to this process's region."""
+        return values if self.region is None else values[self.region.cells]
+
+    def _whole(self, values):
+        """The whole array of the grid's cells from this process's values (its
+        region's), on every process."""
+        return values if self.region is None else self.region.whole_cells(values)
+
+    def _total(self, partial):
+        """``partial`` (this process's sum over its own cells or facets) summed over
+        the processes."""
+        return partial if self.region is None else self.region.total(partial)
 
     def start(self) -> None:
         """Load PETSc (and with it MPI) now when the linear solves will use it."""
@@ -163,6 +201,9 @@ class FiniteVolumeFlow(Component):
         makes the staggered coupling unstable)."""
         from geometry.fracture_flow import fracture_flow_grid
 
+        if self.region is not None:
+            raise RuntimeError(f"{self.model}: fracture cells need the whole flow on "
+                               f"every process")
         g, st, eq, old = self.grid, self.stepper, self.eq, self.fractures
         n = g.n_nodes
         elements = np.asarray(elements, dtype=np.int64)
@@ -279,17 +320,20 @@ class FiniteVolumeFlow(Component):
     # ---------------------------------------------------------- ledger
     def mass(self) -> np.ndarray:
         """(ncomp,) mass of each component in the domain [kg]."""
-        return self.conn.volume @ self.stepper.m
+        own = slice(None) if self.region is None else slice(0, self.region.n_own)
+        return self._total(self.conn.volume[own] @ self.stepper.m[own])
 
     def _account(self, h: float, cache: dict) -> None:
-        qb = cache["qb"]
+        qb, src = cache["qb"], cache["src"]       # (a region's: its own facets' and cells')
         idx = self.boundaries.index
-        for k in range(len(self.boundaries.names)):
-            sel = idx == k
-            self.rate[k] = qb[sel].sum(axis=0)
+        nbc, nc = len(self.boundaries.names), len(self.components)
+        rate = np.array([qb[idx == k].sum(axis=0) for k in range(nbc)]).reshape(nbc, nc)
+        parts = self._total(np.concatenate([rate.ravel(), src.sum(axis=0),
+                                            np.abs(qb).sum(axis=0) + np.abs(src).sum(axis=0)]))
+        self.rate = parts[:nbc * nc].reshape(nbc, nc)
         self.inflow += h * self.rate
-        self.sourced += h * cache["src"].sum(axis=0)
-        self.throughput += h * (np.abs(qb).sum(axis=0) + np.abs(cache["src"]).sum(axis=0))
+        self.sourced += h * parts[nbc * nc:nbc * nc + nc]
+        self.throughput += h * parts[nbc * nc + nc:]
         self._props = cache["p"]
 
     def mass_balance_error(self) -> np.ndarray:
@@ -336,12 +380,14 @@ class FiniteVolumeFlow(Component):
             return self._on_facets(eq.output(p, "gas_pressure"))
         if name == "fracture_aperture":
             return self._on_facets(fc.aperture if fc is not None else np.zeros(0))
-        simple = {"porosity": lambda: self._matrix_part(eq.porosity.copy()),
+        simple = {"porosity": lambda: self._matrix_part(self._whole(eq.porosity.copy())),
                   "permeability": self._element_permeability,
-                  "cell_permeability": lambda: self._matrix_part(eq.k_cell.copy()),
+                  "cell_permeability": lambda: self._matrix_part(
+                      self._whole(eq.k_cell.copy())),
                   "capillary_scale": lambda: (np.ones(self.grid.n_nodes)
                                               if eq.pc_scale is None
-                                              else self._matrix_part(eq.pc_scale.copy()))}
+                                              else self._matrix_part(
+                                                  self._whole(eq.pc_scale.copy())))}
         if name in simple:
             return simple[name]()
         for c_i, c in enumerate(self.components):
@@ -358,13 +404,15 @@ class FiniteVolumeFlow(Component):
         if out is None:
             raise KeyError(f"{self.model}: no output {name!r}; outputs: "
                            f"{', '.join(self.output_var_names)}")
-        return self._matrix_part(np.array(out, dtype=float))
+        return self._matrix_part(self._whole(np.array(out, dtype=float)))
 
     def _element_permeability(self) -> np.ndarray:
         """Connection permeabilities on the grid's elements; a fracture facet gives its
         fracture cell's ``b² / 12``."""
         k = self.eq.k_conn
         fc = self.fractures
+        if self.region is not None:
+            return self.region.whole_links(k, self.grid.n_elements)
         if fc is None:
             return k.copy()
         out = np.empty(self.grid.n_elements)
@@ -388,50 +436,53 @@ class FiniteVolumeFlow(Component):
 
     def set_value(self, name: str, value) -> None:
         value = self._check_input(name, value)
+        check_range(self.model, name, value)      # whole: alike on every process
         fc = self.fractures
+        if self.region is not None:               # kept in the region
+            value = (value[self.region.links] if name == "permeability"
+                     else value[self.region.cells])
         if name == "porosity":
-            if value.min() <= 0 or value.max() >= 1:
-                raise ValueError(f"{self.model}: porosity must be in (0, 1)")
             if fc is not None:
                 value = np.concatenate([value, self.eq.porosity[fc.n_matrix:]])
             self.eq.porosity = value
         elif name == "permeability":
-            if value.min() < 0:
-                raise ValueError(f"{self.model}: permeability must be >= 0")
             self.eq.set_permeability(k_conn=self._matrix_permeability(value))
         elif name == "capillary_scale":
-            if not value.min() > 0:
-                raise ValueError(f"{self.model}: the capillary scale must be > 0")
             if fc is not None:
                 value = np.concatenate([value, np.ones(self.eq.porosity.size - fc.n_matrix)])
             self.eq.set_capillary_scale(value)
         else:
-            if value.min() <= 0:
-                raise ValueError(f"{self.model}: cell permeability must be > 0")
             if fc is not None:
                 value = np.concatenate([value, self.eq.k_cell[fc.n_matrix:]])
             self.eq.set_permeability(k_cell=value)
 
     def checkpoint(self) -> dict:
-        st = self.stepper
-        return {"time": self.time, "x": st.x.copy(), "state": st.state.copy(),
-                "m": st.m.copy(), "dt": st.dt, "inflow": self.inflow.copy(),
+        """The whole state (put together from the processes' regions, on every one)."""
+        st, eq, whole = self.stepper, self.eq, self._whole
+        k_conn = (eq.k_conn.copy() if self.region is None
+                  else self.region.whole_links(eq.k_conn, self.grid.n_elements))
+        return {"time": self.time, "x": whole(st.x.copy()), "state": whole(st.state.copy()),
+                "m": whole(st.m.copy()), "dt": st.dt, "inflow": self.inflow.copy(),
                 "rate": self.rate.copy(), "sourced": self.sourced.copy(),
                 "throughput": self.throughput.copy(),
-                "porosity": self.eq.porosity.copy(), "k_conn": self.eq.k_conn.copy(),
-                "k_cell": self.eq.k_cell.copy(),
-                "pc_scale": None if self.eq.pc_scale is None else self.eq.pc_scale.copy()}
+                "porosity": whole(eq.porosity.copy()), "k_conn": k_conn,
+                "k_cell": whole(eq.k_cell.copy()),
+                "pc_scale": None if eq.pc_scale is None else whole(eq.pc_scale.copy())}
 
     def restore(self, state: dict) -> None:
-        st = self.stepper
+        st, local = self.stepper, self._local
         self.time = st.time = float(state["time"])
-        st.x, st.state, st.m = state["x"].copy(), state["state"].copy(), state["m"].copy()
+        st.x, st.state = local(state["x"].copy()), local(state["state"].copy())
+        st.m = local(state["m"].copy())
         st.dt = float(state["dt"])
         self.inflow, self.rate = state["inflow"].copy(), state["rate"].copy()
         self.sourced = state["sourced"].copy()
         self.throughput = state["throughput"].copy()
-        self.eq.porosity = state["porosity"].copy()
-        self.eq.set_permeability(k_conn=state["k_conn"].copy(), k_cell=state["k_cell"].copy())
+        self.eq.porosity = local(state["porosity"].copy())
+        k_conn = state["k_conn"].copy()
+        self.eq.set_permeability(k_conn=k_conn if self.region is None
+                                 else k_conn[self.region.links],
+                                 k_cell=local(state["k_cell"].copy()))
         if state.get("pc_scale") is not None:
-            self.eq.set_capillary_scale(state["pc_scale"])
+            self.eq.set_capillary_scale(local(state["pc_scale"]))
         self._props = self.eq.properties(st.x, st.state)

@@ -115,28 +115,41 @@ class System:
 
     Under ``mpirun``, where the Newton systems are solved by PETSc, each process
     differences the Jacobian's rows of its own cells only (a contiguous block of
-    :attr:`order`, the rows PETSc takes from it); the residual, its convergence measure
-    and the update are whole on every process.
+    :attr:`order`, the rows PETSc takes from it). With a ``region``
+    (:class:`flow.region.Region`) the equations and ``conn`` are that process's region
+    only, in its local numbering: its residual rows of its own cells count, the
+    convergence measure is the largest over the processes, and the Newton update comes
+    back at its own cells and ghosts; without one the residual, its convergence
+    measure and the update are whole on every process.
     """
 
     def __init__(self, equations, conn: Connections, solver: FlowSolver,
-                 floors: np.ndarray):
+                 floors: np.ndarray, region=None):
         self.eq = equations
         self.conn = conn
         self.solver = solver
         self.floors = np.asarray(floors, dtype=float)
+        self.region = region
         #: (n,) bool or None: cells whose convergence allows for the rounding of
         #: their own primary variables (see :meth:`scaled`)
         self.roundoff_cells = None
         self.stats = StepStats()
         n, nv, nc = conn.n_cells, equations.nvar, equations.ncomp
-        #: (n,) the cells in the order the PETSc systems are solved in (see FlowSolver)
-        self.order = cell_order(n, conn.a, conn.b)
-        #: the Jacobian's rows this process assembles: its share under mpirun, where
-        #: PETSc solves; all of them otherwise
-        self.share = share = (Share.mine(self.order, conn)
-                              if parallel.size() > 1 and solver.uses_petsc(n * nv)
-                              else Share.all_of(conn))
+        if region is not None:
+            #: (n,) the grid's cells in the order the PETSc systems are solved in
+            self.order = region.order
+            #: the Jacobian's rows this process assembles: its share under mpirun,
+            #: where PETSc solves; all of them otherwise
+            self.share = share = Share.own_rows(conn, region.n_own)
+            #: (n,) the place of each of this process's cells in :attr:`order`
+            self.position = region.position
+        else:
+            self.order = cell_order(n, conn.a, conn.b)
+            self.share = share = (Share.mine(self.order, conn)
+                                  if parallel.size() > 1 and solver.uses_petsc(n * nv)
+                                  else Share.all_of(conn))
+            self.position = np.empty(n, dtype=np.int64)
+            self.position[self.order] = np.arange(n)
         a, b = conn.a[share.links], conn.b[share.links]
         cells, up, down = share.cells, share.rows_at_a, share.rows_at_b
         # sparsity pattern of the four connection blocks and the diagonal, once: the
@@ -198,6 +211,21 @@ class System:
             floor[sel] += 100.0 * eps * jx[sel]
         return np.abs(R) / (tol * scale / dt + floor)
 
+    def error(self, R, cache, dt, tol, jx=None) -> float:
+        """The largest of :meth:`scaled` over the cells that count (a process's own
+        cells where it holds a region, over every process), ``inf`` where a residual is
+        not finite."""
+        own = slice(None) if self.region is None else slice(0, self.region.n_own)
+        if np.all(np.isfinite(R[own])):
+            err = float(self.scaled(R, cache, dt, tol, jx)[own].max(initial=0.0))
+        else:
+            err = np.inf
+        return err if self.region is None else parallel.largest(err)
+
+    def anywhere(self, flag: bool) -> bool:
+        """Whether ``flag`` holds on any process (of a region's), or here."""
+        return bool(flag) if self.region is None else parallel.any_of(bool(flag))[0]
+
     def jacobian(self, x, state, cache, dt, t) -> sp.csr_matrix:
         """The Jacobian of the residual; under ``mpirun`` with a distributed solve, only
         the rows of this process's cells (the others are left empty: each process
@@ -244,15 +272,16 @@ class System:
     def diagonal(self, J) -> np.ndarray:
         """The diagonal of a Jacobian from :meth:`jacobian`, whole on every process."""
         d = J.diagonal()
-        if self.share.whole:
-            return d
+        if self.share.whole or self.region is not None:
+            return d             # (a region's: its own rows, the only ones that count)
         from petsc4py import PETSc
 
         return summed(PETSc.COMM_WORLD, d)
 
     def solve(self, J, R) -> np.ndarray:
         t0 = _time.perf_counter()
-        dx = self.solver.solve(J, -R.ravel(), self.order, self.eq.nvar)
+        dx = self.solver.solve(J, -R.ravel(), self.position, self.eq.nvar,
+                               self.order.size)
         self.stats.solve += _time.perf_counter() - t0
         self.stats.iterations += 1
         return dx.reshape(-1, self.eq.nvar)
@@ -310,9 +339,9 @@ class TimeStepper:
         for it in range(c.max_iterations + 1):
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
                 R, cache = sysm.residual(x, state, self.m, h, t_mid)   # inf: cut below
-            if not np.all(np.isfinite(R)):
+            err = sysm.error(R, cache, h, c.tolerance, jx)
+            if not np.isfinite(err):
                 raise ConvergenceFailure("residual is not finite")
-            err = sysm.scaled(R, cache, h, c.tolerance, jx).max(initial=0.0)
             if err <= 1.0 and not switched and it > 0:
                 return x, state, cache, it
             if it == c.max_iterations:
@@ -323,9 +352,10 @@ class TimeStepper:
             if sysm.roundoff_cells is not None and J.shape[0] == J.shape[1]:
                 jx = np.abs(sysm.diagonal(J)).reshape(x.shape) * np.abs(x)
             dx = sysm.solve(J, R)
-            if not np.all(np.isfinite(dx)):
+            if sysm.anywhere(not np.all(np.isfinite(dx))):
                 raise ConvergenceFailure("Newton update is not finite (singular Jacobian)")
             x, state, switched = sysm.eq.update(x, state, dx)
+            switched = sysm.anywhere(switched)
         raise ConvergenceFailure(f"no convergence in {c.max_iterations} Newton iterations "
                                  f"(residual {err:.2e} × the tolerance {c.tolerance:g})")
 

@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from coupler.parallel import gather_rows, my_share
+from coupler.parallel import my_share
 
 __all__ = ["FlowSolver", "ConvergenceFailure", "cell_order", "Share"]
 
@@ -70,25 +70,33 @@ class FlowSolver:
         """Whether systems of ``n_unknowns`` go to PETSc (and MPI starts with it)."""
         return self.kind != "direct" or n_unknowns > self.small
 
-    def solve(self, A: sp.csr_matrix, b: np.ndarray, order: np.ndarray,
-              n_var: int = 1) -> np.ndarray:
-        """The solution of ``A x = b``, whole on every process: ``order`` (n,) the cells
-        in the order to solve in (:func:`cell_order`), ``n_var`` unknowns per cell
-        (consecutive). Under ``mpirun``, only the rows of this process's cells of ``A``
-        are read (its contiguous block of ``order``); ``b`` is whole."""
-        if self.kind == "direct" and A.shape[0] <= self.small:
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, position: np.ndarray,
+              n_var: int = 1, n_cells: int | None = None) -> np.ndarray:
+        """The solution of ``A x = b`` at this process's cells.
+
+        ``A`` and ``b`` are over the process's cells (all of them on one process, or
+        where the state is whole on every process; its own cells and ghosts where it
+        holds its region, :class:`flow.region.Region`), ``n_var`` unknowns per cell
+        (consecutive); ``position`` (its cells) the place of each in the order the
+        system is solved in (:func:`cell_order`), of ``n_cells`` (default: its cells)
+        in all. Under ``mpirun`` only the rows of the cells whose positions are this
+        process's contiguous block are read; the solution comes back at every cell of
+        ``A``."""
+        n_cells = position.size if n_cells is None else n_cells
+        if self.kind == "direct" and n_cells * n_var <= self.small:
             return spla.spsolve(A.tocsc(), b)
         from petsc4py import PETSc
 
         comm = PETSc.COMM_WORLD                   # under mpirun: the rows distributed
         A = A.tocsr()
         if self._petsc is None or not self._petsc.fits(A):
-            self._set_up(A, comm, order, n_var)
+            self._set_up(A, comm, position, n_var, n_cells)
         sys_ = self._petsc
-        r0, r1 = sys_.rows
         values = A.data[sys_.positions]            # this process's rows, permuted
         if sys_.fresh:
-            M = PETSc.Mat().createAIJ(((r1 - r0, A.shape[1]), (r1 - r0, A.shape[1])),
+            n = n_cells * n_var
+            m = sys_.rows.size
+            M = PETSc.Mat().createAIJ(((m, n), (m, n)),
                                       csr=(sys_.indptr, sys_.indices, values), comm=comm)
             sys_.start(M, self._ksp(M, comm))
         else:
@@ -96,35 +104,43 @@ class FlowSolver:
             sys_.M.setValuesCSR(sys_.indptr, sys_.indices, values)
             sys_.M.assemble()
             sys_.ksp.setOperators(sys_.M)
-        sys_.rhs.setArray(b[sys_.order[r0:r1]])
+        sys_.rhs.setArray(b[sys_.rows])
         sys_.ksp.solve(sys_.rhs, sys_.x)
         self.linear_iterations += sys_.ksp.getIterationNumber()
         if sys_.ksp.getConvergedReason() < 0:
             raise ConvergenceFailure(f"linear solver failed (PETSc reason "
                                      f"{sys_.ksp.getConvergedReason()})")
-        out = np.empty_like(b)
-        out[sys_.order] = gather_rows(comm, sys_.x.getArray())
-        return out
+        sys_.scatter.scatter(sys_.x, sys_.here, addv=PETSc.InsertMode.INSERT,
+                             mode=PETSc.ScatterMode.FORWARD)
+        return sys_.here.getArray().copy()
 
-    def _set_up(self, A: sp.csr_matrix, comm, cells: np.ndarray, n_var: int) -> None:
-        """The order, this process's rows and where their entries lie in ``A.data``,
-        for the sparsity pattern of ``A`` (the same for every Newton iteration)."""
+    def _set_up(self, A: sp.csr_matrix, comm, position: np.ndarray, n_var: int,
+                n_cells: int) -> None:
+        """This process's rows, their columns in the solved order and where their
+        entries lie in ``A.data``, for the sparsity pattern of ``A`` (the same for
+        every Newton iteration)."""
         from petsc4py import PETSc
 
         if self._petsc is not None:
             self._petsc.destroy()
-        order = (cells[:, None] * n_var + np.arange(n_var)).ravel()
-        share = my_share(cells.size)                # PETSc's split of the rows, too
+        index = (position[:, None] * n_var + np.arange(n_var)).ravel()  # A's unknowns
+        share = my_share(n_cells)                   # PETSc's split of the rows, too
         r0, r1 = share.start * n_var, share.stop * n_var
+        rows = np.flatnonzero((index >= r0) & (index < r1))
+        rows = rows[np.argsort(index[rows])]
+        if rows.size != r1 - r0:
+            raise ValueError(f"the flow system holds {rows.size} of this process's "
+                             f"{r1 - r0} rows")
         # the positions of A's entries, permuted as the values will be (1-based: no
         # entry is an explicit zero that indexing might drop)
         probe = sp.csr_matrix((np.arange(1.0, A.nnz + 1.0), A.indices, A.indptr),
-                              shape=A.shape)
-        mine = probe[order[r0:r1]][:, order]
+                              shape=A.shape)[rows]
+        mine = sp.csr_matrix((probe.data, index[probe.indices], probe.indptr),
+                             shape=(rows.size, n_cells * n_var))
         mine.sort_indices()
         self._petsc = _PetscSystem(
-            shape=A.shape, pattern=(A.indptr.copy(), A.indices.copy()), order=order,
-            rows=(r0, r1), positions=mine.data.astype(np.int64) - 1,
+            shape=A.shape, pattern=(A.indptr.copy(), A.indices.copy()), rows=rows,
+            index=index.astype(PETSc.IntType), positions=mine.data.astype(np.int64) - 1,
             indptr=mine.indptr.astype(PETSc.IntType),
             indices=mine.indices.astype(PETSc.IntType))
 
@@ -149,14 +165,17 @@ class FlowSolver:
 
 @dataclass
 class _PetscSystem:
-    """The PETSc objects of one sparsity pattern: its order of the unknowns, this
-    process's rows ``[r0, r1)`` in that order (their CSR structure, and the positions
-    of their values in the Jacobian's ``data``), the matrix, solver and vectors."""
+    """The PETSc objects of one sparsity pattern: the rows of ``A`` this process gives
+    PETSc, in PETSc's order (its block), ``index`` the place of each unknown of ``A``
+    in PETSc's order, the positions of the rows' values in the Jacobian's ``data``
+    and their CSR structure; the matrix, solver, vectors, and the scatter that brings
+    the solution's values at ``A``'s unknowns (``here``) from the processes that own
+    them."""
 
     shape: tuple
     pattern: tuple
-    order: np.ndarray
-    rows: tuple[int, int]
+    rows: np.ndarray
+    index: np.ndarray
     positions: np.ndarray
     indptr: np.ndarray
     indices: np.ndarray
@@ -164,6 +183,8 @@ class _PetscSystem:
     ksp: object = None
     x: object = None
     rhs: object = None
+    here: object = None
+    scatter: object = None
 
     def fits(self, A: sp.csr_matrix) -> bool:
         """Whether ``A`` has this system's sparsity pattern, entry for entry."""
@@ -175,11 +196,17 @@ class _PetscSystem:
         return self.M is None
 
     def start(self, M, ksp) -> None:
+        from petsc4py import PETSc
+
         self.M, self.ksp = M, ksp
         self.x, self.rhs = M.createVecs()
+        self.here = PETSc.Vec().createSeq(self.index.size, comm=PETSc.COMM_SELF)
+        wanted = PETSc.IS().createGeneral(self.index, comm=PETSc.COMM_SELF)
+        self.scatter = PETSc.Scatter().create(self.x, wanted, self.here, None)
+        wanted.destroy()
 
     def destroy(self) -> None:
-        for obj in (self.ksp, self.M, self.x, self.rhs):
+        for obj in (self.scatter, self.ksp, self.M, self.x, self.rhs, self.here):
             if obj is not None:
                 obj.destroy()
 
@@ -214,6 +241,14 @@ class Share:
     def all_of(cls, conn) -> "Share":
         every = np.arange(len(conn.a))
         return cls(np.arange(conn.n_cells), every, every, every, True)
+
+    @classmethod
+    def own_rows(cls, conn, n_own: int) -> "Share":
+        """Of a process's region (``conn`` in its local numbering, its own cells the
+        first ``n_own``): its own cells, and every connection (each reaches one)."""
+        every = np.arange(len(conn.a))
+        return cls(np.arange(n_own), every, np.flatnonzero(conn.a < n_own),
+                   np.flatnonzero(conn.b < n_own), False)
 
     @classmethod
     def mine(cls, order: np.ndarray, conn) -> "Share":

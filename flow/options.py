@@ -6,12 +6,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
+import numpy as np
+
 from coupler.schema import Key, Section, Variants
 
 from .constitutive import relperm_options, retention_options
 
-__all__ = ["boundary_schema", "common_schema", "BoundaryKind", "FlowOptions", "FIXED",
-           "EVAPORATION", "FLUX"]
+__all__ = ["boundary_schema", "common_schema", "BoundaryKind", "FlowOptions", "check_range",
+           "FIXED", "EVAPORATION", "FLUX"]
 
 
 class BoundaryKind(IntEnum):
@@ -179,3 +181,19 @@ def common_schema(initial: Section) -> dict:
                             default=1.0, exclusive_minimum=0.0, maximum=1.0),
         }),
     }
+
+
+#: the ranges of the flow's inputs from the coupler: (is out of range, what it must be)
+_INPUT_RANGES = {
+    "porosity": (lambda v: v.min() <= 0 or v.max() >= 1, "porosity must be in (0, 1)"),
+    "permeability": (lambda v: v.min() < 0, "permeability must be >= 0"),
+    "capillary_scale": (lambda v: not v.min() > 0, "the capillary scale must be > 0"),
+    "cell_permeability": (lambda v: v.min() <= 0, "cell permeability must be > 0"),
+}
+
+
+def check_range(model: str, name: str, value: np.ndarray) -> None:
+    """Refuse an input ``value`` of ``name`` out of its range (ValueError)."""
+    out_of_range, must = _INPUT_RANGES[name]
+    if value.size and out_of_range(value):
+        raise ValueError(f"{model}: {must}")

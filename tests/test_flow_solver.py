@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from coupler import load_case, prepare
@@ -63,7 +64,7 @@ def test_a_system_solved_in_the_cell_order_is_the_system_solved(case, sets, kind
     b = -R
     solver = FlowSolver(kind, "ilu", rtol=1e-12)
     solver.small = 0                              # every size to PETSc
-    x = solver.solve(J, b, sysm.order, sysm.eq.nvar)
+    x = solver.solve(J, b, sysm.position, sysm.eq.nvar)
     residual = np.abs(J @ x - b).max()
     if kind == "direct":
         backward = residual / (spla.norm(J, np.inf) * np.abs(x).max())
@@ -96,3 +97,43 @@ def test_the_processes_rows_of_the_jacobian_make_the_whole_jacobian(case, monkey
     assert np.array_equal(np.sort(np.concatenate(rows)), np.arange(J.shape[0]))
     assert sum(r.size for r in rows[:2]) < J.shape[0]       # none took all
     assert abs(parts[0] + parts[1] + parts[2] - J).max() == 0.0
+
+
+@pytest.mark.parametrize("case", ["infiltration_voronoi.yaml", "imbibition_column.yaml"],
+                         ids=["richards", "two-phase"])
+def test_each_process_region_gives_its_rows_of_the_one_process_system(case, monkeypatch):
+    """Each of three processes (as the launcher names them) holds the flow on its own
+    cells and one layer of ghosts: the own cells of the three are every cell once, the
+    ghosts are the cells one connection away, and each process's residual rows of its
+    own cells, and their convergence measure, are those of one process exactly (the
+    same properties and fluxes, summed in the same order); its Jacobian rows add up to
+    one process's within rounding (an entry's terms, summed in another order: 1.2e-16
+    of the largest entry measured, the bound 1e-14)."""
+    J, R, whole, grid, (st, cache) = _jacobian(case, "flow.solver.type=iterative")
+    nv = whole.eq.nvar
+    R = R.reshape(-1, nv)
+    err = whole.scaled(R, cache, STEP, 1e-6)
+    monkeypatch.setenv("OMPI_COMM_WORLD_SIZE", "3")
+    owners, parts = [], []
+    for rank in range(3):
+        monkeypatch.setenv("OMPI_COMM_WORLD_RANK", str(rank))
+        flow = prepare(load_case(CASES / case, ["flow.solver.type=iterative"])).flow
+        region, sysm, mine = flow.region, flow.system, flow.stepper
+        own, ghosts = region.cells[:region.n_own], region.cells[region.n_own:]
+        i, j = grid.element_nodes.T
+        near = np.zeros(grid.n_nodes, bool)
+        touching = np.isin(i, own) | np.isin(j, own)
+        near[i[touching]] = near[j[touching]] = True
+        near[own] = False
+        assert np.array_equal(np.sort(ghosts), np.flatnonzero(near))
+        assert np.array_equal(mine.x, st.x[region.cells])
+        Rl, cl = sysm.residual(mine.x, mine.state, mine.m, STEP, 0.5 * STEP)
+        assert np.array_equal(Rl[:region.n_own], R[own])
+        assert np.array_equal(sysm.scaled(Rl, cl, STEP, 1e-6)[:region.n_own], err[own])
+        Jl = sysm.jacobian(mine.x, mine.state, cl, STEP, 0.5 * STEP).tocoo()
+        dof = (region.cells[:, None] * nv + np.arange(nv)).ravel()
+        parts.append(sp.csr_matrix((Jl.data, (dof[Jl.row], dof[Jl.col])), shape=J.shape))
+        owners.append(own)
+    monkeypatch.delenv("OMPI_COMM_WORLD_SIZE")
+    assert np.array_equal(np.sort(np.concatenate(owners)), np.arange(grid.n_nodes))
+    assert abs(parts[0] + parts[1] + parts[2] - J).max() <= 1e-14 * abs(J).max()

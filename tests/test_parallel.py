@@ -160,6 +160,36 @@ def test_richards_flow_on_two_processes_is_the_one_process_run(tmp_path, solver)
         assert np.abs(run["mass_balance_error_water"]).max() < MASS_ROUNDING
 
 
+def test_two_phase_flow_in_regions_stops_and_resumes_on_two_and_on_one(tmp_path):
+    """Two-phase imbibition with its Newton systems on PETSc: each of two processes
+    holds the flow on its own cells and ghosts; stopped after two steps, its restart
+    file (the regions put together) resumes on two processes and on one to the
+    one-process run's fields within 1e-8 (GMRES stops at 1e-10 of the residual), the
+    mass balance at rounding."""
+    path, sets = CASES / "imbibition_column.yaml", ["flow.solver.type=iterative"]
+    ref, _ = _case_run((path, sets), tmp_path / "one.nc", 1)
+    out = tmp_path / "two.nc"
+    run = [sys.executable, "-m", "coupler.cli", "run", path, "-o", out, "--progress",
+           "none", *sum((["--set", s] for s in sets), [])]
+    r = _run([*_mpirun(2), *run, "--max-steps", "2"])
+    assert r.returncode == 0 and "stopped at t = 1800 s" in r.stdout, r.stdout + r.stderr
+    restart = out.with_name(out.name + ".restart")
+    copy = tmp_path / "copy.nc"
+    shutil.copy(out, copy)
+    shutil.copy(restart, copy.with_name(copy.name + ".restart"))
+    r = _run([*_mpirun(2), *run, "--resume"])
+    assert r.returncode == 0, r.stdout + r.stderr
+    run[run.index(out)] = copy
+    r = _run([*run, "--resume"])
+    assert r.returncode == 0, r.stdout + r.stderr
+    for resumed in (out, copy):
+        res = xr.load_dataset(resumed)
+        worst = _differences(ref, res)
+        assert worst["saturation"] < 1e-8 and worst["gas_pressure"] < 1e-8, worst
+        for c in ("water", "air"):
+            assert np.abs(res[f"mass_balance_error_{c}"]).max() < MASS_ROUNDING
+
+
 def test_bad_input_is_refused_once_with_exit_2_on_every_process(write_case):
     """A bad key, and a command that runs on one process only: exit 2, one message."""
     bad = write_case("grid: {type: column, length: -1, cells: 10}\ntime: {end: 1, step: 1}\n"

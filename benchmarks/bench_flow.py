@@ -69,7 +69,9 @@ def run(n_target: int, solver: str, grid=None, preconditioner: str = "hypre") ->
                                 "assembly": stats.assembly / it, "solve": stats.solve / it},
             "fraction_solve": stats.solve / total,
             "fraction_properties_and_assembly": (stats.properties + stats.assembly) / total,
-            "mass_balance_error": float(f.mass_balance_error()[0])}, setup.grid
+            "mass_balance_error": float(f.mass_balance_error()[0]),
+            # the cells this process holds (its own and ghosts where it holds a region)
+            "cells_held": int(f.system.conn.n_cells)}, setup.grid
 
 
 def newton(cells: int, solver: str, preconditioner: str) -> None:

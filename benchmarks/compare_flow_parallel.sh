@@ -4,8 +4,8 @@
 # run on the same machine, A B A B: per solver (MUMPS; GMRES with ILU(0), block Jacobi
 # on several processes; GMRES with BoomerAMG) the linear iterations (PETSc's
 # -ksp_converged_reason, counted alike for both commits), and the times per Newton
-# iteration of the linear solve and of the residual's and Jacobian's assembly (best of
-# two rounds).
+# iteration of the linear solve, of the cells' properties and of the residual's and
+# Jacobian's assembly (best of two rounds), and the cells the first process holds.
 # Usage: benchmarks/compare_flow_parallel.sh OTHER_COMMIT [CELLS] [OUT.json]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -55,6 +55,9 @@ for which in ("other", "this"):
                          "solve_rounds_s": [x["per_iteration_s"]["solve"] for x, _ in runs],
                          "assembly_per_newton_s": min(x["per_iteration_s"]["assembly"]
                                                       for x, _ in runs),
+                         "properties_per_newton_s": min(x["per_iteration_s"]["properties"]
+                                                        for x, _ in runs),
+                         "cells_held": runs[0][0]["cells_held"],
                          "mass_balance_error": runs[0][0]["mass_balance_error"]})
 doc = {"other_commit": other, "this_commit": this, "cells_target": int(cells), "rows": rows}
 sys.path.insert(0, "benchmarks")
@@ -63,5 +66,6 @@ write_result(out, doc)
 for r in rows:
     print(f"{r['which']:>5} {r['processes']} {r['solver']:<18} linear {r['linear_iterations']:>4} "
           f"solve {1e3 * r['solve_per_newton_s']:.1f} ms/Newton, assembly "
-          f"{1e3 * r['assembly_per_newton_s']:.1f} ms/Newton")
+          f"{1e3 * r['assembly_per_newton_s']:.1f}, properties "
+          f"{1e3 * r['properties_per_newton_s']:.1f} ms/Newton, {r['cells_held']} cells held")
 PY

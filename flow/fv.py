@@ -160,9 +160,9 @@ class System:
         rows = [shape(cells), shape(a[up]), shape(a[up]), shape(b[down]), shape(b[down])]
         cols = [np.broadcast_to(q(c), (len(c), nc, nv))
                 for c in (cells, a[up], b[up], a[down], b[down])]
-        self._rows = np.concatenate([x.ravel() for x in rows])
-        self._cols = np.concatenate([x.ravel() for x in cols])
         self._shape = (n * nc, n * nv)
+        self._pattern = _Pattern.of(np.concatenate([x.ravel() for x in rows]),
+                                    np.concatenate([x.ravel() for x in cols]), self._shape)
 
     def residual(self, x, state, m_old, dt, t):
         """Residual [kg s⁻¹] per cell and component, and what the Jacobian reuses."""
@@ -265,7 +265,7 @@ class System:
         data = np.concatenate([diag[share.cells].ravel(), d_qa[up].ravel(),
                                d_qb[up].ravel(), (-d_qa[down]).ravel(),
                                (-d_qb[down]).ravel()])
-        J = sp.csr_matrix((data, (self._rows, self._cols)), shape=self._shape)
+        J = self._pattern.matrix(data)
         self.stats.assembly += _time.perf_counter() - t1
         return J
 
@@ -285,6 +285,31 @@ class System:
         self.stats.solve += _time.perf_counter() - t0
         self.stats.iterations += 1
         return dx.reshape(-1, self.eq.nvar)
+
+
+@dataclass(frozen=True)
+class _Pattern:
+    """The Jacobian's sparsity pattern (CSR, rows and their columns in order) and the
+    entry (``slot``) each of its differenced terms adds to, so that each Jacobian is
+    one weighted count instead of a sort of its terms; an entry's terms are summed in
+    the order they are given (the diagonal's, then the connections' in order)."""
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    slot: np.ndarray
+    shape: tuple
+
+    @classmethod
+    def of(cls, rows: np.ndarray, cols: np.ndarray, shape: tuple) -> "_Pattern":
+        keys, slot = np.unique(rows.astype(np.int64) * shape[1] + cols, return_inverse=True)
+        indptr = np.zeros(shape[0] + 1, dtype=np.int64)
+        np.cumsum(np.bincount(keys // shape[1], minlength=shape[0]), out=indptr[1:])
+        return cls(indptr, keys % shape[1], slot.ravel(), shape)
+
+    def matrix(self, terms: np.ndarray) -> sp.csr_matrix:
+        """The matrix whose entries are the sums of ``terms`` (one per slot)."""
+        values = np.bincount(self.slot, weights=terms, minlength=self.indices.size)
+        return sp.csr_matrix((values, self.indices, self.indptr), shape=self.shape)
 
 
 @dataclass

@@ -104,11 +104,9 @@ def test_the_processes_rows_of_the_jacobian_make_the_whole_jacobian(case, monkey
 def test_each_process_region_gives_its_rows_of_the_one_process_system(case, monkeypatch):
     """Each of three processes (as the launcher names them) holds the flow on its own
     cells and one layer of ghosts: the own cells of the three are every cell once, the
-    ghosts are the cells one connection away, and each process's residual rows of its
-    own cells, and their convergence measure, are those of one process exactly (the
-    same properties and fluxes, summed in the same order); its Jacobian rows add up to
-    one process's within rounding (an entry's terms, summed in another order: 1.2e-16
-    of the largest entry measured, the bound 1e-14)."""
+    ghosts are the cells one connection away, and each process's residual and Jacobian
+    rows of its own cells, and their convergence measure, are those of one process
+    exactly (the same properties and fluxes, summed in the same order)."""
     J, R, whole, grid, (st, cache) = _jacobian(case, "flow.solver.type=iterative")
     nv = whole.eq.nvar
     R = R.reshape(-1, nv)
@@ -136,4 +134,4 @@ def test_each_process_region_gives_its_rows_of_the_one_process_system(case, monk
         owners.append(own)
     monkeypatch.delenv("OMPI_COMM_WORLD_SIZE")
     assert np.array_equal(np.sort(np.concatenate(owners)), np.arange(grid.n_nodes))
-    assert abs(parts[0] + parts[1] + parts[2] - J).max() <= 1e-14 * abs(J).max()
+    assert abs(parts[0] + parts[1] + parts[2] - J).max() == 0.0

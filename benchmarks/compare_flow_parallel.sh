@@ -43,7 +43,10 @@ for which in ("other", "this"):
             for r in (1, 2):
                 text = (work / f"{which}_{P}_{solver}_{pc}_{r}.log").read_text()
                 # (the line may go on with what the launcher prints, "\x1b[0m")
-                row = json.JSONDecoder().raw_decode(text.split("RESULT", 1)[1].strip())[0]
+                found = re.search(r"RESULT (\{.*)", text)
+                if found is None:
+                    sys.exit(f"no RESULT line in {which}_{P}_{solver}_{pc}_{r}.log:\n{text}")
+                row = json.JSONDecoder().raw_decode(found.group(1))[0]
                 its = [int(m) for m in re.findall(r"iterations (\d+)", text)]
                 runs.append((row, sum(its)))
             name = "MUMPS" if solver == "direct" else f"GMRES + {'ILU(0)' if pc == 'ilu' else 'BoomerAMG'}"

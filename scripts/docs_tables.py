@@ -122,6 +122,14 @@ TABLES = {
          lambda r: 1e3 * r["solve_per_newton_s"], "{:.1f}"),
         ("assembly per Newton iteration [ms], best of 2",
          lambda r: 1e3 * r["assembly_per_newton_s"], "{:.1f}")]),
+    "compare_flow_regions": ("rows", [
+        _COMMIT, ("processes", "processes", "{}"),
+        ("solver", "solver", "{}"), ("cells the first process holds", "cells_held", "{:,}"),
+        ("linear iterations", "linear_iterations", "{}"),
+        ("linear solve per Newton iteration [ms]",
+         lambda r: 1e3 * r["solve_per_newton_s"], "{:.1f}"),
+        ("properties [ms]", lambda r: 1e3 * r["properties_per_newton_s"], "{:.1f}"),
+        ("assembly [ms]", lambda r: 1e3 * r["assembly_per_newton_s"], "{:.1f}")]),
     "compare_events_search": _COMPARE_EVENTS,
     "compare_flow_parallel_large": ("rows", [
         _COMMIT, ("processes", "processes", "{}"),
@@ -129,6 +137,12 @@ TABLES = {
         ("Newton iteration [s]", "per_newton_s", "{:.2f}"),
         ("… its linear solve [s]", "solve_per_newton_s", "{:.2f}"),
         ("… properties and assembly [s]", "assembly_per_newton_s", "{:.2f}"),
+        _MEMORY]),
+    "compare_flow_regions_large": ("rows", [
+        _COMMIT, ("processes", "processes", "{}"), ("cells", "cells", "{:,}"),
+        ("Newton iteration [s]", "per_newton_s", "{:.2f}"),
+        ("… its linear solve [s]", "solve_per_newton_s", "{:.2f}"),
+        ("… properties and assembly [s]", "assembly_per_newton_s", "{:.3f}"),
         _MEMORY]),
     "desiccation_compliant_mesh": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),

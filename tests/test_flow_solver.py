@@ -99,23 +99,31 @@ def test_the_processes_rows_of_the_jacobian_make_the_whole_jacobian(case, monkey
     assert abs(parts[0] + parts[1] + parts[2] - J).max() == 0.0
 
 
-@pytest.mark.parametrize("case", ["infiltration_voronoi.yaml", "imbibition_column.yaml"],
+#: a point source in the middle of the infiltration column (its cell is one process's)
+WELL = "flow.sources={well: {component: water, position: [0.02, 0.02, 0.3], rate: 1.0e-6}}"
+
+
+@pytest.mark.parametrize("case, sets", [("infiltration_voronoi.yaml", [WELL]),
+                                        ("imbibition_column.yaml", [])],
                          ids=["richards", "two-phase"])
-def test_each_process_region_gives_its_rows_of_the_one_process_system(case, monkeypatch):
+def test_each_process_region_gives_its_rows_of_the_one_process_system(case, sets,
+                                                                      monkeypatch):
     """Each of three processes (as the launcher names them) holds the flow on its own
     cells and one layer of ghosts: the own cells of the three are every cell once, the
     ghosts are the cells one connection away, and each process's residual and Jacobian
     rows of its own cells, and their convergence measure, are those of one process
-    exactly (the same properties and fluxes, summed in the same order)."""
-    J, R, whole, grid, (st, cache) = _jacobian(case, "flow.solver.type=iterative")
+    exactly (the same properties and fluxes, summed in the same order); a point
+    source is in one process's cells."""
+    sets = ["flow.solver.type=iterative", *sets]
+    J, R, whole, grid, (st, cache) = _jacobian(case, *sets)
     nv = whole.eq.nvar
     R = R.reshape(-1, nv)
     err = whole.scaled(R, cache, STEP, 1e-6)
     monkeypatch.setenv("OMPI_COMM_WORLD_SIZE", "3")
-    owners, parts = [], []
+    owners, parts, sourced = [], [], []
     for rank in range(3):
         monkeypatch.setenv("OMPI_COMM_WORLD_RANK", str(rank))
-        flow = prepare(load_case(CASES / case, ["flow.solver.type=iterative"])).flow
+        flow = prepare(load_case(CASES / case, sets)).flow
         region, sysm, mine = flow.region, flow.system, flow.stepper
         own, ghosts = region.cells[:region.n_own], region.cells[region.n_own:]
         i, j = grid.element_nodes.T
@@ -127,6 +135,7 @@ def test_each_process_region_gives_its_rows_of_the_one_process_system(case, monk
         assert np.array_equal(mine.x, st.x[region.cells])
         Rl, cl = sysm.residual(mine.x, mine.state, mine.m, STEP, 0.5 * STEP)
         assert np.array_equal(Rl[:region.n_own], R[own])
+        sourced.append(cl["src"].sum())
         assert np.array_equal(sysm.scaled(Rl, cl, STEP, 1e-6)[:region.n_own], err[own])
         Jl = sysm.jacobian(mine.x, mine.state, cl, STEP, 0.5 * STEP).tocoo()
         dof = (region.cells[:, None] * nv + np.arange(nv)).ravel()
@@ -135,3 +144,5 @@ def test_each_process_region_gives_its_rows_of_the_one_process_system(case, monk
     monkeypatch.delenv("OMPI_COMM_WORLD_SIZE")
     assert np.array_equal(np.sort(np.concatenate(owners)), np.arange(grid.n_nodes))
     assert abs(parts[0] + parts[1] + parts[2] - J).max() == 0.0
+    assert np.count_nonzero(sourced) == len(sets) - 1     # the well's, on one process
+    assert sum(sourced) == cache["src"].sum()

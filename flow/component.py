@@ -142,15 +142,15 @@ class FiniteVolumeFlow(Component):
                                            k_cell[region.cells])
         self.system = System(self.eq, self.conn, solver, np.array(self.floors), region)
         if self.fractures is not None:
-            self.system.roundoff_cells = np.arange(grid.n_nodes) >= self.fractures.n_matrix
+            self.system.roundoff_cells = self._local(
+                np.arange(grid.n_nodes) >= self.fractures.n_matrix)
 
     def _region(self, solver) -> Region | None:
         """This process's region of the flow grid (:class:`flow.region.Region`), where
-        it holds one: on several processes, where the Newton systems go to PETSc and no
-        fracture cells come and go (those keep the whole flow on every process)."""
+        it holds one: on several processes, where the Newton systems go to PETSc (a
+        change of the fracture cells makes a new one)."""
         n = self.conn.n_cells
-        if (parallel.size() == 1 or self.options.fracture_facets != "none"
-                or not solver.uses_petsc(n * len(self.components))):
+        if parallel.size() == 1 or not solver.uses_petsc(n * len(self.components)):
             return None
         return Region.mine(cell_order(n, self.conn.a, self.conn.b), self.conn)
 
@@ -163,6 +163,12 @@ class FiniteVolumeFlow(Component):
         """The whole array of the grid's cells from this process's values (its
         region's), on every process."""
         return values if self.region is None else self.region.whole_cells(values)
+
+    def _whole_links(self, values):
+        """The whole array of the flow's connections from this process's (its
+        region's), on every process."""
+        return (values.copy() if self.region is None
+                else self.region.whole_links(values, self.flow_grid.n_elements))
 
     def _total(self, partial):
         """``partial`` (this process's sum over its own cells or facets) summed over
@@ -201,18 +207,17 @@ class FiniteVolumeFlow(Component):
         makes the staggered coupling unstable)."""
         from geometry.fracture_flow import fracture_flow_grid
 
-        if self.region is not None:
-            raise RuntimeError(f"{self.model}: fracture cells need the whole flow on "
-                               f"every process")
-        g, st, eq, old = self.grid, self.stepper, self.eq, self.fractures
+        g, st, eq, old, whole = self.grid, self.stepper, self.eq, self.fractures, self._whole
         n = g.n_nodes
         elements = np.asarray(elements, dtype=np.int64)
         b = np.broadcast_to(np.asarray(aperture, dtype=float), elements.shape)
         flow_grid, fc = fracture_flow_grid(g, elements, b)
         nf = fc.n_fracture
         ia = g.element_nodes[elements, 0]
-        x = np.concatenate([st.x[:n], st.x[ia]])
-        state = np.concatenate([st.state[:n], st.state[ia]])
+        # the whole flow (put together from the regions), rebuilt with the new cells
+        x_was, state_was, m_was = whole(st.x), whole(st.state), whole(st.m)
+        x = np.concatenate([x_was[:n], x_was[ia]])
+        state = np.concatenate([state_was[:n], state_was[ia]])
         v_old = np.zeros(nf)                          # fracture volume before
         m_old = np.zeros((nf, st.m.shape[1]))         # and its mass per volume
         old_k = self._element_permeability()       # what mechanics fed back, by element
@@ -222,18 +227,18 @@ class FiniteVolumeFlow(Component):
             where[old.element] = np.arange(old.n_fracture)
             j = where[elements]
             kept = np.flatnonzero(j >= 0)
-            x[n + kept] = st.x[n + j[kept]]
-            state[n + kept] = st.state[n + j[kept]]
-            v_old[kept] = self.conn.volume[n + j[kept]]
-            m_old[kept] = st.m[n + j[kept]]
-        porosity = np.concatenate([eq.porosity[:n],
+            x[n + kept] = x_was[n + j[kept]]
+            state[n + kept] = state_was[n + j[kept]]
+            v_old[kept] = self.flow_grid.volume[n + j[kept]]
+            m_old[kept] = m_was[n + j[kept]]
+        porosity = np.concatenate([whole(eq.porosity)[:n],
                                    np.full(nf, self.options.fracture_porosity)])
-        k_cell = np.concatenate([eq.k_cell[:n], b ** 2 / 12.0])
+        k_cell = np.concatenate([whole(eq.k_cell)[:n], b ** 2 / 12.0])
         self.fractures, self.flow_grid = fc, flow_grid
         self._build(porosity, k_cell)
         # a fracture cell keeps its mass (a new one has none): the water that a new or
         # wider crack holds flows in during the next step, the total is unchanged
-        m = np.concatenate([st.m[:n], m_old * (v_old / flow_grid.volume[n:])[:, None]])
+        m = np.concatenate([m_was[:n], m_old * (v_old / flow_grid.volume[n:])[:, None]])
         self.eq.set_permeability(k_conn=self._matrix_permeability(old_k))
         if compliance is not None:
             s = np.broadcast_to(np.asarray(compliance, dtype=float), elements.shape)
@@ -242,8 +247,10 @@ class FiniteVolumeFlow(Component):
             if not (np.all(np.isfinite(s)) and np.all(np.isfinite(p_ref))):
                 raise ValueError(f"{self.model}: fracture compliance and reference "
                                  f"pressure must be finite")
-            self.eq.compliance = np.concatenate([np.zeros(n), np.maximum(s, 0.0) / b])
-            self.eq.reference_pressure = np.concatenate([np.zeros(n), p_ref])
+            self.eq.compliance = self._local(
+                np.concatenate([np.zeros(n), np.maximum(s, 0.0) / b]))
+            self.eq.reference_pressure = self._local(np.concatenate([np.zeros(n), p_ref]))
+        x, state, m = self._local(x), self._local(state), self._local(m)
         self.stepper = TimeStepper(self.system, self.controls, x, state, m, time=st.time,
                                    dt=st.dt, on_step=self._account, fail_hook=st.fail_hook)
         self._props = self.eq.properties(x, state)
@@ -373,11 +380,11 @@ class FiniteVolumeFlow(Component):
         eq = self.eq
         fc = self.fractures
         if name == "fracture_liquid_pressure":
-            return self._on_facets(eq.output(p, "liquid_pressure"))
+            return self._on_facets(self._whole(eq.output(p, "liquid_pressure")))
         if name == "fracture_saturation":
-            return self._on_facets(eq.output(p, "saturation"))
+            return self._on_facets(self._whole(eq.output(p, "saturation")))
         if name == "fracture_gas_pressure":
-            return self._on_facets(eq.output(p, "gas_pressure"))
+            return self._on_facets(self._whole(eq.output(p, "gas_pressure")))
         if name == "fracture_aperture":
             return self._on_facets(fc.aperture if fc is not None else np.zeros(0))
         simple = {"porosity": lambda: self._matrix_part(self._whole(eq.porosity.copy())),
@@ -409,58 +416,56 @@ class FiniteVolumeFlow(Component):
     def _element_permeability(self) -> np.ndarray:
         """Connection permeabilities on the grid's elements; a fracture facet gives its
         fracture cell's ``b² / 12``."""
-        k = self.eq.k_conn
+        k = self._whole_links(self.eq.k_conn)
         fc = self.fractures
-        if self.region is not None:
-            return self.region.whole_links(k, self.grid.n_elements)
         if fc is None:
-            return k.copy()
+            return k
         out = np.empty(self.grid.n_elements)
         sel = fc.source >= 0
         out[fc.source[sel]] = k[sel]
-        out[fc.element] = self.eq.k_cell[fc.n_matrix:]
+        out[fc.element] = self._whole(self.eq.k_cell)[fc.n_matrix:]
         return out
 
     def _matrix_permeability(self, k_elem: np.ndarray) -> np.ndarray:
-        """Flow-connection permeabilities with each matrix connection taken from its
-        grid element in ``k_elem`` (NaN: keep the connection's own); the fracture
-        connections keep theirs."""
+        """Flow-connection permeabilities (of this process's region) with each matrix
+        connection taken from its grid element in ``k_elem`` (all of the grid's; NaN:
+        keep the connection's own); the fracture connections keep theirs."""
         fc = self.fractures
-        if fc is None:
-            return np.where(np.isnan(k_elem), self.eq.k_conn, k_elem)
+        element = np.arange(k_elem.size) if fc is None else fc.source   # -1: fracture
+        if self.region is not None:
+            element = element[self.region.links]
         k = self.eq.k_conn.copy()
-        sel = np.flatnonzero(fc.source >= 0)
-        given = k_elem[fc.source[sel]]
+        sel = np.flatnonzero(element >= 0)
+        given = k_elem[element[sel]]
         k[sel] = np.where(np.isnan(given), k[sel], given)
         return k
 
     def set_value(self, name: str, value) -> None:
         value = self._check_input(name, value)
         check_range(self.model, name, value)      # whole: alike on every process
-        fc = self.fractures
-        if self.region is not None:               # kept in the region
-            value = (value[self.region.links] if name == "permeability"
-                     else value[self.region.cells])
-        if name == "porosity":
-            if fc is not None:
-                value = np.concatenate([value, self.eq.porosity[fc.n_matrix:]])
-            self.eq.porosity = value
-        elif name == "permeability":
-            self.eq.set_permeability(k_conn=self._matrix_permeability(value))
+        eq = self.eq
+        if name == "permeability":
+            eq.set_permeability(k_conn=self._matrix_permeability(value))
+        elif name == "porosity":
+            eq.porosity = self._with_matrix(value, eq.porosity)
         elif name == "capillary_scale":
-            if fc is not None:
-                value = np.concatenate([value, np.ones(self.eq.porosity.size - fc.n_matrix)])
-            self.eq.set_capillary_scale(value)
+            eq.set_capillary_scale(self._with_matrix(value, np.ones(eq.porosity.size)))
         else:
-            if fc is not None:
-                value = np.concatenate([value, self.eq.k_cell[fc.n_matrix:]])
-            self.eq.set_permeability(k_cell=value)
+            eq.set_permeability(k_cell=self._with_matrix(value, eq.k_cell))
+
+    def _with_matrix(self, value: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """The flow's cells' values (this process's) with those of the grid's cells
+        from ``value`` (of every grid cell) and the fracture cells' from ``current``."""
+        cells = np.arange(current.size) if self.region is None else self.region.cells
+        out = current.copy()
+        matrix = cells < self.grid.n_nodes
+        out[matrix] = value[cells[matrix]]
+        return out
 
     def checkpoint(self) -> dict:
         """The whole state (put together from the processes' regions, on every one)."""
         st, eq, whole = self.stepper, self.eq, self._whole
-        k_conn = (eq.k_conn.copy() if self.region is None
-                  else self.region.whole_links(eq.k_conn, self.grid.n_elements))
+        k_conn = self._whole_links(eq.k_conn)
         return {"time": self.time, "x": whole(st.x.copy()), "state": whole(st.state.copy()),
                 "m": whole(st.m.copy()), "dt": st.dt, "inflow": self.inflow.copy(),
                 "rate": self.rate.copy(), "sourced": self.sourced.copy(),

@@ -99,6 +99,21 @@ def test_fluid_driven_crack_on_two_processes_is_the_one_process_run(serial, tmp_
         assert np.abs(run["mass_balance_error_water"]).max() < MASS_ROUNDING
 
 
+def test_fluid_driven_crack_with_its_flow_in_regions_is_the_one_process_run(tmp_path):
+    """The fluid-driven crack with its flow's Newton systems on PETSc (GMRES): each of
+    two processes holds the flow on its region, made again at each change of the
+    fracture cells; the same events, the fields within 1e-8 (GMRES stops at 1e-10 of
+    the residual), the mass balance error at rounding."""
+    case = (CRACK[0], [*CRACK[1], "flow.solver.type=iterative"])
+    ref, ref_events = _case_run(case, tmp_path / "one.nc", 1)
+    res, events = _case_run(case, tmp_path / "two.nc", 2)
+    worst = _differences(ref, res)
+    del worst["mass_balance_error_water"]
+    assert max(worst.values()) < 1e-8, worst
+    _same_events(ref_events, events)
+    assert np.abs(res["mass_balance_error_water"]).max() < MASS_ROUNDING
+
+
 @pytest.mark.parametrize("n", [2, pytest.param(3, marks=pytest.mark.slow)])
 def test_mirror_images_and_closing_cracks_on_several_processes(tmp_path, n):
     """The bar of tests/test_closure.py (a regular grid: its mirror-image elements tie,

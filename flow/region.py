@@ -17,10 +17,13 @@ parts back together where the whole is asked for (outputs, restart files).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from coupler.parallel import gather_rows, my_share, summed
+
+from .linear import Share
 
 __all__ = ["Region"]
 
@@ -63,17 +66,19 @@ class Region:
         n = order.size
         position = np.empty(n, dtype=np.int64)
         position[order] = np.arange(n)
-        own_cells = order[my_share(n)]
+        share = Share.mine(order, conn)        # its own cells, the connections to them
+        own_cells = order[my_share(n)]         # (in the order)
         own = np.zeros(n, bool)
         own[own_cells] = True
-        links = np.flatnonzero(own[conn.a] | own[conn.b])
+        links = share.links
         near = np.zeros(n, bool)
         near[conn.a[links]] = near[conn.b[links]] = True
         ghosts = np.flatnonzero(near & ~own)
         ghosts = ghosts[np.argsort(position[ghosts])]
         cells = np.concatenate([own_cells, ghosts])
-        return cls(cells=cells, n_own=own_cells.size, links=links,
-                   links_owned=own[conn.a[links]],
+        links_owned = np.zeros(links.size, bool)
+        links_owned[share.rows_at_a] = True
+        return cls(cells=cells, n_own=own_cells.size, links=links, links_owned=links_owned,
                    facets=np.flatnonzero(own[conn.b_cell]), position=position[cells],
                    order=np.asarray(order))
 
@@ -110,12 +115,16 @@ class Region:
     def whole_links(self, values: np.ndarray, n_links: int) -> np.ndarray:
         """The whole (m,) array of the grid's connections from each process's values
         of its local connections (those it answers for)."""
-        mine = self.links_owned
-        ids = gather_rows(_comm(), self.links[mine])
-        vals = gather_rows(_comm(), np.asarray(values, dtype=float)[mine])
+        vals = gather_rows(_comm(), np.asarray(values, dtype=float)[self.links_owned])
         out = np.empty(n_links)
-        out[ids] = vals
+        out[self._whole_link_ids] = vals
         return out
+
+    @cached_property
+    def _whole_link_ids(self) -> np.ndarray:
+        """The connections every process answers for, joined in the processes' order
+        (gathered once: the same for every :meth:`whole_links`)."""
+        return gather_rows(_comm(), self.links[self.links_owned])
 
     def total(self, partial) -> np.ndarray:
         """``partial`` (each process's sum over its own cells or facets) summed over

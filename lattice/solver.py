@@ -128,10 +128,7 @@ class LatticeSolver:
         Bt, dD = Bt[:, nz], np.asarray(dD, dtype=float)[nz]
         from scipy.linalg import lapack, lu_factor
 
-        n = self.K.getSize()[0]
-        cols = np.zeros((n, dD.size))
-        cols[dofs] = Bt
-        W = self._solve0_many(cols)                  # all columns in one MUMPS solve
+        W = self._solve0_sparse(dofs, Bt)            # all columns in one MUMPS solve
         r0 = self.rank
         r1 = r0 + dD.size
         if self._Wbuf is None or self._Wbuf.shape[1] < r1:   # grow by doubling
@@ -212,6 +209,39 @@ class LatticeSolver:
         X = np.array(Xm.getDenseArray())
         Bm.destroy()
         Xm.destroy()
+        return X
+
+    def _solve0_sparse(self, dofs: np.ndarray, Bt: np.ndarray) -> np.ndarray:
+        """This process's rows of ``A₀⁻¹ Û`` for update columns ``Û`` that are nonzero
+        at ``dofs`` (k,) alone, with values ``Bt`` (k, columns): one solve with a sparse
+        right-hand side, for which MUMPS prunes its forward elimination to the part of
+        the elimination tree the columns reach (6 columns on the 15 276-DOF prism:
+        24 → 13 ms on one process, 19 → 12 ms on two; the same numbers).
+
+        MUMPS takes a sparse right-hand side whole on its host (the first process):
+        there ``Ûᵀ`` is one sparse matrix over all the columns, elsewhere empty.
+        """
+        from petsc4py import PETSc
+
+        n, k = self.K.getSize()[0], Bt.shape[1]
+        comm = self.A.getComm()
+        host = comm.getRank() == 0
+        order = np.argsort(dofs)
+        nnz = dofs.size if host else 0
+        indptr = (np.arange(k + 1) * nnz).astype(PETSc.IntType) if host else \
+            np.zeros(1, PETSc.IntType)
+        indices = np.tile(np.asarray(dofs)[order], k if host else 0).astype(PETSc.IntType)
+        values = np.ascontiguousarray(Bt[order].T).ravel() if host else np.zeros(0)
+        Ut = PETSc.Mat().createAIJ([(k if host else 0, k), (n if host else 0, n)],
+                                   csr=(indptr, indices, values), comm=comm)
+        U = PETSc.Mat().createTranspose(Ut)
+        r0, r1 = self.A.getOwnershipRange()
+        Xm = PETSc.Mat().createDense([(r1 - r0, n), (PETSc.DECIDE, k)], comm=comm)
+        Xm.setUp()
+        self.ksp.getPC().getFactorMatrix().matSolve(U, Xm)
+        self.solves += k
+        X = np.array(Xm.getDenseArray())
+        _destroy(U, Ut, Xm)
         return X
 
     def _apply_Sinv(self, Y: np.ndarray) -> np.ndarray:

@@ -214,9 +214,9 @@ class System:
     def error(self, R, cache, dt, tol, jx=None) -> float:
         """The largest of :meth:`scaled` over the cells that count (a process's own
         cells where it holds a region, over every process), ``inf`` where a residual is
-        not finite."""
+        not finite or ``None`` (its evaluation failed)."""
         own = slice(None) if self.region is None else slice(0, self.region.n_own)
-        if np.all(np.isfinite(R[own])):
+        if R is not None and np.all(np.isfinite(R[own])):
             err = float(self.scaled(R, cache, dt, tol, jx)[own].max(initial=0.0))
         else:
             err = np.inf
@@ -224,7 +224,13 @@ class System:
 
     def anywhere(self, flag: bool) -> bool:
         """Whether ``flag`` holds on any process (of a region's), or here."""
-        return bool(flag) if self.region is None else parallel.any_of(bool(flag))[0]
+        return self.any_of(flag)[0]
+
+    def any_of(self, *flags: bool) -> tuple[bool, ...]:
+        """Each flag true on any process (of a region's: one collective call), or here."""
+        if self.region is None:
+            return tuple(bool(f) for f in flags)
+        return parallel.any_of(*(bool(f) for f in flags))
 
     def jacobian(self, x, state, cache, dt, t) -> sp.csr_matrix:
         """The Jacobian of the residual; under ``mpirun`` with a distributed solve, only
@@ -355,7 +361,12 @@ class TimeStepper:
             self.dt = self.controls.initial
 
     def newton(self, h: float):
-        """One backward-Euler step of length ``h``; returns (x, state, cache, iterations)."""
+        """One backward-Euler step of length ``h``; returns (x, state, cache, iterations).
+
+        With a region on each process, what each computes alone (its properties and
+        residual, its Jacobian rows, its update) may fail on one process only: every
+        such failure is agreed on by all (:meth:`System.anywhere`) before the next
+        collective call, so that every process cuts the step together."""
         sysm, c = self.system, self.controls
         x, state = self.x.copy(), self.state.copy()
         t_mid = self.time + 0.5 * h   # sources and given fluxes: midpoint rule in time
@@ -363,26 +374,34 @@ class TimeStepper:
         jx = None
         for it in range(c.max_iterations + 1):
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                R, cache = sysm.residual(x, state, self.m, h, t_mid)   # inf: cut below
-            err = sysm.error(R, cache, h, c.tolerance, jx)
+                R, cache, failed = _attempt(2, sysm.residual, x, state, self.m, h, t_mid)
+            err = sysm.error(R, cache, h, c.tolerance, jx)   # (inf where R is None)
             if not np.isfinite(err):
-                raise ConvergenceFailure("residual is not finite")
+                raise ConvergenceFailure(_reason(failed, "residual is not finite"))
             if err <= 1.0 and not switched and it > 0:
                 return x, state, cache, it
             if it == c.max_iterations:
                 break
-            if self.fail_hook is not None and self.fail_hook(self.time, h, it):
-                raise ConvergenceFailure("failure forced by a test")
-            J = sysm.jacobian(x, state, cache, h, t_mid)
+            J, failed = _attempt(1, self._jacobian, x, state, cache, h, t_mid, it)
+            if sysm.anywhere(failed is not None):
+                raise ConvergenceFailure(_reason(failed, "Jacobian failed on another process"))
             if sysm.roundoff_cells is not None and J.shape[0] == J.shape[1]:
                 jx = np.abs(sysm.diagonal(J)).reshape(x.shape) * np.abs(x)
             dx = sysm.solve(J, R)
             if sysm.anywhere(not np.all(np.isfinite(dx))):
                 raise ConvergenceFailure("Newton update is not finite (singular Jacobian)")
-            x, state, switched = sysm.eq.update(x, state, dx)
-            switched = sysm.anywhere(switched)
+            x, state, switched, failed = _attempt(3, sysm.eq.update, x, state, dx)
+            switched, failed_anywhere = sysm.any_of(switched, failed is not None)
+            if failed_anywhere:
+                raise ConvergenceFailure(_reason(failed,
+                                                 "Newton update failed on another process"))
         raise ConvergenceFailure(f"no convergence in {c.max_iterations} Newton iterations "
                                  f"(residual {err:.2e} × the tolerance {c.tolerance:g})")
+
+    def _jacobian(self, x, state, cache, h, t_mid, iteration):
+        if self.fail_hook is not None and self.fail_hook(self.time, h, iteration):
+            raise ConvergenceFailure("failure forced by a test")
+        return self.system.jacobian(x, state, cache, h, t_mid)
 
     def advance(self, duration: float) -> dict:
         """Advance by ``duration`` [s] in as many steps as needed."""
@@ -417,3 +436,23 @@ class TimeStepper:
             if self.between_steps is not None:
                 self.between_steps(self.time, report)
         return report
+
+
+#: what a Newton iteration may raise on one process that cuts the step
+_STEP_FAILURES = (ConvergenceFailure, FloatingPointError, ValueError)
+
+
+def _attempt(n: int, call, *args) -> tuple:
+    """``call(*args)``'s ``n`` results followed by ``None``, or ``n`` times ``None``
+    followed by the failure it raised (one of the step's)."""
+    try:
+        out = call(*args)
+    except _STEP_FAILURES as exc:
+        return (None,) * n + (exc,)
+    return (*(out if n > 1 else (out,)), None)
+
+
+def _reason(failure, otherwise: str) -> str:
+    """The failure's message on the process where it happened, ``otherwise`` on the
+    others."""
+    return str(failure) if failure is not None else otherwise

@@ -131,6 +131,7 @@ TABLES = {
         ("properties [ms]", lambda r: 1e3 * r["properties_per_newton_s"], "{:.1f}"),
         ("assembly [ms]", lambda r: 1e3 * r["assembly_per_newton_s"], "{:.1f}")]),
     "compare_events_search": _COMPARE_EVENTS,
+    "compare_events_sparse": _COMPARE_EVENTS,
     "compare_flow_parallel_large": ("rows", [
         _COMMIT, ("processes", "processes", "{}"),
         ("solver", "solver", "{}"), ("cells", "cells", "{:,}"),

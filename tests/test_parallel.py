@@ -205,6 +205,29 @@ def test_two_phase_flow_in_regions_stops_and_resumes_on_two_and_on_one(tmp_path)
             assert np.abs(res[f"mass_balance_error_{c}"]).max() < MASS_ROUNDING
 
 
+@pytest.mark.parametrize("where", ["jacobian", "update"])
+def test_a_newton_iteration_failing_on_one_process_cuts_the_step_on_all(tmp_path, where):
+    """Richards flow in regions on two processes (GMRES with BoomerAMG), one Newton
+    iteration failing on the second process alone (its Jacobian, or a floating-point
+    error in its update): both cut the step together and go on (no process waits on a
+    collective call the other left), to the fields of one process where the same
+    iteration fails, within 1e-8, with the same one cut and the same Newton
+    iterations."""
+    runs = []
+    for n, failing in ((1, 0), (2, 1)):
+        out = tmp_path / f"{n}.npy"
+        launcher = _mpirun(n) if n > 1 else []
+        r = _run([*launcher, sys.executable, ROOT / "tests" / "mpi_cut_step.py",
+                  CASES / "infiltration_voronoi.yaml", out, failing, where, 300.0,
+                  "flow.solver.type=iterative"], timeout=120)
+        assert r.returncode == 0, r.stdout + r.stderr
+        runs.append(np.load(out))
+    (one, two), cells = runs, runs[0].size - 2
+    assert one[cells] == two[cells] == 1                      # one cut on each
+    assert one[cells + 1] == two[cells + 1]                    # Newton iterations
+    assert np.abs(two[:cells] - one[:cells]).max() < 1e-8 * np.abs(one[:cells]).max()
+
+
 def test_bad_input_is_refused_once_with_exit_2_on_every_process(write_case):
     """A bad key, and a command that runs on one process only: exit 2, one message."""
     bad = write_case("grid: {type: column, length: -1, cells: 10}\ntime: {end: 1, step: 1}\n"

@@ -10,7 +10,8 @@ Coulomb contacts, their slips and sticks. Writes ``benchmarks/results/desiccatio
 (``desiccation_compliant.json``).
 
 Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--base sliding|compliant]
-[--results D16.nc D8.nc D4.nc] [--name NAME]`` (the cases, on their sliding sheet, take
+[--results D16.nc D8.nc D4.nc] [--name NAME]`` or ``… --compare OTHER.nc THIS.nc
+OTHER_COMMIT THIS_COMMIT --name NAME`` (the cases, on their sliding sheet, take
 up to hours on 2 cores, the compliant variant minutes to tens of minutes; ``--name``
 names the JSON file, by default ``desiccation`` or ``desiccation_compliant``). Each row says the disk's
 diameter, whether the run stopped at its first crack (``post.stop_at_initiation``) and
@@ -52,6 +53,17 @@ def row(path) -> dict:
     return out
 
 
+def compared(other_file, this_file, other_commit: str, this_commit: str) -> dict:
+    """Two runs of one case by two commits (``compare_desiccation.sh``): their rows, the
+    ratio of their wall times and whether their crack measures agree."""
+    rows = [{"commit": c, **row(f)} for c, f in ((other_commit, other_file),
+                                                  (this_commit, this_file))]
+    same = all(rows[0].get(k) == rows[1].get(k) for k in CRACK_SCALARS
+               if k not in ("wall_time", "events_per_s"))
+    return {"rows": rows, "same_cracks": same,
+            "ratio_other_to_this_wall": rows[0]["wall_time"] / rows[1]["wall_time"]}
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--results", nargs="+", type=Path,
@@ -62,7 +74,15 @@ def main(argv=None):
     p.add_argument("--name", default=None,
                    help="benchmarks/results/NAME.json is written (default: desiccation, "
                         "or desiccation_compliant with --base compliant)")
+    p.add_argument("--compare", nargs=4, metavar=("OTHER.nc", "THIS.nc", "OTHER", "THIS"),
+                   help="two results files of one case and the commits that wrote them "
+                        "(compare_desiccation.sh): writes their comparison to NAME.json")
     args = p.parse_args(argv)
+    if args.compare:
+        doc = compared(*args.compare)
+        write_result(ROOT / "benchmarks" / "results" / f"{args.name}.json", doc)
+        print(doc["ratio_other_to_this_wall"], doc["same_cracks"])
+        return
     files = args.results
     if not files:
         tmp = Path(tempfile.mkdtemp(prefix="desiccation_"))

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
-MARKER = re.compile(r"^<!-- benchmark: ([a-z_]+) -->$", re.MULTILINE)
+MARKER = re.compile(r"^<!-- benchmark: ([a-z0-9_]+) -->$", re.MULTILINE)
 
 
 def _days(seconds):
@@ -53,6 +53,13 @@ _COMPARE_EVENTS = ("rows", [
      "{}"),
     _MEMORY])
 
+
+#: one desiccation case run by two commits at once (benchmarks/compare_desiccation.sh)
+_COMPARE_DESICCATION = ("rows", [
+    _COMMIT, ("case", "case", "{}"), ("nodes", "nodes", "{:,}"),
+    ("fracture events", "fracture_events", "{:.0f}"),
+    ("mean spacing [mm]", lambda r: 1e3 * r["mean_crack_spacing"], "{:.1f}"),
+    ("wall [s]", "wall_time", "{:.0f}"), ("events per s", "events_per_s", "{:.2f}")])
 
 #: per results file: the list of rows (key of the JSON document) and the columns,
 #: each (title, key in a row or a function of the row, format)
@@ -132,6 +139,8 @@ TABLES = {
         ("assembly [ms]", lambda r: 1e3 * r["assembly_per_newton_s"], "{:.1f}")]),
     "compare_events_search": _COMPARE_EVENTS,
     "compare_events_sparse": _COMPARE_EVENTS,
+    "compare_desiccation_8mm": _COMPARE_DESICCATION,
+    "compare_desiccation_8mm_lm5": _COMPARE_DESICCATION,
     "compare_flow_parallel_large": ("rows", [
         _COMMIT, ("processes", "processes", "{}"),
         ("solver", "solver", "{}"), ("cells", "cells", "{:,}"),
@@ -194,7 +203,11 @@ def table(name: str, results: Path = RESULTS) -> str:
 
 
 def on_page_markdown(markdown: str, **_kwargs) -> str:
-    """MkDocs hook: each ``<!-- benchmark: NAME -->`` line becomes its table."""
+    """MkDocs hook: each ``<!-- benchmark: NAME -->`` line becomes its table (a line
+    that starts as one but is not one is an error, not an invisible comment)."""
+    for line in re.findall(r"^<!-- benchmark:.*$", markdown, re.MULTILINE):
+        if not MARKER.fullmatch(line):
+            raise ValueError(f"not a benchmark marker (NAME: a-z, 0-9, _): {line!r}")
     return MARKER.sub(lambda m: table(m.group(1)), markdown)
 
 

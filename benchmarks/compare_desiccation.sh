@@ -12,12 +12,16 @@ case_file=${2:?give the case file}
 name=${3:?give the name of the results JSON}
 shift 3
 source benchmarks/_worktrees.sh
+pids=()
 for which in other this; do
   (cd "$work/$which" && OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 \
     "$py" -m coupler.cli run "$case_file" -o "$work/$which.nc" --progress none "$@" \
     > "$work/$which.log" 2>&1) &
+  pids+=($!)
 done
-wait
+for pid in "${pids[@]}"; do   # a failed run stops the script (its log in $work)
+  wait "$pid" || { cat "$work"/*.log >&2; exit 1; }
+done
 [ -n "${KEEP_DIR:-}" ] && cp "$work/other.nc" "$work/this.nc" "$KEEP_DIR"/
 (cd benchmarks && "$py" bench_desiccation.py --compare "$work/other.nc" "$work/this.nc" \
   "$other" "$(git rev-parse HEAD)" --name "$name")

@@ -414,7 +414,7 @@ class TimeStepper:
                 h = end - self.time
             try:
                 x, state, cache, its = self.newton(h)
-            except (ConvergenceFailure, FloatingPointError, ValueError) as exc:
+            except _STEP_FAILURES as exc:
                 report["cuts"] += 1
                 self.dt = h * c.cut
                 if self.dt < c.minimum:

@@ -198,16 +198,26 @@ class LatticeSolver:
 
         n, k = B.shape
         r0, r1 = self.A.getOwnershipRange()
-        sizes = [(r1 - r0, n), (PETSc.DECIDE, k)]     # this process's rows, all columns
-        F = self.ksp.getPC().getFactorMatrix()
-        Bm = PETSc.Mat().createDense(sizes, array=np.asfortranarray(B[r0:r1]),
+        Bm = PETSc.Mat().createDense([(r1 - r0, n), (PETSc.DECIDE, k)],
+                                     array=np.asfortranarray(B[r0:r1]),
                                      comm=self.A.getComm())
-        Xm = PETSc.Mat().createDense(sizes, comm=self.A.getComm())
+        X = self._factor_solve(Bm, k)
+        Bm.destroy()
+        return X
+
+    def _factor_solve(self, B, k: int) -> np.ndarray:
+        """This process's rows of ``A₀⁻¹ B`` for a PETSc matrix ``B`` of ``k`` columns:
+        one solve with the factors."""
+        from petsc4py import PETSc
+
+        n = self.A.getSize()[0]
+        r0, r1 = self.A.getOwnershipRange()
+        Xm = PETSc.Mat().createDense([(r1 - r0, n), (PETSc.DECIDE, k)],  # own rows
+                                     comm=self.A.getComm())
         Xm.setUp()
-        F.matSolve(Bm, Xm)
+        self.ksp.getPC().getFactorMatrix().matSolve(B, Xm)
         self.solves += k
         X = np.array(Xm.getDenseArray())
-        Bm.destroy()
         Xm.destroy()
         return X
 
@@ -215,8 +225,9 @@ class LatticeSolver:
         """This process's rows of ``A₀⁻¹ Û`` for update columns ``Û`` that are nonzero
         at ``dofs`` (k,) alone, with values ``Bt`` (k, columns): one solve with a sparse
         right-hand side, for which MUMPS prunes its forward elimination to the part of
-        the elimination tree the columns reach (6 columns on the 15 276-DOF prism:
-        24 → 13 ms on one process, 19 → 12 ms on two; the same numbers).
+        the elimination tree the columns reach (the same numbers; an event of the
+        15 276-DOF prism 1.28× faster on one process:
+        ``benchmarks/results/compare_events_sparse.json``).
 
         MUMPS takes a sparse right-hand side whole on its host (the first process):
         there ``Ûᵀ`` is one sparse matrix over all the columns, elsewhere empty.
@@ -235,13 +246,8 @@ class LatticeSolver:
         Ut = PETSc.Mat().createAIJ([(k if host else 0, k), (n if host else 0, n)],
                                    csr=(indptr, indices, values), comm=comm)
         U = PETSc.Mat().createTranspose(Ut)
-        r0, r1 = self.A.getOwnershipRange()
-        Xm = PETSc.Mat().createDense([(r1 - r0, n), (PETSc.DECIDE, k)], comm=comm)
-        Xm.setUp()
-        self.ksp.getPC().getFactorMatrix().matSolve(U, Xm)
-        self.solves += k
-        X = np.array(Xm.getDenseArray())
-        _destroy(U, Ut, Xm)
+        X = self._factor_solve(U, k)
+        _destroy(U, Ut)
         return X
 
     def _apply_Sinv(self, Y: np.ndarray) -> np.ndarray:

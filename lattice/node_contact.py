@@ -17,7 +17,11 @@ k_g = PENALTY κ A_f and h = HARDENING κ A_f, with A_f the node's footprint and
 base's own stiffness per unit area (the sum of its nodes' normal springs over that of
 their footprints): the hold is rigid to 1e-3, alike per unit area (a uniform traction
 moves the nodes alike, straining nothing between them), and a piece whose whole base
-slides is no mechanism.
+slides is no mechanism. A base with ``interface_stiffness`` k_i [Pa/m] holds its nodes
+through a compliant layer in its plan instead, k_g = k_i A_f (k_i at each step's
+saturation), rigidly along its normal (the soil does not lift off); without
+``interface_yield`` its nodes never slide (an elastic base: the shear lag of a layer on
+it has the transfer length λ = √(E h / k_i)).
 
 τ [N] the force the node puts on the plate (the plate's on the node is −τ; it is the
 node's internal force, the reaction a held DOF would have), bounded by the Coulomb cap
@@ -141,8 +145,8 @@ class NodeContact:
     normal_dof : (k,) their normal DOF; ``normal_sign`` (k,): ±1, the normal into the
         sample along that axis.
     footprint : (k,) [m²] their footprints.
-    base : (k,) index of each node's base; ``yield_stress``, ``friction``, ``paths``
-        per base.
+    base : (k,) index of each node's base; ``yield_stress`` (None: it never slides),
+        ``friction``, ``stiffness`` (None: held rigidly), ``paths`` per base.
     near : the elements with a node among ``nodes`` (their reactions).
     sliding : (k,) bool.
     anchor : (k, r) [m] the slip s of the stuck nodes, the onset displacement u* of the
@@ -158,6 +162,7 @@ class NodeContact:
     base: np.ndarray
     yield_stress: list
     friction: list
+    stiffness: list
     paths: list
     near: np.ndarray
     sliding: np.ndarray
@@ -189,7 +194,7 @@ class NodeContact:
         k = nodes.size
         return cls(nodes, cols[1], cols[2], cols[3], cols[4], cols[5],
                    [b.yield_stress for b in bases], [float(b.friction) for b in bases],
-                   [b.path for b in bases], near, np.zeros(k, bool), np.zeros((k, r)),
+                   [b.stiffness for b in bases], [b.path for b in bases], near, np.zeros(k, bool), np.zeros((k, r)),
                    np.zeros((k, r)))
 
     def __bool__(self) -> bool:
@@ -213,24 +218,36 @@ class NodeContact:
                                         np.column_stack([self.dofs, self.normal_dof]))
         self._hold = PENALTY * per_area * self.footprint
         self._slack = HARDENING * per_area * self.footprint
-        self._cohesion = np.zeros(self.nodes.size)
+        self._cohesion = np.full(self.nodes.size, np.inf)     # inf: never slides
         self._mu = np.zeros(self.nodes.size)
-        for n, tau in enumerate(self.yield_stress):
+        for n, (tau, k_i) in enumerate(zip(self.yield_stress, self.stiffness)):
             sel = self.base == n
-            c = np.broadcast_to(tau.on_points(grid.x[self.nodes[sel]], time,
-                                              S=saturation[self.nodes[sel]]),
-                                (int(sel.sum()),))
-            if not np.all(c > 0):
-                raise CaseError(f"{self.paths[n]}.interface_yield",
-                                f"must be positive; it is {c.min():g} Pa somewhere")
-            self._cohesion[sel] = c * self.footprint[sel]
-            self._mu[sel] = self.friction[n]
+            if k_i is not None:
+                self._hold[sel] = self._per_node(k_i, n, sel, saturation, grid, time,
+                                                 "interface_stiffness", "Pa/m")
+            if tau is not None:
+                self._cohesion[sel] = self._per_node(tau, n, sel, saturation, grid, time,
+                                                     "interface_yield", "Pa")
+                self._mu[sel] = self.friction[n]
+        self._yields = np.isfinite(self._cohesion)
         sl = self.sliding
         if refresh and sl.any():
             size = np.linalg.norm(self.held_force[sl], axis=1)
             cap = self.cap(self.normal_force(forces))[sl]
             self.held_force[sl] *= np.where(size > 0, cap / np.where(size > 0, size, 1.0),
                                             0.0)[:, None]
+
+    def _per_node(self, expr, n: int, sel, saturation, grid, time: float, key: str,
+                  unit: str) -> np.ndarray:
+        """An expression per unit footprint at base ``n``'s nodes ``sel``, times their
+        footprints; refused where it is not positive."""
+        nodes = self.nodes[sel]
+        value = np.broadcast_to(expr.on_points(grid.x[nodes], time, S=saturation[nodes]),
+                                (nodes.size,))
+        if not np.all(value > 0):
+            raise CaseError(f"{self.paths[n]}.{key}",
+                            f"must be positive; it is {value.min():g} {unit} somewhere")
+        return value * self.footprint[sel]
 
     def springs(self) -> np.ndarray:
         """(k, r) [N/m] the ground springs on :attr:`dofs`: k_g stuck, h sliding."""
@@ -276,8 +293,13 @@ class NodeContact:
         return out / self.footprint[:, None]
 
     def cap(self, N: np.ndarray) -> np.ndarray:
-        """(k,) the Coulomb cap τ_c [N] for the normal reactions ``N``."""
-        return np.maximum(self._cohesion - self._mu * N, 0.0)
+        """(k,) the Coulomb cap τ_c [N] for the normal reactions ``N`` (inf where the
+        base has no ``interface_yield``)."""
+        return self._cap(N, slice(None))
+
+    def _cap(self, N: np.ndarray, which) -> np.ndarray:
+        """The Coulomb caps of the nodes ``which`` for their normal reactions ``N``."""
+        return np.maximum(self._cohesion[which] - self._mu[which] * N, 0.0)
 
     # ------------------------------------------------------------ events
     def ends(self, geometry, ua, ub, sa, sb) -> NodeEnds:
@@ -289,21 +311,28 @@ class NodeContact:
     def due(self, ends: NodeEnds, lam: float, just, flips):
         """Stuck nodes that slide now and sliding ones that stick now (indices into
         :attr:`nodes`), at λ = ``lam`` (:func:`lattice.friction.switches_due`)."""
-        ta, tb = self.force(ends.ua), self.force(ends.ub)
-        ca, cb = self.cap(ends.Na), self.cap(ends.Nb)
-        sl = self.sliding
-        rate = (ends.ub - ends.ua)[sl] if sl.any() else None
-        return switches_due(ta + lam * (tb - ta), self.cap(ends.Na + lam * (ends.Nb - ends.Na)),
-                            tb - ta, cb - ca, sl, self.held_force, rate, just, flips)
+        y = np.flatnonzero(self._yields)          # only these ever slide
+        if not y.size:
+            return y, y
+        ta, tb = self.force(ends.ua)[y], self.force(ends.ub)[y]
+        Na, Nb = ends.Na[y], ends.Nb[y]
+        ca, cb = self._cap(Na, y), self._cap(Nb, y)
+        sl = self.sliding[y]
+        rate = (ends.ub - ends.ua)[y][sl] if sl.any() else None
+        slide, stick = switches_due(ta + lam * (tb - ta), self._cap(Na + lam * (Nb - Na), y),
+                                    tb - ta, cb - ca, sl, self.held_force[y], rate,
+                                    just[y], flips[y])
+        return y[slide], y[stick]
 
     def next_slip(self, ends: NodeEnds, lam0: float) -> float:
         """Smallest λ in (λ0, 1] at which a stuck node's force reaches its cap, rising;
         inf where none does."""
-        stuck = ~self.sliding
-        if not stuck.any():
+        stuck = np.flatnonzero(~self.sliding & self._yields)
+        if not stuck.size:
             return np.inf
         return first_onset(self.force(ends.ua)[stuck], self.force(ends.ub)[stuck],
-                           self.cap(ends.Na)[stuck], self.cap(ends.Nb)[stuck], lam0)
+                           self._cap(ends.Na[stuck], stuck), self._cap(ends.Nb[stuck], stuck),
+                           lam0)
 
     def switch(self, slide, stick, ends: NodeEnds, lam: float) -> SpringChange:
         """Nodes ``slide`` start sliding at their present force (brought to the cap

@@ -61,8 +61,13 @@ def support_item() -> Section:
                                                  "(h k_i a)), h the element length, a the "
                                                  "ratio of plan to facet area of those "
                                                  "elements; a thin layer of modulus E_i and "
-                                                 "thickness t has k_i = E_i / t; may use S "
-                                                 "and x, y, z",
+                                                 "thickness t has k_i = E_i / t; with "
+                                                 "interface_contact: nodes, between each "
+                                                 "of these nodes and the plate instead, "
+                                                 "in the base's plan only (k_i times the "
+                                                 "node's footprint; held along the "
+                                                 "normal), up to interface_yield where "
+                                                 "given; may use S and x, y, z",
                                    unit="Pa/m", names=("S",), default=None,
                                    exclusive_minimum=0.0),
         "interface_yield": Key("expression", "shear stress τ_y (the cohesion c with "
@@ -92,15 +97,18 @@ def support_item() -> Section:
                                        "interface_contact: nodes, the contact at each "
                                        "of these nodes",
                              default="secant", choices=("secant", "coulomb")),
-        "interface_contact": Key("string", "interface_law: coulomb: where the contact "
+        "interface_contact": Key("string", "interface_law: coulomb or "
+                                           "interface_stiffness: where the contact "
                                            "is: elements (in series with each element "
                                            "from these nodes) or nodes (between each "
                                            "node and the plate: its in-plan DOFs held "
-                                           "by a stiff spring that slides where the "
-                                           "node's reaction reaches (c + μ σ_n) times "
-                                           "its footprint on the surface; for a node "
-                                           "sheet, whose elements are tilted; the base "
-                                           "a planar surface normal to x, y or z)",
+                                           "by a spring, stiff or k_i times its "
+                                           "footprint, that slides where the node's "
+                                           "reaction reaches (c + μ σ_n) times its "
+                                           "footprint on the surface, never without "
+                                           "interface_yield; for a node sheet, whose "
+                                           "elements are tilted; the base a planar "
+                                           "surface normal to x, y or z)",
                                  default="elements", choices=("elements", "nodes")),
         "interface_friction": Key("number", "interface_law: coulomb: friction "
                                             "coefficient μ (0: Tresca)", default=0.0,

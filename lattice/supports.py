@@ -6,7 +6,9 @@ prescribed values; it may carry a layer between its nodes and the free ones:
 - a contact layer (``bond: interface``, :class:`ContactLayer`): the elements from its
   nodes to free ones fail with their own strength and softening;
 - a compliant layer (``interface_stiffness``, :class:`CompliantLayer`): those elements
-  in series with a stiffness per unit plan area;
+  in series with a stiffness per unit plan area; with ``interface_contact: nodes``, the
+  stiffness is between each of its nodes and the plate instead, in the base's plan only
+  (:mod:`lattice.node_contact`: the soil cannot lift off);
 - a sliding base (``interface_yield``, :class:`SlidingBase`): those elements carry at
   most a shear stress for their slip, by a secant cap (:mod:`lattice.slip`) or, with
   ``interface_law: coulomb``, in series with a Coulomb contact in the base's plan
@@ -55,15 +57,18 @@ class CompliantLayer:
 @dataclass(frozen=True)
 class SlidingBase:
     """A base on which the soil slides past the shear stress ``c + μ σ_n`` per unit plan
-    area (``yield_stress`` c [Pa], ``friction`` μ, σ_n the normal compression)."""
+    area (``yield_stress`` c [Pa], ``friction`` μ, σ_n the normal compression); with its
+    contact at the nodes, ``stiffness`` k_i [Pa/m] per unit plan area holds them until
+    they slide (None: held rigidly), and without ``yield_stress`` they never slide."""
     path: str
     nodes: np.ndarray
-    yield_stress: Expression
+    yield_stress: Expression | None
     friction: float = 0.0
     plan_normal: np.ndarray | None = None   # a planar surface's (into the sample)
     law: str = "secant"                     # or coulomb (:mod:`lattice.friction`)
     contact: str = "elements"               # coulomb: or nodes (:mod:`lattice.node_contact`)
     surface: str | None = None
+    stiffness: Expression | None = None
 
 
 @dataclass(frozen=True)
@@ -169,23 +174,32 @@ def _plane_of(grid, surface) -> np.ndarray | None:
 
 
 def _layers(grid, path: str, sup, nodes: np.ndarray, supports: Supports) -> None:
-    if sup["interface_stiffness"] is not None:
-        supports.compliant.append(CompliantLayer(
-            path, nodes, Expression(sup["interface_stiffness"], names=("S",))))
-    if sup["interface_yield"] is not None:
-        supports.sliding.append(SlidingBase(
-            path, nodes, Expression(sup["interface_yield"], names=("S",)),
-            float(sup["interface_friction"]), _plane_of(grid, sup["surface"]),
-            sup["interface_law"], sup["interface_contact"], sup["surface"]))
-        if sup["interface_contact"] == "nodes" and sup["interface_law"] != "coulomb":
+    at_nodes = sup["interface_contact"] == "nodes"
+    stiffness = (None if sup["interface_stiffness"] is None
+                 else Expression(sup["interface_stiffness"], names=("S",)))
+    if stiffness is not None and not at_nodes:
+        supports.compliant.append(CompliantLayer(path, nodes, stiffness))
+    if sup["interface_yield"] is not None or (at_nodes and stiffness is not None):
+        if at_nodes and sup["interface_yield"] is not None \
+                and sup["interface_law"] != "coulomb":
             raise CaseError(f"{path}.interface_contact", "nodes only with interface_law: "
                                                          "coulomb")
+        if sup["interface_friction"] and sup["interface_yield"] is None:
+            raise CaseError(f"{path}.interface_friction", "only with interface_yield")
         if sup["interface_friction"] and sup["interface_law"] != "coulomb":
             raise CaseError(f"{path}.interface_friction", "only with interface_law: "
                                                           "coulomb")
+        tau = (None if sup["interface_yield"] is None
+               else Expression(sup["interface_yield"], names=("S",)))
+        supports.sliding.append(SlidingBase(
+            path, nodes, tau, float(sup["interface_friction"]),
+            _plane_of(grid, sup["surface"]), "coulomb" if at_nodes else sup["interface_law"],
+            sup["interface_contact"], sup["surface"], stiffness if at_nodes else None))
     else:
-        for key, default in (("interface_friction", 0.0), ("interface_law", "secant"),
-                             ("interface_contact", "elements")):
+        if at_nodes:
+            raise CaseError(f"{path}.interface_contact", "nodes needs interface_yield or "
+                                                         "interface_stiffness")
+        for key, default in (("interface_friction", 0.0), ("interface_law", "secant")):
             if sup[key] != default:
                 raise CaseError(f"{path}.{key}", "only with interface_yield")
     if (sup["interface_yield"] is not None and sup["interface_law"] == "coulomb"

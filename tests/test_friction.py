@@ -84,6 +84,34 @@ def test_a_pressed_block_slides_at_the_coulomb_force_and_back(mu, p, contact, tm
     assert stats["contact_slips"] == 32 and stats["contact_sticks"] == 16
 
 
+def test_a_block_on_a_compliant_base_at_its_nodes_yields_at_the_coulomb_force(tmp_path):
+    """With ``interface_stiffness`` k_i the node contacts hold through springs
+    k_i A_f instead of the stiff ones: the sheared block's elastic compliance grows by
+    1/(k_i W²) (springs in series; W² the footprints of the base's nodes), less the
+    stiff hold's own, 1/(10³ κ W²) with κ = 7.4e8 Pa/m the base's stiffness per unit
+    area (1.4e-3 of the difference at k_i = 1e9 Pa/m), within 1e-9, and it still slides
+    at c W², the onset within 1e-9."""
+    k_i, p = 1.0e9, 5.0e3
+    slopes, onsets = {}, {}
+    for keys in ("", f", interface_stiffness: {k_i}"):
+        setup = prepare(load_text(_block("nodes", c=C, friction=keys, p=p,
+                                         ux=THERE_AND_BACK)))
+        run_to_end(setup.case, tmp_path / f"compliant{bool(keys)}.nc", setup=setup)
+        path = np.array(setup.mechanics.path)
+        u, F = path[:, 1], path[:, 2]
+        first = np.flatnonzero(u > 0)[0]
+        slopes[keys] = F[first] / u[first]
+        onsets[keys] = F[np.flatnonzero(F >= C * W * W * (1 - 1e-9))[0]]
+    added = 1.0 / slopes[f", interface_stiffness: {k_i}"] - 1.0 / slopes[""]
+    # κ: the normal springs E A/l of the base nodes' elements (each end's), per unit of
+    # their footprints: 16 up (A = (W/4)², l = H/2), 24 among them, counted at both
+    # ends (A = (W/4) (H/2), l = W/4)
+    kappa = 1.0e6 * (16 * (W / 4) ** 2 / (H / 2) + 2 * 24 * (H / 2)) / W ** 2
+    assert added * k_i * W * W == pytest.approx(1.0 - k_i / (1e3 * kappa), rel=1e-9)
+    for F in onsets.values():
+        assert F == pytest.approx(C * W * W, rel=1e-9)
+
+
 def test_a_block_lifted_past_its_cohesion_slides_free_and_holds_again(tmp_path):
     """Sheared steadily while its pressure turns to a pull past c/μ (the Coulomb cap at
     zero: the block slides with no force) and back to a 5 kPa push, held there: once
@@ -278,7 +306,7 @@ def test_sliding_contacts_are_kept_through_a_restart(contact, tmp_path):
      "interface_strength: 1.0e3, interface_slip: 1.0e-4", "interface_yield",
      "does not take bond: interface"),
     ("surface: bottom, bond: unbreakable, interface_contact: nodes", "interface_contact",
-     "only with interface_yield"),
+     "nodes needs interface_yield or interface_stiffness"),
     ("bond: unbreakable, interface_yield: 1.0e3, interface_contact: nodes",
      "interface_contact", "nodes only with interface_law: coulomb"),
     ("bond: unbreakable, interface_yield: 1.0e3, interface_law: coulomb, "
@@ -291,7 +319,8 @@ def test_sliding_contacts_are_kept_through_a_restart(contact, tmp_path):
      "does not move in its plan"),
 ])
 def test_bad_sliding_bases_are_refused(keys, where, message):
-    """Friction or a contact's place without a cohesion, friction without a Coulomb
+    """Friction without a cohesion, contacts at the nodes with neither a cohesion nor
+    a stiffness, friction without a Coulomb
     law to go with it, a negative μ, a
     Coulomb base that would both slide and break, and contacts at the nodes of a base
     with the secant law, with no planar surface, that does not hold their in-plan

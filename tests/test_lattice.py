@@ -594,30 +594,48 @@ mechanics:
 """))
 
 
-def test_layer_on_a_compliant_base_follows_the_shear_lag_solution(tmp_path):
+#: where the compliance sits: (support keys, cells across, whether the base's row of
+#: cells is a part of the shearing layer, the tolerance)
+COMPLIANCE_AT = {"elements": ("", 2, False, 0.02),
+                 "nodes": (", surface: bottom, interface_contact: nodes", 1, True, 0.005)}
+
+
+@pytest.mark.parametrize("at", list(COMPLIANCE_AT))
+def test_layer_on_a_compliant_base_follows_the_shear_lag_solution(at, tmp_path):
     """A bar 2L long, h thick above its held bottom row of cells, shrinking uniformly
     (α_s ΔS) on a compliant layer k_i: the one-dimensional shear-lag (membrane on an
     elastic foundation, ν = 0) gives σ(x) = E α_s ΔS (1 − cosh(x/λ) / cosh(L/λ)),
     λ = √(E h / k_i); its own shear adds h / (3G) ≪ 1/k_i here. Along the bar, the
     section-mean stress of the facets normal to x follows it within 2 % of E α_s ΔS
-    up to λ/2 from the free ends (closer to them the stress varies through h)."""
-    k_i, E, alpha_s, dS = 1.0e6, 1.0e6, 0.358, 0.05
+    up to λ/2 from the free ends (closer to them the stress varies through h). With
+    the compliance at the base's nodes (``interface_contact: nodes``: each bottom node
+    on a spring k_i A_f in the plan, held along z) the bottom row is a part of the
+    layer (h = H; one cell across, so that no spring across the bar shrinks on the
+    base), and it follows the solution within 0.5 %."""
+    E, alpha_s, dS = 1.0e6, 0.358, 0.05
     L, H, nz = 0.2, 0.012, 6
     dz = H / nz
+    keys, across, row_shears, tol = COMPLIANCE_AT[at]
+    h = H if row_shears else H - dz
+    k_i = E * h / 0.1 ** 2                          # λ = 0.1 m
     setup = _bar_on_a_base(L, 0.01, H, nz, E, alpha_s, dS, 1.0, 1.0,
-                           f", interface_stiffness: {k_i}")
+                           f", interface_stiffness: {k_i}{keys}", across=across)
     run_to_end(setup.case, tmp_path / "shear_lag.nc", setup=setup)
     g = setup.grid
     sigma = setup.mechanics.get_value("normal_stress") / (E * alpha_s * dS)
-    along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)
+    along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > (0 if row_shears
+                                                                         else dz))
     x = g.facet_centroid[along, 0]
-    lam = np.sqrt(E * (H - dz) / k_i)
+    lam = np.sqrt(E * h / k_i)
     exact = 1 - np.cosh(x / lam) / np.cosh(L / lam)
     assert lam == pytest.approx(0.1) and exact.min() < 0.1 and exact.max() > 0.7
     columns = np.round(x / 0.002).astype(int)        # one per column of cells
     for c in np.unique(columns[np.abs(x) <= L - lam / 2]):
         sel = columns == c
-        assert sigma[along][sel].mean() == pytest.approx(exact[sel].mean(), abs=0.02)
+        assert sigma[along][sel].mean() == pytest.approx(exact[sel].mean(), abs=tol)
+    if row_shears:      # held along z: the bottom nodes do not move up or down
+        uz = setup.mechanics.get_value("displacement").reshape(-1, 3)[:, 2]
+        assert np.abs(uz[g.x[:, 2] < dz]).max() == 0.0
 
 
 @dataclass(frozen=True)

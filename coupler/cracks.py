@@ -210,7 +210,9 @@ def run_settings(ds) -> dict:
     ``crack_surface`` and ``crack_damage`` (``post``), ``slip_check_every``
     (``mechanics.solver``), the sliding base's ``base_law`` (``interface_law``, with
     ``/nodes`` for a contact at the nodes), ``base_yield`` [Pa] (``interface_yield``;
-    both None without a sliding base), the ``base_bond`` of the first support that
+    both None without a sliding base), the ``base_stiffness`` [Pa/m]
+    (``interface_stiffness`` of the first support that sets one, None: none does) and
+    where it is, ``base_contact`` (``elements`` or ``nodes``), the ``base_bond`` of the first support that
     sets one (None: none does) and, for ``bond: interface``, its ``interface_slip``
     [m] (None where the case leaves it to the default), and the grid's ``nodes`` and
     ``elements``."""
@@ -224,6 +226,7 @@ def run_settings(ds) -> dict:
     sliding = [b for b in supports if b.get("interface_yield") is not None]
     base = sliding[0] if sliding else {}
     bonded = next((b for b in supports if b.get("bond") is not None), {})
+    compliant = next((b for b in supports if b.get("interface_stiffness") is not None), {})
     law = (base.get("interface_law", "secant")
            + ("/nodes" if base.get("interface_contact") == "nodes" else "")) if base else None
     return {"case": ds.attrs.get("case_name"), "status": ds.attrs.get("status"),
@@ -236,6 +239,9 @@ def run_settings(ds) -> dict:
             "crack_damage": float(post.get("crack_damage", 0.99)),
             "slip_check_every": int(solver.get("slip_check_every", 1)),
             "base_law": law, "base_yield": _number(base.get("interface_yield")),
+            "base_stiffness": _number(compliant.get("interface_stiffness")),
+            "base_contact": (compliant.get("interface_contact", "elements")
+                             if compliant else None),
             "base_bond": bonded.get("bond"),
             "interface_slip": (_number(bonded.get("interface_slip"))
                                if bonded.get("bond") == "interface" else None),

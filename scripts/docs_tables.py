@@ -98,6 +98,10 @@ TABLES = {
         ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"), ("nodes", "nodes", "{:,}"),
         *_DISK, ("slips / sticks", lambda r: f"{r['contact_slips']} / {r['contact_sticks']}",
                  "{}")]),
+    "desiccation_compliant_nodes": ("rows", [
+        ("case", "case", "{}"), ("k_i [Pa/m]", "base_stiffness", "{:.3g}"),
+        ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"), ("nodes", "nodes", "{:,}"),
+        *_DISK]),
     "desiccation_compliant": ("rows", [
         ("case", "case", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
     "parallel": ("rows", [

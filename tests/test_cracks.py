@@ -198,6 +198,7 @@ def test_stop_at_initiation_ends_the_run_at_the_first_crack(tmp_path):
     assert rb["nodes"] == full.grid.n_nodes and rb["elements"] == full.grid.n_elements
     assert np.isnan(rb["thickness"])             # a regular grid: no sample to read
     assert rb["base_law"] is None and rb["base_yield"] is None      # no sliding base
+    assert rb["base_stiffness"] is None and rb["base_contact"] is None
     from types import SimpleNamespace
 
     desiccation = (CASES / "desiccation_16mm.yaml").read_text()
@@ -211,6 +212,13 @@ def test_stop_at_initiation_ends_the_run_at_the_first_crack(tmp_path):
         "coulomb/nodes", 4.0e3)
     assert (run_settings(sliding)["base_bond"], run_settings(sliding)["interface_slip"]) == (
         "unbreakable", None)
+    sliding.attrs["case"] = (CASES / "desiccation_16mm_compliant.yaml").read_text()
+    assert (run_settings(sliding)["base_stiffness"], run_settings(sliding)["base_contact"]) \
+        == (6.4e6, "elements")
+    sliding.attrs["case"] = sliding.attrs["case"].replace(
+        "interface_stiffness: 6.4e6", "interface_stiffness: 2.56e7, interface_contact: nodes")
+    assert (run_settings(sliding)["base_stiffness"], run_settings(sliding)["base_contact"]) \
+        == (2.56e7, "nodes")
     sliding.attrs["case"] = desiccation.replace("bond: unbreakable", "bond: interface, "
                                                 "interface_slip: 0.4e-3")
     assert (run_settings(sliding)["base_bond"], run_settings(sliding)["interface_slip"]) == (

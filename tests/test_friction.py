@@ -307,6 +307,11 @@ def test_sliding_contacts_are_kept_through_a_restart(contact, tmp_path):
      "does not take bond: interface"),
     ("surface: bottom, bond: unbreakable, interface_contact: nodes", "interface_contact",
      "nodes needs interface_yield or interface_stiffness"),
+    ("surface: bottom, bond: unbreakable, interface_stiffness: 1.0e6, "
+     "interface_contact: nodes, interface_friction: 0.5", "interface_friction",
+     "only with interface_yield"),
+    ("bond: unbreakable, interface_stiffness: 1.0e6, interface_contact: nodes",
+     "interface_contact", "planar surface"),
     ("bond: unbreakable, interface_yield: 1.0e3, interface_contact: nodes",
      "interface_contact", "nodes only with interface_law: coulomb"),
     ("bond: unbreakable, interface_yield: 1.0e3, interface_law: coulomb, "

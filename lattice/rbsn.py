@@ -93,6 +93,7 @@ class RBSN(Component):
         secant = [b for b in self.supports.sliding if b.law == "secant"]
         self.slip = SlipCaps(secant, layer_membership(g, secant), np.ones(m))
         self.slip_every = int(config["solver"]["slip_check_every"])
+        self.slip_tolerance = float(config["solver"]["slip_check_tolerance"])
         self.contact = FrictionalContact.of(g, self.supports.sliding, self.geometry.R,
                                             self.geometry.ndof)
         self.node_contact = NodeContact.of(g, self.supports.sliding, self.geometry.ndof)

@@ -205,6 +205,14 @@ SCHEMA = {
                                            "factorisations the main cost of a cracking "
                                            "step (docs/desiccation.md)",
                                 default=1, minimum=1),
+        "slip_check_tolerance": Key("number", "sliding bases (interface_yield): at "
+                                              "those checks, lower the caps that drop "
+                                              "by more than this fraction (the rest "
+                                              "wait for a later check); larger, fewer "
+                                              "elements change per check and fewer "
+                                              "factorisations follow "
+                                              "(docs/desiccation.md)",
+                                    default=0.05, exclusive_minimum=0.0, maximum=0.9),
     }),
     "max_events": Key("integer", "most fracture events in one coupling step",
                       default=100000, minimum=1),

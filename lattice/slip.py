@@ -16,13 +16,12 @@ from coupler.schema import CaseError
 
 from .supports import LayerMembership, SlidingBase
 
-__all__ = ["SlipCaps", "SLIP_RTOL", "SLIP_ITERATIONS", "SLIP_EVENT_RTOL",
+__all__ = ["SlipCaps", "SLIP_RTOL", "SLIP_ITERATIONS",
            "SLIP_EVENT_ITERATIONS"]
 
 SLIP_RTOL = 1e-2           # at a step's start: stop when no factor drops more than this
 SLIP_ITERATIONS = 12       # … or after this many cap updates
-SLIP_EVENT_RTOL = 5e-2     # after an element's fracture: lower the caps that drop more
-SLIP_EVENT_ITERATIONS = 1  # … in this many updates (the next element to break checks again)
+SLIP_EVENT_ITERATIONS = 1  # after a fracture event: one update (the next element to break checks again)
 
 
 @dataclass

@@ -38,7 +38,7 @@ from coupler import parallel
 from .fracture import (closure_due, most_stressed, next_closure, next_critical,
                        stress_measure)
 from .contact_events import ContactEvents
-from .slip import SLIP_EVENT_ITERATIONS, SLIP_EVENT_RTOL, SLIP_ITERATIONS, SLIP_RTOL
+from .slip import SLIP_EVENT_ITERATIONS, SLIP_ITERATIONS, SLIP_RTOL
 
 __all__ = ["InStep", "CouplingStep", "BEAT_EVERY"]
 
@@ -432,7 +432,7 @@ class CouplingStep(ContactEvents):
                                                 self.solid(sa, sb, 1.0, st.dp), strength,
                                                 st.lam, g, cmin, lat.fracture, self.mine)
             if self._slip_check_due(e):
-                self.settle(SLIP_EVENT_RTOL, SLIP_EVENT_ITERATIONS,
+                self.settle(lat.slip_tolerance, SLIP_EVENT_ITERATIONS,
                             f"after fracture event {st.broken} of the step")
                 continue
             if ((self.closing or self.contacts)

@@ -93,6 +93,9 @@ TABLES = {
     "desiccation": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
         ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
+    "desiccation_16mm_mesh": ("rows", [
+        ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
+        ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
     "desiccation_node_contact": ("rows", [
         ("case", "case", "{}"), ("τ_y [kPa]", lambda r: r["base_yield"] / 1e3, "{:g}"),
         ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"), ("nodes", "nodes", "{:,}"),

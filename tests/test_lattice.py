@@ -718,14 +718,15 @@ def test_layer_on_a_slip_limited_base_follows_the_frictional_shear_lag(law, tmp_
     assert s0[d0 > 4 * h].min() == pytest.approx(1.0, abs=0.02)
 
 
-@pytest.mark.parametrize("law, updates, teeth, every", [
-    ("secant", "woodbury", 1, 1), ("secant", "refactor", 1, 1), ("secant", "woodbury", 2, 1),
-    ("secant", "woodbury", 2, 2), ("coulomb", "woodbury", 1, 1), ("coulomb", "refactor", 1, 1),
-    ("coulomb", "woodbury", 2, 1), ("coulomb-nodes", "woodbury", 1, 1),
-    ("coulomb-nodes", "refactor", 1, 1)])
+@pytest.mark.parametrize("law, updates, teeth, every, tolerance", [
+    ("secant", "woodbury", 1, 1, 0.05), ("secant", "refactor", 1, 1, 0.05),
+    ("secant", "woodbury", 2, 1, 0.05), ("secant", "woodbury", 2, 2, 0.05),
+    ("secant", "woodbury", 1, 1, 0.2), ("coulomb", "woodbury", 1, 1, 0.05),
+    ("coulomb", "refactor", 1, 1, 0.05), ("coulomb", "woodbury", 2, 1, 0.05),
+    ("coulomb-nodes", "woodbury", 1, 1, 0.05), ("coulomb-nodes", "refactor", 1, 1, 0.05)])
 @pytest.mark.slow
 def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_long(
-        law, updates, teeth, every, tmp_path):
+        law, updates, teeth, every, tolerance, tmp_path):
     """A brittle bar (f_t = E α_s ΔS / 2) shrinking on a base it slides on above τ_y:
     next to a crack or a free end the stress builds back as τ_y d / h, so it reaches
     f_t only L_s = f_t h / τ_y away (here 40 mm) and no crack forms nearer; a segment
@@ -736,7 +737,8 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
     again after every element that breaks (held where they were through the step, the
     segments came out 0.55 L_s); with two saw-teeth, once the element is through both
     (the second follows the first at once), or after every second such element
-    (``slip_check_every: 2``). With the Coulomb contacts (the bar held in y) the slips
+    (``slip_check_every: 2``), or lowering at those checks only the caps that drop by
+    more than 20 % (``slip_check_tolerance: 0.2``). With the Coulomb contacts (the bar held in y) the slips
     are events of the same loop as the fracture events; held in y, the bar also cracks
     along its middle, between its two columns of cells (the sections across are what
     is measured); with the contacts at the base's nodes, the bottom row of cells (one
@@ -752,9 +754,11 @@ def test_layer_sliding_on_its_base_cracks_into_segments_one_to_two_slip_lengths_
                            f", interface_yield: {ft * h / L_s}, {base.keys}",
                            f", tensile_strength: {ft}, fracture_energy: 1.0e-3, teeth: {teeth}",
                            f"solver: {{fracture_updates: {updates}, "
-                           f"slip_check_every: {every}}}", plane=base.plane,
+                           f"slip_check_every: {every}, "
+                           f"slip_check_tolerance: {tolerance}}}", plane=base.plane,
                            across=base.across, bond=base.bond)
-    run_to_end(setup.case, tmp_path / f"slip_cracks_{law}_{updates}_{teeth}_{every}.nc",
+    run_to_end(setup.case, tmp_path / f"slip_cracks_{law}_{updates}_{teeth}_{every}"
+                                      f"_{tolerance}.nc",
                setup=setup)
     g, m = setup.grid, setup.mechanics
     along = (np.abs(g.normal[:, 0]) > 0.99) & (g.facet_centroid[:, 2] > dz)

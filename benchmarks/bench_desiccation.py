@@ -6,7 +6,7 @@ results files those runs wrote) and records per case the nodes, elements, fractu
 time of the run loop, events per second, and the crack measures (initiation time,
 saturation and vertical strain at initiation, mean crack spacing, network fraction,
 triple junctions), the sliding base's law and τ_y (``interface_yield``) and, with
-Coulomb contacts, their slips and sticks. Writes ``benchmarks/results/desiccation.json``
+Coulomb contacts, their slips and sticks, and the lattice's factorisations. Writes ``benchmarks/results/desiccation.json``
 (``desiccation_compliant.json``).
 
 Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--base sliding|compliant]
@@ -15,7 +15,7 @@ OTHER_COMMIT THIS_COMMIT --name NAME`` (the cases, on their sliding sheet, take
 up to hours on 2 cores, the compliant variant minutes to tens of minutes; ``--name``
 names the JSON file, by default ``desiccation`` or ``desiccation_compliant``). Each row says the disk's
 diameter, whether the run stopped at its first crack (``post.stop_at_initiation``) and
-its ``mechanics.solver.slip_check_every``.
+its ``mechanics.solver.slip_check_every`` and ``slip_check_tolerance``.
 """
 from __future__ import annotations
 
@@ -46,7 +46,7 @@ def row(path) -> dict:
             out[name] = float(ds[name].values)
     for item in ds.attrs.get("mechanics_statistics", "").split(","):
         key, _, value = item.partition("=")
-        if key.strip() in ("contact_slips", "contact_sticks"):
+        if key.strip() in ("contact_slips", "contact_sticks", "factorisations"):
             out[key.strip()] = int(value)
     if out.get("wall_time"):
         out["events_per_s"] = out.get("fracture_events", 0.0) / out["wall_time"]

@@ -208,7 +208,7 @@ def run_settings(ds) -> dict:
     spacing ``l_m`` [m], the random grid's ``grid_seed`` (None where the grid has none),
     ``stopped_at_initiation`` (``post.stop_at_initiation``),
     ``crack_surface`` and ``crack_damage`` (``post``), ``slip_check_every``
-    (``mechanics.solver``), the sliding base's ``base_law`` (``interface_law``, with
+    and ``slip_check_tolerance`` (``mechanics.solver``), the sliding base's ``base_law`` (``interface_law``, with
     ``/nodes`` for a contact at the nodes), ``base_yield`` [Pa] (``interface_yield``;
     both None without a sliding base), the ``base_stiffness`` [Pa/m]
     (``interface_stiffness`` of the first support that sets one, None: none does) and
@@ -238,6 +238,7 @@ def run_settings(ds) -> dict:
             "crack_surface": post.get("crack_surface"),
             "crack_damage": float(post.get("crack_damage", 0.99)),
             "slip_check_every": int(solver.get("slip_check_every", 1)),
+            "slip_check_tolerance": float(solver.get("slip_check_tolerance", 0.05)),
             "base_law": law, "base_yield": _number(base.get("interface_yield")),
             "base_stiffness": _number(compliant.get("interface_stiffness")),
             "base_contact": (compliant.get("interface_contact", "elements")

@@ -93,6 +93,9 @@ TABLES = {
     "desiccation": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
         ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
+    "desiccation_slip_tolerance": ("rows", [
+        ("case", "case", "{}"), ("slip_check_tolerance", "slip_check_tolerance", "{:g}"),
+        ("nodes", "nodes", "{:,}"), ("factorisations", "factorisations", "{}"), *_DISK]),
     "desiccation_16mm_mesh": ("rows", [
         ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
         ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),

@@ -195,6 +195,7 @@ def test_stop_at_initiation_ends_the_run_at_the_first_crack(tmp_path):
     ra, rb = run_settings(a), run_settings(b)
     assert (ra["stopped_at_initiation"], rb["stopped_at_initiation"]) == (False, True)
     assert rb["crack_surface"] == "top" and rb["slip_check_every"] == 1
+    assert rb["slip_check_tolerance"] == 0.05
     assert rb["nodes"] == full.grid.n_nodes and rb["elements"] == full.grid.n_elements
     assert np.isnan(rb["thickness"])             # a regular grid: no sample to read
     assert rb["base_law"] is None and rb["base_yield"] is None      # no sliding base

@@ -6,8 +6,8 @@ results files those runs wrote) and records per case the nodes, elements, fractu
 time of the run loop, events per second, and the crack measures (initiation time,
 saturation and vertical strain at initiation, mean crack spacing, network fraction,
 triple junctions), the sliding base's law and τ_y (``interface_yield``) and, with
-Coulomb contacts, their slips and sticks, and the lattice's factorisations. Writes ``benchmarks/results/desiccation.json``
-(``desiccation_compliant.json``).
+Coulomb contacts, their slips and sticks, and the lattice's factorisations. Writes
+``benchmarks/results/desiccation.json`` (``desiccation_compliant.json``).
 
 Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--base sliding|compliant]
 [--results D16.nc D8.nc D4.nc] [--name NAME]`` or ``… --compare OTHER.nc THIS.nc

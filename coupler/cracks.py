@@ -207,13 +207,13 @@ def run_settings(ds) -> dict:
     (height) and ``diameter`` (2 × radius, NaN for a sample without one) [m], the node
     spacing ``l_m`` [m], the random grid's ``grid_seed`` (None where the grid has none),
     ``stopped_at_initiation`` (``post.stop_at_initiation``),
-    ``crack_surface`` and ``crack_damage`` (``post``), ``slip_check_every``
-    and ``slip_check_tolerance`` (``mechanics.solver``), the sliding base's ``base_law`` (``interface_law``, with
-    ``/nodes`` for a contact at the nodes), ``base_yield`` [Pa] (``interface_yield``;
-    both None without a sliding base), the ``base_stiffness`` [Pa/m]
-    (``interface_stiffness`` of the first support that sets one, None: none does) and
-    where it is, ``base_contact`` (``elements`` or ``nodes``), the ``base_bond`` of the first support that
-    sets one (None: none does) and, for ``bond: interface``, its ``interface_slip``
+    ``crack_surface`` and ``crack_damage`` (``post``), ``slip_check_every`` and
+    ``slip_check_tolerance`` (``mechanics.solver``), the sliding base's ``base_law``
+    (``interface_law``, with ``/nodes`` for a contact at the nodes), ``base_yield`` [Pa]
+    (``interface_yield``; both None without a sliding base), the ``base_stiffness``
+    [Pa/m] (``interface_stiffness`` of the first support that sets one, None: none
+    does) and where it is, ``base_contact`` (``elements`` or ``nodes``), the
+    ``base_bond`` of the first support that sets one (None: none does) and, for ``bond: interface``, its ``interface_slip``
     [m] (None where the case leaves it to the default), and the grid's ``nodes`` and
     ``elements``."""
     import yaml

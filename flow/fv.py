@@ -384,7 +384,8 @@ class TimeStepper:
                 break
             J, failed = _attempt(1, self._jacobian, x, state, cache, h, t_mid, it)
             if sysm.anywhere(failed is not None):
-                raise ConvergenceFailure(_reason(failed, "Jacobian failed on another process"))
+                raise ConvergenceFailure(_reason(failed,
+                                                 "Jacobian failed on another process"))
             if sysm.roundoff_cells is not None and J.shape[0] == J.shape[1]:
                 jx = np.abs(sysm.diagonal(J)).reshape(x.shape) * np.abs(x)
             dx = sysm.solve(J, R)

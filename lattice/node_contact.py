@@ -194,8 +194,8 @@ class NodeContact:
         k = nodes.size
         return cls(nodes, cols[1], cols[2], cols[3], cols[4], cols[5],
                    [b.yield_stress for b in bases], [float(b.friction) for b in bases],
-                   [b.stiffness for b in bases], [b.path for b in bases], near, np.zeros(k, bool), np.zeros((k, r)),
-                   np.zeros((k, r)))
+                   [b.stiffness for b in bases], [b.path for b in bases], near,
+                   np.zeros(k, bool), np.zeros((k, r)), np.zeros((k, r)))
 
     def __bool__(self) -> bool:
         return bool(self.nodes.size)
@@ -229,7 +229,6 @@ class NodeContact:
                 self._cohesion[sel] = self._per_node(tau, n, sel, saturation, grid, time,
                                                      "interface_yield", "Pa")
                 self._mu[sel] = self.friction[n]
-        self._yields = np.isfinite(self._cohesion)
         sl = self.sliding
         if refresh and sl.any():
             size = np.linalg.norm(self.held_force[sl], axis=1)
@@ -311,7 +310,7 @@ class NodeContact:
     def due(self, ends: NodeEnds, lam: float, just, flips):
         """Stuck nodes that slide now and sliding ones that stick now (indices into
         :attr:`nodes`), at λ = ``lam`` (:func:`lattice.friction.switches_due`)."""
-        y = np.flatnonzero(self._yields)          # only these ever slide
+        y = np.flatnonzero(np.isfinite(self._cohesion))     # only these ever slide
         if not y.size:
             return y, y
         ta, tb = self.force(ends.ua)[y], self.force(ends.ub)[y]
@@ -319,20 +318,20 @@ class NodeContact:
         ca, cb = self._cap(Na, y), self._cap(Nb, y)
         sl = self.sliding[y]
         rate = (ends.ub - ends.ua)[y][sl] if sl.any() else None
-        slide, stick = switches_due(ta + lam * (tb - ta), self._cap(Na + lam * (Nb - Na), y),
-                                    tb - ta, cb - ca, sl, self.held_force[y], rate,
-                                    just[y], flips[y])
+        slide, stick = switches_due(ta + lam * (tb - ta),
+                                    self._cap(Na + lam * (Nb - Na), y), tb - ta, cb - ca,
+                                    sl, self.held_force[y], rate, just[y], flips[y])
         return y[slide], y[stick]
 
     def next_slip(self, ends: NodeEnds, lam0: float) -> float:
         """Smallest λ in (λ0, 1] at which a stuck node's force reaches its cap, rising;
         inf where none does."""
-        stuck = np.flatnonzero(~self.sliding & self._yields)
+        stuck = np.flatnonzero(~self.sliding & np.isfinite(self._cohesion))
         if not stuck.size:
             return np.inf
         return first_onset(self.force(ends.ua)[stuck], self.force(ends.ub)[stuck],
-                           self._cap(ends.Na[stuck], stuck), self._cap(ends.Nb[stuck], stuck),
-                           lam0)
+                           self._cap(ends.Na[stuck], stuck),
+                           self._cap(ends.Nb[stuck], stuck), lam0)
 
     def switch(self, slide, stick, ends: NodeEnds, lam: float) -> SpringChange:
         """Nodes ``slide`` start sliding at their present force (brought to the cap

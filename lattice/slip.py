@@ -21,7 +21,7 @@ __all__ = ["SlipCaps", "SLIP_RTOL", "SLIP_ITERATIONS",
 
 SLIP_RTOL = 1e-2           # at a step's start: stop when no factor drops more than this
 SLIP_ITERATIONS = 12       # … or after this many cap updates
-SLIP_EVENT_ITERATIONS = 1  # after a fracture event: one update (the next element to break checks again)
+SLIP_EVENT_ITERATIONS = 1  # after a fracture event: one update (the next one checks again)
 
 
 @dataclass

@@ -191,10 +191,11 @@ def _layers(grid, path: str, sup, nodes: np.ndarray, supports: Supports) -> None
                                                           "coulomb")
         tau = (None if sup["interface_yield"] is None
                else Expression(sup["interface_yield"], names=("S",)))
+        law = "coulomb" if at_nodes else sup["interface_law"]
         supports.sliding.append(SlidingBase(
             path, nodes, tau, float(sup["interface_friction"]),
-            _plane_of(grid, sup["surface"]), "coulomb" if at_nodes else sup["interface_law"],
-            sup["interface_contact"], sup["surface"], stiffness if at_nodes else None))
+            _plane_of(grid, sup["surface"]), law, sup["interface_contact"], sup["surface"],
+            stiffness if at_nodes else None))
     else:
         if at_nodes:
             raise CaseError(f"{path}.interface_contact", "nodes needs interface_yield or "

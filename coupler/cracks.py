@@ -218,7 +218,18 @@ def run_settings(ds) -> dict:
     ``elements``."""
     import yaml
 
+    from .case import case_schema
+    from .schema import default_at
+
     case = yaml.safe_load(ds.attrs["case"])
+    schema = case_schema()
+
+    def setting(section: dict, path: str):
+        """``section``'s value of the key at ``path``; the schema's default where the
+        file was written before the key existed."""
+        name = path.rsplit(".", 1)[1]
+        return section[name] if name in section else default_at(schema, path, case)
+
     sample, post = case["grid"].get("sample") or {}, case.get("post") or {}
     mechanics = case.get("mechanics") or {}
     solver = mechanics.get("solver") or {}
@@ -227,21 +238,23 @@ def run_settings(ds) -> dict:
     base = sliding[0] if sliding else {}
     bonded = next((b for b in supports if b.get("bond") is not None), {})
     compliant = next((b for b in supports if b.get("interface_stiffness") is not None), {})
-    law = (base.get("interface_law", "secant")
+    support = "mechanics.supports.base."
+    law = (setting(base, support + "interface_law")
            + ("/nodes" if base.get("interface_contact") == "nodes" else "")) if base else None
     return {"case": ds.attrs.get("case_name"), "status": ds.attrs.get("status"),
             "thickness": float(sample.get("height", np.nan)),
             "diameter": 2.0 * float(sample.get("radius", np.nan)),
             "l_m": float(case["grid"].get("l_m", np.nan)),
             "grid_seed": case["grid"].get("seed"),
-            "stopped_at_initiation": bool(post.get("stop_at_initiation", False)),
+            "stopped_at_initiation": bool(setting(post, "post.stop_at_initiation")),
             "crack_surface": post.get("crack_surface"),
-            "crack_damage": float(post.get("crack_damage", 0.99)),
-            "slip_check_every": int(solver.get("slip_check_every", 1)),
-            "slip_check_tolerance": float(solver.get("slip_check_tolerance", 0.05)),
+            "crack_damage": float(setting(post, "post.crack_damage")),
+            "slip_check_every": int(setting(solver, "mechanics.solver.slip_check_every")),
+            "slip_check_tolerance": float(setting(solver,
+                                                  "mechanics.solver.slip_check_tolerance")),
             "base_law": law, "base_yield": _number(base.get("interface_yield")),
             "base_stiffness": _number(compliant.get("interface_stiffness")),
-            "base_contact": (compliant.get("interface_contact", "elements")
+            "base_contact": (setting(compliant, support + "interface_contact")
                              if compliant else None),
             "base_bond": bonded.get("bond"),
             "interface_slip": (_number(bonded.get("interface_slip"))

@@ -21,7 +21,7 @@ from typing import Any, Callable, Iterator, Mapping
 from .expressions import Expression, ExpressionError
 
 __all__ = ["CaseError", "Key", "Section", "Variants", "REQUIRED", "validate", "markdown",
-           "keys_of_type"]
+           "keys_of_type", "default_at"]
 
 
 class CaseError(ValueError):
@@ -408,6 +408,40 @@ def keys_of_type(config: Mapping, schema: Mapping, type: str, path: str = "") \
         return
     for name, spec in schema.items():
         yield from _typed_item(config.get(name), spec, type, _join(path, name))
+
+
+def default_at(schema: Mapping, path: str, config: Mapping | None = None) -> Any:
+    """The default of the key at the dotted ``path`` of ``schema`` (the name of a
+    mapping's entry stands for any entry; a variant is the one ``config``, a case's
+    data, chooses, else the section's default variant).
+
+    Raises
+    ------
+    KeyError
+        Where ``path`` names no key of the schema.
+    """
+    keys, data, spec = schema, config, None
+    for name in path.split("."):
+        if isinstance(spec, Key) and spec.type == "mapping" and spec.item is not None:
+            spec = spec.item                     # ``name`` is an entry of the mapping
+        elif isinstance(spec, Variants) and name == spec.selector:
+            return spec.default                  # the variant chosen where none is
+        else:
+            spec = keys[name]
+        data = data.get(name) if isinstance(data, Mapping) else None
+        if isinstance(spec, Section):
+            keys = spec.keys
+        elif isinstance(spec, Variants):
+            choice = data.get(spec.selector) if isinstance(data, Mapping) else None
+            options = spec.options()
+            choice = spec.default if choice is None else choice
+            if choice not in options:
+                raise KeyError(f"{path}: the {spec.selector} of its section is "
+                               f"{'not given' if choice is None else repr(choice)}")
+            keys = options[choice][1]
+    if not isinstance(spec, Key):
+        raise KeyError(f"{path} is a section, not a key")
+    return spec.default
 
 
 def _typed_item(value, spec, type, path):

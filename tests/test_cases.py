@@ -123,3 +123,40 @@ def test_cases_that_extend_a_base_resolve_as_before():
     assert set(extending) >= {"desiccation_8mm.yaml", "desiccation_4mm.yaml",
                               "desiccation_8mm_compliant.yaml",
                               "desiccation_4mm_compliant.yaml", "swelling_continuum.yaml"}
+
+
+def _left_out(config: dict, given, path: str = ""):
+    """``(dotted path, value)`` of every key of the validated ``config`` that the case's
+    data ``given`` leaves out (into sections filled in whole, and into the entries of
+    the mappings the data gives)."""
+    for name, value in config.items():
+        where = f"{path}.{name}" if path else name
+        inside = given.get(name) if isinstance(given, dict) else None
+        if isinstance(given, dict) and name in given and not isinstance(inside, dict):
+            continue                                  # set by the case
+        if isinstance(value, dict) and (inside is not None or value):
+            yield from _left_out(value, inside, where)
+        elif inside is None:
+            yield where, value
+
+
+@pytest.mark.parametrize("path", ALL_CASES, ids=lambda p: p.stem)
+def test_the_schema_tells_the_defaults_that_validation_fills_in(path):
+    """``coupler.schema.default_at``, which reads a key's default from the schema (for a
+    results file written before the key existed), gives what validation fills in for
+    every key a shipped case leaves out, in the variants the case chooses."""
+    import yaml
+
+    from coupler.case import case_schema, resolve_extends
+    from coupler.schema import default_at
+
+    given = resolve_extends(yaml.safe_load(path.read_text()), path.parent, (path,))
+    config, schema = load_case(path).config, case_schema()
+    left_out = [(where, value) for where, value in _left_out(config, given)
+                if where != "case.name"]            # the loader names a case by its file
+    assert len(left_out) > 20
+    for where, value in left_out:
+        assert default_at(schema, where, config) == value, where
+    if config["mechanics"]["model"] == "rbsn":
+        with pytest.raises(KeyError, match="section"):
+            default_at(schema, "mechanics.solver", config)

@@ -26,7 +26,14 @@ Usage: ``.venv/bin/python benchmarks/bench_parallel.py [--nodes 30000] [--per-pr
 lattice on 2 processes (N = 200 000: 1.2 M DOFs), ``--largest-cells N`` a Richards step
 of N cells. ``--cases STEPS`` instead runs every shipped case for its first STEPS
 coupling steps on 1, 2 and 3 processes and writes ``benchmarks/results/parallel_cases.json``
-(exit codes, wall times, the largest relative difference of the results).
+(exit codes, wall times, the largest relative difference of the results); ``--cases 0``
+runs each case whole (``parallel_cases_whole.json``), ``--skip PATTERN`` leaves out the
+cases whose names match. ``--whole CASE
+[--set KEY=VALUE …] [--name NAME]`` runs one case whole on 1 process and then on 2 (each
+alone on the machine) and writes ``benchmarks/results/NAME.json`` (default
+``parallel_CASE``): wall times, fracture events, factorisations, crack spacing, the
+largest relative difference; ``--whole-results ONE.nc TWO.nc`` records two such runs
+made by hand instead.
 """
 from __future__ import annotations
 
@@ -215,25 +222,32 @@ def _output_times(path: Path) -> int:
 _NOT_RESULTS = {"wall_time", "mass_balance_error_water", "mass_balance_error_air"}
 
 
-def check_cases(steps: int, out_dir: Path, counts=(1, 2, 3)) -> list[dict]:
-    """Every shipped case for its first ``steps`` coupling steps on 1, 2 and 3 processes
-    (3 oversubscribes 2 cores): exit codes, wall times and the largest relative
-    difference of the results on P processes from one process's."""
+def check_cases(steps: int, out_dir: Path, counts=(1, 2, 3), skip=()) -> list[dict]:
+    """Every shipped case (but those whose names match a pattern of ``skip``) for its
+    first ``steps`` coupling steps (0: whole) on 1, 2 and 3 processes (3 oversubscribes
+    2 cores): exit codes, wall times and the largest relative difference of the results
+    on P processes from one process's."""
+    from fnmatch import fnmatch
+
     root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     from coupler.case import load_case
 
     rows = []
     for case in sorted((HERE.parent / "cases").glob("*.yaml")):
+        if any(fnmatch(case.stem, pattern) for pattern in skip):
+            continue
         row = {"case": case.stem}
         t = load_case(case).config["time"]            # an output after each step
         times = [k * t["step"] for k in range(1, steps + 1) if k * t["step"] < t["end"]]
         extra = ["--set", f"time.output_times=[{', '.join(map(repr, times))}]"] * bool(times)
+        if steps:
+            extra += ["--max-steps", str(steps)]
         for P in counts:
             out = out_dir / f"{case.stem}_{P}.nc"
             launcher = [shutil.which("mpirun"), *root, "--oversubscribe", "-n", str(P)]
             cmd = [*launcher, sys.executable, "-m", "coupler.cli", "run", str(case), "-o",
-                   str(out), "--max-steps", str(steps), "--progress", "none", *extra]
+                   str(out), "--progress", "none", *extra]
             t0 = time.perf_counter()
             r = subprocess.run(cmd, capture_output=True, text=True, env=env,
                                cwd=HERE.parent)
@@ -254,6 +268,49 @@ def check_cases(steps: int, out_dir: Path, counts=(1, 2, 3)) -> list[dict]:
                          for P in counts[1:]), flush=True)
         rows.append(row)
     return rows
+
+
+def _whole_row(path: Path, processes: int) -> dict:
+    """What a whole run wrote: its wall time, fracture events, factorisations and crack
+    spacing (those it has)."""
+    import xarray as xr
+
+    with xr.open_dataset(path) as ds:
+        row = {"processes": processes, "status": ds.attrs.get("status")}
+        for name in ("wall_time", "fracture_events", "mean_crack_spacing"):
+            if name in ds:
+                row[name] = float(ds[name].values)
+        for item in ds.attrs.get("mechanics_statistics", "").split(","):
+            key, _, value = item.partition("=")
+            if key.strip() == "factorisations":
+                row["factorisations"] = int(value)
+    return row
+
+
+def whole_case(one: Path, two: Path, case: str, overrides=()) -> dict:
+    """A case run whole on 1 and on 2 processes (``one``, ``two``: their results files,
+    each run alone on the machine): both rows, the largest relative difference of the
+    results (:func:`_case_differences`) and the 1 → 2 speed-up."""
+    rows = [_whole_row(one, 1), _whole_row(two, 2)]
+    return {"case": case, "overrides": list(overrides), "rows": rows,
+            "max_rel_difference": _case_differences(one, two),
+            "speedup_1_to_2": rows[0]["wall_time"] / rows[1]["wall_time"]}
+
+
+def run_whole(case: Path, out_dir: Path, overrides=()) -> dict:
+    """Run ``case`` whole on 1 process, then on 2 (one after the other, so that each has
+    the machine), and compare them (:func:`whole_case`)."""
+    root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    sets = [a for o in overrides for a in ("--set", o)]
+    files = []
+    for P in (1, 2):
+        out = out_dir / f"{case.stem}_{P}.nc"
+        cmd = [shutil.which("mpirun"), *root, "-n", str(P), sys.executable, "-m",
+               "coupler.cli", "run", str(case), "-o", str(out), "--progress", "none", *sets]
+        subprocess.run(cmd, check=True, env=env, cwd=HERE.parent)
+        files.append(out)
+    return whole_case(*files, case.stem, overrides)
 
 
 def _best_run(runs: list[dict]) -> dict:
@@ -331,22 +388,48 @@ def main(argv=None) -> None:
                         "with BoomerAMG)")
     p.add_argument("--rounds", type=int, default=2,
                    help="runs of each measurement per process count (the best is kept)")
-    p.add_argument("--cases", type=int, default=0, metavar="STEPS",
+    p.add_argument("--cases", type=int, default=None, metavar="STEPS",
                    help="instead: every shipped case for its first STEPS coupling steps "
-                        "on 1, 2 and 3 processes (benchmarks/results/parallel_cases.json)")
+                        "on 1, 2 and 3 processes (benchmarks/results/parallel_cases.json; "
+                        "0: each case whole, parallel_cases_whole.json)")
+    p.add_argument("--skip", action="append", default=[], metavar="PATTERN",
+                   help="with --cases: leave out the cases whose names match PATTERN")
+    p.add_argument("--whole", type=Path, default=None, metavar="CASE",
+                   help="instead: CASE run whole on 1 and on 2 processes, one after the "
+                        "other (benchmarks/results/NAME.json, --name)")
+    p.add_argument("--whole-results", nargs=2, type=Path, metavar=("ONE.nc", "TWO.nc"),
+                   help="with --whole: the results files of the two runs, instead of "
+                        "running them")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="with --whole: an override of the case")
+    p.add_argument("--name", default=None, help="with --whole: the results JSON's name")
     args = p.parse_args(argv)
     if args.worker:
         worker(args.worker, args.size, not args.no_direct, args.end)
         return
     from _common import write_result
 
-    if args.cases:
+    if args.whole:
+        import tempfile
+
+        if args.whole_results:
+            doc = whole_case(*args.whole_results, args.whole.stem, args.set)
+        else:
+            with tempfile.TemporaryDirectory() as tmp:
+                doc = run_whole(args.whole, Path(tmp), args.set)
+        write_result(HERE / "results" / f"{args.name or 'parallel_' + args.whole.stem}.json",
+                     doc)
+        print(json.dumps(doc, indent=1))
+        return
+    if args.cases is not None:
         import tempfile
 
         with tempfile.TemporaryDirectory() as tmp:
-            rows = check_cases(args.cases, Path(tmp))
-        write_result(HERE / "results" / "parallel_cases.json",
-                     {"coupling_steps": args.cases, "rows": rows})
+            rows = check_cases(args.cases, Path(tmp), skip=args.skip)
+        name = "parallel_cases" if args.cases else "parallel_cases_whole"
+        write_result(HERE / "results" / f"{name}.json",
+                     {"coupling_steps": args.cases or "all", "skipped": args.skip,
+                      "rows": rows})
         return
 
     plan = {"strong": lambda P: ("lattice", args.nodes, {}),

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coupler.parallel import gather_rows, summed
+from coupler.parallel import any_of, gather_rows, summed
 
 __all__ = ["LatticeSolver", "rigid_body_modes"]
 
@@ -85,7 +85,6 @@ class LatticeSolver:
 
     # ----------------------------------------------------- low-rank updates
     def _reset_updates(self):
-        self._dofs, self._Bt = [], []
         self._Ut = None                              # Ûᵀ on this process's rows (rank, n_own)
         self._Wbuf = None                            # (n_own, capacity): A₀⁻¹ Û in [:, :rank]
         self._S = np.zeros((0, 0))
@@ -142,11 +141,9 @@ class LatticeSolver:
         # over the processes' rows in one reduction
         own = self._own_rows(dofs)
         new_rows = Bt[own].T @ self._Wbuf[dofs[own] - self._first, :r1]   # (k, r_old + k)
-        old_new = (self._Ut_own() @ W if r0 else np.zeros((0, dD.size)))
+        old_new = (self._Ut @ W if r0 else np.zeros((0, dD.size)))
         blocks = summed(self._comm, np.concatenate([old_new.ravel(), new_rows.ravel()]))
-        self._dofs.append(dofs)
-        self._Bt.append(Bt)
-        self._Ut = None
+        self._Ut = self._stacked(dofs[own] - self._first, Bt[own])
         S = np.zeros((r1, r1))
         S[:r0, :r0] = self._S
         S[:r0, r0:] = blocks[:old_new.size].reshape(old_new.shape)
@@ -175,20 +172,23 @@ class LatticeSolver:
         """(len(dofs),) bool: the DOFs (PETSc order) among this process's rows."""
         return (dofs >= self._first) & (dofs < self._first + self._n_own)
 
-    def _Ut_own(self):
-        """Ûᵀ on this process's rows, for the updates recorded so far: one sparse matrix
-        (rank, n_own) (a loop over hundreds of updates cost more than the products)."""
-        if self._Ut is None:
-            own = [self._own_rows(d) for d in self._dofs]
-            self._Ut = _stacked_columns([d[o] - self._first for d, o in zip(self._dofs, own)],
-                                        [b[o] for b, o in zip(self._Bt, own)], self._n_own)
-        return self._Ut
+    def _stacked(self, rows: np.ndarray, Bt: np.ndarray):
+        """``Ûᵀ`` on this process's rows (one sparse matrix (rank, n_own)) with the
+        columns ``Bt`` (k, columns) of a new update at its own ``rows`` (k,) below
+        those recorded so far (in place of a stack rebuilt from every update: 4 % of an
+        event of the 15 276-DOF prism)."""
+        from scipy.sparse import csr_matrix, vstack
+
+        k = Bt.shape[1]
+        new = csr_matrix((Bt.T.ravel(), (np.repeat(np.arange(k), rows.size),
+                                         np.tile(rows, k))), shape=(k, self._n_own))
+        return new if self._Ut is None else vstack([self._Ut, new], format="csr")
 
     def _apply_Ut(self, X_own: np.ndarray) -> np.ndarray:
         """``Ûᵀ X`` (rank, columns of X) from this process's rows of X."""
-        if not self._dofs:
+        if self._Ut is None:
             return np.zeros((0, X_own.shape[1]))
-        return summed(self._comm, self._Ut_own() @ X_own)
+        return summed(self._comm, self._Ut @ X_own)
 
     def _solve0_many(self, B: np.ndarray) -> np.ndarray:
         """This process's rows of ``A₀⁻¹ B`` for the columns of B (n, k): one
@@ -265,13 +265,21 @@ class LatticeSolver:
         Python objects (some 15 MB per operator on a 6000-node lattice)."""
         from petsc4py import PETSc
 
-        old = [m for m in (self.K, getattr(self, "A", None)) if m is not None and m is not K]
+        rows = np.asarray(rows, dtype=PETSc.IntType)
+        again = self._same_pattern(K, rows)
+        old = [m for m in (self.K, getattr(self, "A", None))
+               if m is not None and m is not K and not (again and m is self.A)]
         self.K = K
-        self.rows = np.asarray(rows, dtype=PETSc.IntType)
+        self.rows = rows
         self._comm = K.getComm()          # PETSc's: mpi4py loads only on several
         r0, r1 = K.getOwnershipRange()
         self._first, self._n_own = r0, r1 - r0
-        A = K.copy()
+        if again:     # K's values into the constrained copy: MUMPS keeps its analysis
+            A = self.A
+            K.copy(A, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        else:
+            A = K.copy()
+        self._nonzeros = K.getInfo()["nz_used"]
         A.zeroRowsColumns(self.rows[(self.rows >= r0) & (self.rows < r1)], 1.0)
         # symmetric, not SPD: MUMPS then factors with LDLᵀ (SYM = 2), which detects
         # null pivots (a lattice free to move) instead of returning garbage
@@ -318,6 +326,18 @@ class LatticeSolver:
         _destroy(*old)
         self.factorisations += 1
         self._reset_updates()
+
+    def _same_pattern(self, K, rows: np.ndarray) -> bool:
+        """Whether ``K`` is the operator factorised last, changed in its values alone,
+        with the same held ``rows``: then its factorisation keeps MUMPS's analysis (the
+        ordering and the symbolic factorisation, some 30 % of a factorisation of the
+        8 mm desiccation disk: 475 → 335 ms, the same factors). Decided alike on every
+        process."""
+        if self.kind != "direct" or getattr(self, "A", None) is None or K is not self.K:
+            return False
+        same = (np.array_equal(rows, self.rows)
+                and K.getInfo()["nz_used"] == self._nonzeros)   # no entry added
+        return not any_of(not same)[0]
 
     def _gather(self, rows: np.ndarray) -> np.ndarray:
         return gather_rows(self._comm, rows)
@@ -395,20 +415,6 @@ class LatticeSolver:
             self._Y0 += self._Wbuf[:, r0:r1] @ c
         self._last = None
         return self._corrected(self._Y0, self._bc)
-
-
-def _stacked_columns(dofs: list, blocks: list, n: int):
-    """The update columns ``blocks`` (each (len(d), k) on the DOFs d of ``dofs``) as one
-    sparse matrix ``Ûᵀ`` (Σ k, n), a row per column."""
-    from scipy.sparse import csr_matrix
-
-    first = np.cumsum([0] + [b.shape[1] for b in blocks[:-1]])
-    rows = [np.broadcast_to(start + np.arange(b.shape[1]), b.shape).ravel()
-            for b, start in zip(blocks, first)]
-    cols = [np.repeat(d, b.shape[1]) for d, b in zip(dofs, blocks)]
-    values = [b.ravel() for b in blocks]
-    return csr_matrix((np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))),
-                      shape=(int(sum(b.shape[1] for b in blocks)), n))
 
 
 def _destroy(*objs) -> None:

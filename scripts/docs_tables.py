@@ -61,6 +61,16 @@ _COMPARE_DESICCATION = ("rows", [
     ("mean spacing [mm]", lambda r: 1e3 * r["mean_crack_spacing"], "{:.1f}"),
     ("wall [s]", "wall_time", "{:.0f}"), ("events per s", "events_per_s", "{:.2f}")])
 
+#: every shipped case on 1, 2 and 3 processes (bench_parallel.py --cases)
+_CASES = ("rows", [
+    ("case", "case", "{}"), ("output times", "output_times", "{}"),
+    ("exit on 1 / 2 / 3 processes", lambda r: f"{r['exit_1']} / {r['exit_2']} / "
+                                               f"{r['exit_3']}", "{}"),
+    ("wall on 1 / 2 / 3 [s]", lambda r: f"{r['wall_1_s']:.1f} / {r['wall_2_s']:.1f} / "
+                                        f"{r['wall_3_s']:.1f}", "{}"),
+    ("largest relative difference, 2", "max_rel_difference_2", "{:.1e}"),
+    ("… 3", "max_rel_difference_3", "{:.1e}")])
+
 #: per results file: the list of rows (key of the JSON document) and the columns,
 #: each (title, key in a row or a function of the row, format)
 TABLES = {
@@ -121,14 +131,13 @@ TABLES = {
         ("… its linear solve [s]", "t_linear_solve_per_iteration_s", "{:.3f}"),
         ("peak memory per process [MB]", lambda r: max(r["peak_rss_mb_per_process"]),
          "{:,.0f}")]),
-    "parallel_cases": ("rows", [
-        ("case", "case", "{}"), ("output times", "output_times", "{}"),
-        ("exit on 1 / 2 / 3 processes", lambda r: f"{r['exit_1']} / {r['exit_2']} / "
-                                                   f"{r['exit_3']}", "{}"),
-        ("wall on 1 / 2 / 3 [s]", lambda r: f"{r['wall_1_s']:.1f} / {r['wall_2_s']:.1f} / "
-                                            f"{r['wall_3_s']:.1f}", "{}"),
-        ("largest relative difference, 2", "max_rel_difference_2", "{:.1e}"),
-        ("… 3", "max_rel_difference_3", "{:.1e}")]),
+    "parallel_cases": _CASES,
+    "parallel_cases_whole": _CASES,
+    "parallel_desiccation_8mm": ("rows", [
+        ("processes", "processes", "{}"), ("wall [s]", "wall_time", "{:.0f}"),
+        ("fracture events", "fracture_events", "{:.0f}"),
+        ("factorisations", "factorisations", "{}"),
+        ("spacing, top face [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}")]),
     "compare_events_parallel": _COMPARE_EVENTS,
     "compare_flow_parallel": ("rows", [
         _COMMIT, ("processes", "processes", "{}"),
@@ -207,6 +216,10 @@ def table(name: str, results: Path = RESULTS) -> str:
         extra.append(f"ratio of event rates {doc['ratio_events_per_s']:.1f}×, the event "
                      f"sequence identical over the first {doc['compared_events']} events: "
                      f"{doc['identical_sequence']}")
+    if "max_rel_difference" in doc:
+        extra.append(f"the largest relative difference of the results from one "
+                     f"process's {doc['max_rel_difference']:.1e}, 1 → 2 processes "
+                     f"{doc['speedup_1_to_2']:.2f}×")
     note = f"*`benchmarks/results/{name}.json`; measured on {_machine(doc)}"
     note += ("; " + "; ".join(extra) if extra else "") + ".*"
     return "\n".join(lines) + "\n\n" + note + "\n"

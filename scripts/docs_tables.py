@@ -160,6 +160,7 @@ TABLES = {
     "compare_events_sparse": _COMPARE_EVENTS,
     "compare_desiccation_8mm": _COMPARE_DESICCATION,
     "compare_desiccation_8mm_lm5": _COMPARE_DESICCATION,
+    "compare_desiccation_8mm_analysis": _COMPARE_DESICCATION,
     "compare_flow_parallel_large": ("rows", [
         _COMMIT, ("processes", "processes", "{}"),
         ("solver", "solver", "{}"), ("cells", "cells", "{:,}"),

@@ -18,3 +18,14 @@ def write_result(path, result: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"machine": machine(), **result}, indent=2) + "\n")
     print(f"wrote {path}")
+
+
+def mechanics_statistics(ds) -> dict[str, int]:
+    """The counts of a results dataset's ``mechanics_statistics`` attribute (``name =
+    value, …``: fracture events, factorisations, slips, …) by name."""
+    out = {}
+    for item in ds.attrs.get("mechanics_statistics", "").split(","):
+        key, _, value = item.partition("=")
+        if value.strip():
+            out[key.strip()] = int(value)
+    return out

@@ -23,7 +23,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from _common import write_result
+from _common import mechanics_statistics, write_result
 
 from coupler import load_case, run
 from coupler.cracks import CRACK_SCALARS, run_settings
@@ -44,10 +44,9 @@ def row(path) -> dict:
     for name in CRACK_SCALARS:
         if name in ds:
             out[name] = float(ds[name].values)
-    for item in ds.attrs.get("mechanics_statistics", "").split(","):
-        key, _, value = item.partition("=")
-        if key.strip() in ("contact_slips", "contact_sticks", "factorisations"):
-            out[key.strip()] = int(value)
+    statistics = mechanics_statistics(ds)
+    out.update({key: statistics[key] for key in ("contact_slips", "contact_sticks",
+                                                  "factorisations") if key in statistics})
     if out.get("wall_time"):
         out["events_per_s"] = out.get("fracture_events", 0.0) / out["wall_time"]
     return out

@@ -179,13 +179,23 @@ def worker(kind: str, size: int, direct: bool, end: float) -> None:
 
 
 # ------------------------------------------------------------------ driver
+def _mpirun(processes: int, oversubscribe: bool = True) -> list[str]:
+    """The launcher's command for ``processes`` processes (root needs Open MPI's flag)."""
+    root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
+    return [shutil.which("mpirun"), *root, *(["--oversubscribe"] * oversubscribe), "-n",
+            str(processes)]
+
+
+def _one_thread() -> dict:
+    """The environment of a launched run: one BLAS thread per process."""
+    return {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+
+
 def _launch(processes: int, kind: str, size: int, direct: bool = True,
             end: float = 0.0) -> dict:
-    root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
-    cmd = [shutil.which("mpirun"), *root, "--oversubscribe", "-n", str(processes),
-           sys.executable, __file__, "--worker", kind, "--size", str(size),
-           "--end", str(end)] + ([] if direct else ["--no-direct"])
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    cmd = [*_mpirun(processes), sys.executable, __file__, "--worker", kind, "--size",
+           str(size), "--end", str(end)] + ([] if direct else ["--no-direct"])
+    env = _one_thread()
     t0 = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     # the line may be framed by what the launcher prints (a terminal reset, "\x1b[0m")
@@ -229,9 +239,9 @@ def check_cases(steps: int, out_dir: Path, counts=(1, 2, 3), skip=()) -> list[di
     on P processes from one process's."""
     from fnmatch import fnmatch
 
-    root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     from coupler.case import load_case
+
+    env = _one_thread()
 
     rows = []
     for case in sorted((HERE.parent / "cases").glob("*.yaml")):
@@ -245,8 +255,7 @@ def check_cases(steps: int, out_dir: Path, counts=(1, 2, 3), skip=()) -> list[di
             extra += ["--max-steps", str(steps)]
         for P in counts:
             out = out_dir / f"{case.stem}_{P}.nc"
-            launcher = [shutil.which("mpirun"), *root, "--oversubscribe", "-n", str(P)]
-            cmd = [*launcher, sys.executable, "-m", "coupler.cli", "run", str(case), "-o",
+            cmd = [*_mpirun(P), sys.executable, "-m", "coupler.cli", "run", str(case), "-o",
                    str(out), "--progress", "none", *extra]
             t0 = time.perf_counter()
             r = subprocess.run(cmd, capture_output=True, text=True, env=env,
@@ -275,15 +284,16 @@ def _whole_row(path: Path, processes: int) -> dict:
     spacing (those it has)."""
     import xarray as xr
 
+    from _common import mechanics_statistics
+
     with xr.open_dataset(path) as ds:
         row = {"processes": processes, "status": ds.attrs.get("status")}
         for name in ("wall_time", "fracture_events", "mean_crack_spacing"):
             if name in ds:
                 row[name] = float(ds[name].values)
-        for item in ds.attrs.get("mechanics_statistics", "").split(","):
-            key, _, value = item.partition("=")
-            if key.strip() == "factorisations":
-                row["factorisations"] = int(value)
+        statistics = mechanics_statistics(ds)
+    if "factorisations" in statistics:
+        row["factorisations"] = statistics["factorisations"]
     return row
 
 
@@ -300,15 +310,13 @@ def whole_case(one: Path, two: Path, case: str, overrides=()) -> dict:
 def run_whole(case: Path, out_dir: Path, overrides=()) -> dict:
     """Run ``case`` whole on 1 process, then on 2 (one after the other, so that each has
     the machine), and compare them (:func:`whole_case`)."""
-    root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     sets = [a for o in overrides for a in ("--set", o)]
     files = []
     for P in (1, 2):
         out = out_dir / f"{case.stem}_{P}.nc"
-        cmd = [shutil.which("mpirun"), *root, "-n", str(P), sys.executable, "-m",
-               "coupler.cli", "run", str(case), "-o", str(out), "--progress", "none", *sets]
-        subprocess.run(cmd, check=True, env=env, cwd=HERE.parent)
+        cmd = [*_mpirun(P, oversubscribe=False), sys.executable, "-m", "coupler.cli", "run",
+               str(case), "-o", str(out), "--progress", "none", *sets]
+        subprocess.run(cmd, check=True, env=_one_thread(), cwd=HERE.parent)
         files.append(out)
     return whole_case(*files, case.stem, overrides)
 

@@ -330,8 +330,8 @@ class LatticeSolver:
     def _same_pattern(self, K, rows: np.ndarray) -> bool:
         """Whether ``K`` is the operator factorised last, changed in its values alone,
         with the same held ``rows``: then its factorisation keeps MUMPS's analysis (the
-        ordering and the symbolic factorisation, some 30 % of a factorisation of the
-        8 mm desiccation disk: 475 → 335 ms, the same factors). Decided alike on every
+        ordering and the symbolic factorisation, some 20 % of a factorisation of the
+        8 mm desiccation disk: 415–485 → 335–395 ms, the same factors). Decided alike on every
         process."""
         if self.kind != "direct" or getattr(self, "A", None) is None or K is not self.K:
             return False

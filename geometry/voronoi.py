@@ -83,26 +83,29 @@ def _best_neighbour_centre(cc, tri, p, bad, relative: bool):
 
 def _fix_flat(cc: np.ndarray, tri, p: np.ndarray) -> np.ndarray:
     """Give flat simplices (cospherical vertices) the circumcentre of a neighbour on the
-    same sphere, which is the Voronoi vertex they share."""
+    same sphere, which is the Voronoi vertex they share.
+
+    A cluster of flat simplices (thin samples whose nodes and mirror images make many
+    coplanar, cocircular sets) is resolved from its edge inwards, one layer of
+    neighbours per pass, for as long as a pass resolves any."""
     bad = np.flatnonzero(~np.isfinite(cc[:, 0]))
-    for _ in range(8):
-        if bad.size == 0:
-            break
+    while bad.size:
         best, err = _best_neighbour_centre(cc, tri, p, bad, relative=True)
-        good = err < 1e-8
-        cc[bad[good]] = best[good]
-        bad = bad[~good]
+        take = err < 1e-8
+        if not take.any():
+            # a sliver that is nearly, not exactly, cospherical (the triangulation's
+            # jitter picked it): no point is equidistant from its vertices; its dual
+            # vertex sits next to its neighbours', so the best neighbour centre is used
+            best, err = _best_neighbour_centre(cc, tri, p, bad, relative=False)
+            take = np.isfinite(err)
+            if not take.any():
+                break
+        cc[bad[take]] = best[take]
+        bad = bad[~take]
     if bad.size:
-        # a sliver that is nearly, not exactly, cospherical (the triangulation's jitter
-        # picked it): no point is equidistant from its vertices; its dual vertex sits
-        # next to its neighbours', so the best neighbour centre is used
-        best, err = _best_neighbour_centre(cc, tri, p, bad, relative=False)
-        ok = np.isfinite(err)
-        cc[bad[ok]] = best[ok]
-        bad = bad[~ok]
-    if bad.size:
-        raise ValueError(f"{bad.size} degenerate Delaunay simplices could not be resolved; "
-                         f"perturb the nodes slightly")
+        raise ValueError(f"{bad.size} degenerate Delaunay simplices could not be resolved "
+                         f"(none of their neighbours has a circumcentre); another "
+                         f"grid.seed or l_m draws other nodes")
     return cc
 
 

@@ -35,6 +35,17 @@ def test_box_tiled_exactly(which, request):
     assert grid.boundary_area.sum() == pytest.approx(surface, rel=1e-10)
 
 
+def _bisector_error(grid) -> float:
+    """The largest | |v − x_i| − |v − x_j| | / |x_j − x_i| over the facets' vertices v:
+    zero where every facet lies on the perpendicular bisector of its two nodes."""
+    i, j = grid.element_nodes.T
+    owner = np.repeat(np.arange(grid.n_elements), np.diff(grid.facet_vertex_offsets))
+    v = grid.facet_vertices
+    di = np.linalg.norm(v - grid.x[i[owner]], axis=1)
+    dj = np.linalg.norm(v - grid.x[j[owner]], axis=1)
+    return float(np.max(np.abs(di - dj) / grid.length[owner]))
+
+
 @pytest.mark.parametrize("which", ["box_grid", "rect_grid"])
 def test_cells_closed_and_bisectors(which, request):
     grid, _ = request.getfixturevalue(which)
@@ -42,13 +53,7 @@ def test_cells_closed_and_bisectors(which, request):
     assert np.max(np.linalg.norm(acc, axis=1) / tot) < 1e-10
     np.testing.assert_allclose(grid.d.sum(axis=1), grid.length, rtol=1e-14)
     i, j = grid.element_nodes.T
-    # every facet vertex is equidistant from the two nodes: the perpendicular bisector
-    off = grid.facet_vertex_offsets
-    owner = np.repeat(np.arange(grid.n_elements), np.diff(off))
-    v = grid.facet_vertices
-    di = np.linalg.norm(v - grid.x[i[owner]], axis=1)
-    dj = np.linalg.norm(v - grid.x[j[owner]], axis=1)
-    assert np.max(np.abs(di - dj) / grid.length[owner]) < 1e-9
+    assert _bisector_error(grid) < 1e-9
     mid = 0.5 * (grid.x[i] + grid.x[j])
     assert np.max(np.abs(np.einsum("ij,ij->i", grid.facet_centroid - mid, grid.normal))
                   / grid.length) < 1e-9
@@ -93,6 +98,20 @@ def test_cylinder_volume(l_m):
     assert abs(report.volume_error) < 5e-3
     acc, tot = grid.closure()
     assert np.median(np.linalg.norm(acc, axis=1) / tot) < 1e-10
+
+
+def test_a_thin_disk_whose_nodes_and_images_make_clusters_of_flat_simplices():
+    """A disk barely thicker than l_m with its base sheet (the 4 mm desiccation disk's
+    scene at l_m = 3.2 mm): its nodes, the sheet and their mirror images across the
+    faces make clusters of coplanar, cocircular points, whose flat Delaunay simplices
+    take their neighbours' circumcentres layer by layer. The grid is a Voronoi grid:
+    every facet on its nodes' bisector, closed cells inside, the disk's volume."""
+    grid, report = random_grid(Sample.cylinder(0.02, 0.004), 0.0032, seed=1,
+                               sheets=[("bottom", 1.0e-4)])
+    assert _bisector_error(grid) < 1e-9
+    acc, tot = grid.closure()
+    assert np.median(np.linalg.norm(acc, axis=1) / tot) < 1e-10
+    assert abs(report.volume_error) < 5e-3
 
 
 def test_moments_match_polygon_integration(box_grid):

@@ -18,7 +18,8 @@ import yaml
 
 from . import registry
 from .feedback import feedback_schema
-from .schema import CaseError, Key, Section, Variants, markdown, validate
+from .schema import CaseError, Key, Section, Variants, validate
+from .schema_docs import markdown
 
 __all__ = ["Case", "CaseError", "load_case", "load_text", "case_schema", "schema_markdown"]
 

@@ -73,6 +73,13 @@ _CASES = ("rows", [
 
 #: per results file: the list of rows (key of the JSON document) and the columns,
 #: each (title, key in a row or a function of the row, format)
+#: a desiccation disk run whole on 1 and on 2 processes (bench_parallel.py --whole)
+_WHOLE_DISK = ("rows", [
+    ("processes", "processes", "{}"), ("wall [s]", "wall_time", "{:.0f}"),
+    ("fracture events", "fracture_events", "{:.0f}"),
+    ("factorisations", "factorisations", "{}"),
+    ("spacing, top face [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}")])
+
 TABLES = {
     "fracture": ("runs", [
         ("updates", "mode", "{}"), ("nodes", "nodes", "{:,}"), ("DOFs", "dofs", "{:,}"),
@@ -133,11 +140,8 @@ TABLES = {
          "{:,.0f}")]),
     "parallel_cases": _CASES,
     "parallel_cases_whole": _CASES,
-    "parallel_desiccation_8mm": ("rows", [
-        ("processes", "processes", "{}"), ("wall [s]", "wall_time", "{:.0f}"),
-        ("fracture events", "fracture_events", "{:.0f}"),
-        ("factorisations", "factorisations", "{}"),
-        ("spacing, top face [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}")]),
+    "parallel_desiccation_8mm": _WHOLE_DISK,
+    "parallel_desiccation_16mm": _WHOLE_DISK,
     "compare_events_parallel": _COMPARE_EVENTS,
     "compare_flow_parallel": ("rows", [
         _COMMIT, ("processes", "processes", "{}"),

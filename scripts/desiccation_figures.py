@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -126,8 +127,8 @@ def patterns(rows, out: Path) -> None:
     seen = {r["crack_surface"] for r in rows}
     what = (f"broken facets seen on the {seen.pop()} face" if len(seen) == 1 and None not in seen
             else "broken facets")
-    fig.suptitle(f"Desiccation crack patterns in plan view ({what}), drying from the top",
-                 fontsize=10)
+    title = f"Desiccation crack patterns in plan view ({what}), drying from the top"
+    fig.suptitle(textwrap.fill(title, 50 * len(rows)), fontsize=10)   # one panel: 2 lines
     fig.tight_layout()
     fig.savefig(out, dpi=130)
     print(f"wrote {out}")

@@ -73,6 +73,11 @@ _CASES = ("rows", [
 
 #: per results file: the list of rows (key of the JSON document) and the columns,
 #: each (title, key in a row or a function of the row, format)
+#: desiccation disks on random grids (their node spacing and seed)
+_DISK_GRIDS = ("rows", [
+    ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
+    ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK])
+
 #: a desiccation disk run whole on 1 and on 2 processes (bench_parallel.py --whole)
 _WHOLE_DISK = ("rows", [
     ("processes", "processes", "{}"), ("wall [s]", "wall_time", "{:.0f}"),
@@ -107,15 +112,12 @@ TABLES = {
         ("tessellation [s]", "t_tessellation_s", "{:.2f}"),
         ("scipy Delaunay [s]", "t_delaunay_s", "{:.2f}"),
         ("ratio", "ratio_to_delaunay", "{:.2f}"), ("volume error", "volume_error", "{:.1e}")]),
-    "desiccation": ("rows", [
-        ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
-        ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
+    "desiccation": _DISK_GRIDS,
     "desiccation_slip_tolerance": ("rows", [
         ("case", "case", "{}"), ("slip_check_tolerance", "slip_check_tolerance", "{:g}"),
         ("nodes", "nodes", "{:,}"), ("factorisations", "factorisations", "{}"), *_DISK]),
-    "desiccation_16mm_mesh": ("rows", [
-        ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
-        ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
+    "desiccation_16mm_mesh": _DISK_GRIDS,
+    "desiccation_4mm_mesh": _DISK_GRIDS,
     "desiccation_node_contact": ("rows", [
         ("case", "case", "{}"), ("τ_y [kPa]", lambda r: r["base_yield"] / 1e3, "{:g}"),
         ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"), ("nodes", "nodes", "{:,}"),

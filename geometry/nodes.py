@@ -171,6 +171,10 @@ def saturated_nodes(sample, l_m, seed: int = 0, margin: float = 0.3,
         cov = _darts.covered(cells, size, lcell, pts, lpts, head, nxt, lo, h, shape,
                              offsets)
         cells = cells[~cov]
+    if npts == 0:
+        raise ValueError(f"no node fits in the sample: nodes keep margin × l_m = "
+                         f"{margin * lmin:.3g} m from its boundary, which leaves no room "
+                         f"inside it; give a smaller l_m (or margin)")
     x = pts[:npts].copy()
     return NodeSet(x=x, l_m=lmin, min_distance=_min_distance(x),
                    covering_radius=_covering_radius(sample, x, lfun, margin, lmin, rng),

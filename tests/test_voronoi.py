@@ -298,6 +298,7 @@ def test_voronoi_grid_cli(write_case, cli, tmp_path):
     ("grid.sheets={s: {surface: bottom, offset: 0.01}}", "grid.sheets", "must lie in"),
     ("grid.sheets={s: {surface: bottom}}", "grid.sheets.s.offset", "missing required key"),
     ("grid.sheets={s: {surface: roof, offset: 1.0e-4}}", "grid.sheets", "no surface 'roof'"),
+    ("grid.l_m=0.2", "grid", "no node fits in the sample"),      # 0.06 m of a 0.05 m box
 ])
 def test_voronoi_validation(write_case, cli, override, path, words):
     code, _, err = cli("validate", write_case(VORONOI_CASE), "--set", override)

@@ -1,5 +1,8 @@
 """Expression fields checked against their keys' allowed ranges, over the grid.
 
+Every field must also be finite there (:meth:`~coupler.schema.Key.outside`), whether or
+not its key has a range.
+
 The schema checks a constant against its key's range when the case is read; an
 expression of x, y, z, t (and S) can only be checked where it is evaluated. This module
 finds every such key of a validated case (:func:`~coupler.schema.keys_of_type`), evaluates each over
@@ -46,8 +49,8 @@ class _Field:
 
 
 class FieldRanges:
-    """The range-bounded, non-constant expression fields of a case and the points where
-    they are checked.
+    """The non-constant expression fields of a case and the points where they are
+    checked: finite everywhere, and within their key's range where it has one.
 
     Parameters
     ----------
@@ -68,7 +71,9 @@ class FieldRanges:
         paths) are checked elsewhere."""
         fields = []
         for path, spec, value in keys_of_type(config, schema, "expression"):
-            if path in skip or not spec.bounded or isinstance(value, (int, float)):
+            # every field must be finite (a displacement ``1e-6 * t / (t - 100)`` at
+            # t = 100 s); those of keys with a range must also keep to it
+            if path in skip or isinstance(value, (int, float)):
                 continue
             expr = Expression(value, names=spec.names)
             if not expr.is_constant:

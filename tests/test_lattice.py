@@ -522,6 +522,30 @@ mechanics:
     assert failed.value.outcome.n_outputs == 1       # the initial state kept
 
 
+def test_a_prescribed_displacement_that_is_not_finite_fails_the_run(tmp_path):
+    """An expression without a range of its own (a support's displacement) must still be
+    finite: ``1e-6 * t / (t - 1)`` is infinite at t = 1 s, the end of the first step,
+    and the run fails there naming the key, with nothing but the initial state written
+    (the step's non-finite fields are not)."""
+    setup = prepare(load_text("""
+grid: {type: voronoi, sample: {shape: box, size: [0.02, 0.02, 0.01]}, l_m: 0.004}
+time: {end: 2.0, step: 1.0}
+flow: {model: prescribed, fields: {saturation: 1.0}}
+mechanics:
+  model: rbsn
+  material: {youngs_modulus: 1.0e6}
+  supports:
+    base: {surface: bottom}
+    top: {surface: top, fix: [uz], displacement: {uz: "1.0e-6 * t / (t - 1)"}}
+"""))
+    with pytest.raises(RunFailed, match=r"supports\.top\.displacement\.uz: .* gives inf") \
+            as failed:
+        run(setup.case, tmp_path / "infinite.nc", setup=setup)
+    assert isinstance(failed.value.__cause__, FieldRangeError)
+    assert "at t = 1 s" in str(failed.value)
+    assert failed.value.outcome.n_outputs == 1
+
+
 def _pressed_block(grid, bottom, k_i=None):
     """A block held on its bottom layer of nodes and pressed 10 µm by its top plate; with
     ``k_i`` through a compliant layer (``interface_stiffness``)."""

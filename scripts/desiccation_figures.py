@@ -274,6 +274,13 @@ def main(argv=None):
     p.add_argument("--so-far", type=Path, metavar="RESULTS.nc",
                    help="an unfinished run: the cracks where its restart file stands")
     args = p.parse_args(argv)
+    try:
+        _figures(args, p)
+    except BlockingIOError as exc:     # a results file still being written
+        p.exit(2, f"error: {exc}\n")
+
+
+def _figures(args, p) -> None:
     if args.detail is not None and args.detail.resolve() not in {f.resolve() for f in
                                                                  args.results}:
         p.error(f"--detail {args.detail}: not one of the results given")

@@ -4,6 +4,7 @@ by element, and the same fields (to round-off where the lattice is factorised af
 inside a step)."""
 from __future__ import annotations
 
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -144,6 +145,25 @@ def test_a_run_cut_short_inside_its_cascade_resumes_to_the_same_cracks(tmp_path,
     assert b.sizes["time"] == a.sizes["time"]
     _same_run(a, b, 1e-9)
     assert float(b.mean_crack_spacing) == pytest.approx(float(a.mean_crack_spacing), rel=1e-12)
+
+
+def test_the_cracks_so_far_of_a_file_still_being_written_are_refused(tmp_path):
+    """``desiccation_figures.py --so-far`` on a results file that a run holds open (its
+    HDF5 lock): exit 2 with the reason and the way to read it, not a traceback."""
+    import subprocess
+    import sys
+
+    import h5py
+
+    path = tmp_path / "running.nc"
+    with h5py.File(path, "w") as f:
+        f["x"] = np.arange(3)
+    script = Path(__file__).resolve().parents[1] / "scripts" / "desiccation_figures.py"
+    with h5py.File(path, "a"):                    # a writer holds the file
+        r = subprocess.run([sys.executable, script, "--so-far", path, "--out", tmp_path],
+                           capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert "is open for writing" in r.stderr and "Traceback" not in r.stderr
 
 
 @pytest.mark.slow

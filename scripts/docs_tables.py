@@ -71,8 +71,6 @@ _CASES = ("rows", [
     ("largest relative difference, 2", "max_rel_difference_2", "{:.1e}"),
     ("… 3", "max_rel_difference_3", "{:.1e}")])
 
-#: per results file: the list of rows (key of the JSON document) and the columns,
-#: each (title, key in a row or a function of the row, format)
 #: desiccation disks on random grids (their node spacing and seed)
 _DISK_GRIDS = ("rows", [
     ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
@@ -85,6 +83,8 @@ _WHOLE_DISK = ("rows", [
     ("factorisations", "factorisations", "{}"),
     ("spacing, top face [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}")])
 
+#: per results file: the list of rows (key of the JSON document) and the columns,
+#: each (title, key in a row or a function of the row, format)
 TABLES = {
     "fracture": ("runs", [
         ("updates", "mode", "{}"), ("nodes", "nodes", "{:,}"), ("DOFs", "dofs", "{:,}"),

@@ -166,12 +166,9 @@ def _main(argv) -> int:
         where = f"{args.case}: " if getattr(args, "case", None) else ""
         print(f"error: {where}{exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except FileNotFoundError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (FileNotFoundError, BlockingIOError) as exc:   # no such file, or one that
+        print(f"error: {exc}", file=sys.stderr)         # a run is writing (its lock)
         return EXIT_BAD_INPUT
-    except BlockingIOError as exc:       # a results file that a run is writing
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_FAILED
 
 
 # ------------------------------------------------------------------ commands

@@ -274,6 +274,27 @@ def test_bad_results_files(damaged, refused, name, words, command):
     refused(command, f, *extra, words=(f"{f}:", words))
 
 
+@pytest.mark.parametrize("command", ["info", "plot", "export"])
+def test_a_results_file_another_process_is_writing(damaged, refused, command):
+    """A results file that another process holds open for writing (HDF5's lock, as a
+    run holds its output): exit 2 with the reason and the way to read it meanwhile, as
+    ``desiccation_figures.py`` and a second ``coupler run`` on it."""
+    held = damaged / "held.nc"
+    writer = subprocess.Popen(
+        [sys.executable, "-c", "import sys, h5py; f = h5py.File(sys.argv[1], 'w'); "
+                               "print('open', flush=True); sys.stdin.read()", held],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+        env={k: v for k, v in os.environ.items() if k != "HDF5_USE_FILE_LOCKING"})
+    try:
+        assert writer.stdout.readline().strip() == "open"
+        extra = ["-o", damaged / "x.xdmf"] if command == "export" else \
+            ["-o", damaged / "x.png"] if command == "plot" else []
+        refused(command, held, *extra,
+                words=(f"{held} is open for writing", "HDF5_USE_FILE_LOCKING=FALSE"))
+    finally:
+        writer.communicate(timeout=60)
+
+
 @pytest.mark.parametrize("content", ["empty", "truncated", "foreign", "pickle"])
 def test_bad_restart_files(write_case, cli, refused, tmp_path, content):
     """``--resume`` from an empty, truncated, foreign or old (pickled) restart file:

@@ -64,6 +64,86 @@ def _neighbour_offsets(dim: int, reach: int) -> np.ndarray:
     return np.ascontiguousarray(off[np.argsort((off ** 2).sum(1), kind="stable")])
 
 
+class _PlacedNodes:
+    """The nodes placed so far and their ``l_m``, in a hash grid of cells of side ``h``
+    (a linked list per cell: ``head``, ``nxt``) for the disk tests of ``_darts``."""
+
+    def __init__(self, lo: np.ndarray, h: float, shape: np.ndarray, offsets: np.ndarray,
+                 capacity: int, max_nodes: int):
+        self.lo, self.h, self.shape, self.offsets = lo, h, shape, offsets
+        self.max_nodes = max_nodes
+        self.x = np.empty((capacity, lo.size))
+        self.l = np.empty(capacity)
+        self.head = np.full(int(np.prod(shape)), -1, np.int64)
+        self.nxt = np.full(capacity, -1, np.int64)
+        self.count = 0
+
+    def _make_room(self, extra: int) -> None:
+        cap = self.x.shape[0]
+        if self.count + extra <= cap:
+            return
+        grow = max(cap, self.count + extra) * 2
+        if grow > 2 * self.max_nodes:
+            raise ValueError(f"more than {self.max_nodes} nodes: l_m too small for the sample")
+        self.x = np.concatenate([self.x, np.empty((grow - cap, self.x.shape[1]))])
+        self.l = np.concatenate([self.l, np.empty(grow - cap)])
+        self.nxt = np.concatenate([self.nxt, np.full(grow - cap, -1, np.int64)])
+
+    def insert(self, cand: np.ndarray, lcand: np.ndarray) -> None:
+        """Keep each candidate in turn that no node's disk covers."""
+        from . import _darts
+
+        self._make_room(cand.shape[0])
+        self.count, _ = _darts.insert(cand, lcand, self.x, self.l, self.count, self.head,
+                                      self.nxt, self.lo, self.h, self.shape, self.offsets)
+
+    def covered(self, corners: np.ndarray, size: float, lval: np.ndarray) -> np.ndarray:
+        """Whether each cube (lower ``corners``, side ``size``; 0 for points) lies
+        inside one node's disk (radius ``(lval + l) / 2``)."""
+        from . import _darts
+
+        return _darts.covered(corners, size, lval, self.x, self.l, self.head, self.nxt,
+                              self.lo, self.h, self.shape, self.offsets)
+
+    def uncovered(self, cells: np.ndarray, size: float, lfun: Callable) -> np.ndarray:
+        """The cells that no node's disk covers whole."""
+        return cells[~self.covered(cells, size, lfun(cells + 0.5 * size) * (1.0 - 1e-9))]
+
+
+def _drop_finished_cells(cells, size, sample, lfun, margin, placed: _PlacedNodes,
+                         small: float) -> np.ndarray:
+    """``cells`` less those certainly outside the admissible region and, once their
+    side is below ``small``, those across its border whose admissible corners and
+    centre are all covered."""
+    dim = cells.shape[1]
+    centre = cells + 0.5 * size
+    gap = sample.signed_distance(centre) - margin * lfun(centre)
+    half_diag = 0.5 * size * np.sqrt(dim)
+    cells, gap = cells[gap + half_diag >= 0], gap[gap + half_diag >= 0]
+    border = np.flatnonzero(gap < half_diag)
+    if border.size == 0 or size >= small:
+        return cells
+    corners = np.indices((2,) * dim).reshape(dim, -1).T * size
+    probe = np.concatenate([cells[border, None, :] + corners[None],
+                            cells[border, None, :] + 0.5 * size], axis=1).reshape(-1, dim)
+    need = (sample.signed_distance(probe) >= margin * lfun(probe)) \
+        & ~placed.covered(probe, 0.0, lfun(probe) * (1.0 - 1e-9))
+    keep = np.ones(cells.shape[0], bool)
+    keep[border[~need.reshape(border.size, -1).any(axis=1)]] = False
+    return cells[keep]
+
+
+def _throw_darts(cells, size, admissible: Callable, lfun: Callable, placed: _PlacedNodes,
+                 rng) -> int:
+    """One dart into each cell, the admissible ones inserted in random order; returns
+    how many were thrown at the nodes."""
+    cand = cells + size * rng.random(cells.shape)
+    cand = cand[admissible(cand)]
+    cand = cand[rng.permutation(cand.shape[0])]
+    placed.insert(cand, lfun(cand))
+    return cand.shape[0]
+
+
 def saturated_nodes(sample, l_m, seed: int = 0, margin: float = 0.3,
                     max_levels: int = 14, max_nodes: int = 5_000_000) -> NodeSet:
     """Insert random nodes with minimum distance ``l_m`` until ``sample`` is saturated.
@@ -84,98 +164,44 @@ def saturated_nodes(sample, l_m, seed: int = 0, margin: float = 0.3,
     dim = sample.dim
     lfun: Callable = l_m if callable(l_m) else (lambda p, _v=float(l_m): np.full(len(p), _v))
     lo, hi = np.asarray(sample.bbox[0], float), np.asarray(sample.bbox[1], float)
-    probe = lo + (hi - lo) * rng.random((4096, dim))
-    lvals = lfun(probe)
+    lvals = lfun(lo + (hi - lo) * rng.random((4096, dim)))
     lmin, lmax = float(np.min(lvals)), float(np.max(lvals))
     if not (lmin > 0 and np.isfinite(lmax)):
         raise ValueError(f"l_m must be positive and finite, got {lmin:g} … {lmax:g}")
     h = lmin / np.sqrt(dim)
     shape = np.maximum(np.ceil((hi - lo) / h).astype(np.int64), 1)
-    reach = int(np.ceil(lmax / h))
-    from . import _darts
-
-    offsets = _neighbour_offsets(dim, reach)
-    ncell = int(np.prod(shape))
     est = int(sample.volume / (0.3 * lmin ** dim)) + 16
-    cap = min(max(est, 1024), max_nodes)
-    pts = np.empty((cap, dim))
-    lpts = np.empty(cap)
-    head = np.full(ncell, -1, np.int64)
-    nxt = np.full(cap, -1, np.int64)
-    npts = 0
+    placed = _PlacedNodes(lo, h, shape, _neighbour_offsets(dim, int(np.ceil(lmax / h))),
+                          min(max(est, 1024), max_nodes), max_nodes)
 
     def admissible(p):
         return sample.signed_distance(p) >= margin * lfun(p)
 
-    # level-0 cells: the hash grid itself
-    idx = np.indices(shape).reshape(dim, -1).T
-    cells = lo + idx * h
-    size = h
-    darts = 0
-    level = 0
+    cells = lo + np.indices(shape).reshape(dim, -1).T * h     # level 0: the hash grid
+    size, darts, level = h, 0, 0
     for level in range(max_levels + 1):
         if cells.shape[0] == 0:
             break
-        # drop cells certainly outside the admissible region, and cells across its
-        # border whose admissible corners and centre are all covered
-        centre = cells + 0.5 * size
-        gap = sample.signed_distance(centre) - margin * lfun(centre)
-        half_diag = 0.5 * size * np.sqrt(dim)
-        cells, gap = cells[gap + half_diag >= 0], gap[gap + half_diag >= 0]
-        border = np.flatnonzero(gap < half_diag)
-        if border.size and size < lmin / 16:
-            corners = np.indices((2,) * dim).reshape(dim, -1).T * size
-            probe_pts = np.concatenate([cells[border, None, :] + corners[None],
-                                        cells[border, None, :] + 0.5 * size], axis=1)
-            flat = probe_pts.reshape(-1, dim)
-            lp = lfun(flat) * (1.0 - 1e-9)
-            pcov = _darts.covered(flat, 0.0, lp, pts, lpts, head, nxt, lo, h, shape,
-                                  offsets)
-            need = admissible(flat) & ~pcov
-            done = ~need.reshape(border.size, -1).any(axis=1)
-            keep = np.ones(cells.shape[0], bool)
-            keep[border[done]] = False
-            cells = cells[keep]
+        cells = _drop_finished_cells(cells, size, sample, lfun, margin, placed, lmin / 16)
         for _ in range(2 if level == 0 else 1):
             if cells.shape[0] == 0:
                 break
-            cand = cells + size * rng.random(cells.shape)
-            ok = admissible(cand)
-            cand = cand[ok]
-            cand = cand[rng.permutation(cand.shape[0])]
-            darts += cand.shape[0]
-            if npts + cand.shape[0] > cap:
-                grow = max(cap, npts + cand.shape[0]) * 2
-                if grow > 2 * max_nodes:
-                    raise ValueError(f"more than {max_nodes} nodes: l_m too small for the sample")
-                pts = np.concatenate([pts, np.empty((grow - cap, dim))])
-                lpts = np.concatenate([lpts, np.empty(grow - cap)])
-                nxt = np.concatenate([nxt, np.full(grow - cap, -1, np.int64)])
-                cap = grow
-            npts, _ = _darts.insert(cand, lfun(cand), pts, lpts, npts, head, nxt, lo, h,
-                                    shape, offsets)
-            if cells.shape[0]:
-                lcell = lfun(cells + 0.5 * size) * (1.0 - 1e-9)
-                cov = _darts.covered(cells, size, lcell, pts, lpts, head, nxt, lo, h,
-                                     shape, offsets)
-                cells = cells[~cov]
+            darts += _throw_darts(cells, size, admissible, lfun, placed, rng)
+            cells = placed.uncovered(cells, size, lfun)
         if _DEBUG:
-            print('level', level, 'size', size / lmin, 'cells', cells.shape[0], 'nodes', npts)
+            print('level', level, 'size', size / lmin, 'cells', cells.shape[0],
+                  'nodes', placed.count)
         if cells.shape[0] == 0 or level == max_levels:
             break
-        # split the remaining cells
-        size *= 0.5
+        size *= 0.5                                 # split the cells left in 2^dim
         offs = np.indices((2,) * dim).reshape(dim, -1).T * size
-        cells = (cells[:, None, :] + offs[None]).reshape(-1, dim)
-        lcell = lfun(cells + 0.5 * size) * (1.0 - 1e-9)
-        cov = _darts.covered(cells, size, lcell, pts, lpts, head, nxt, lo, h, shape,
-                             offsets)
-        cells = cells[~cov]
-    if npts == 0:
+        cells = placed.uncovered((cells[:, None, :] + offs[None]).reshape(-1, dim), size,
+                                 lfun)
+    if placed.count == 0:
         raise ValueError(f"no node fits in the sample: nodes keep margin × l_m = "
                          f"{margin * lmin:.3g} m from its boundary, which leaves no room "
                          f"inside it; give a smaller l_m (or margin)")
-    x = pts[:npts].copy()
+    x = placed.x[:placed.count].copy()
     return NodeSet(x=x, l_m=lmin, min_distance=_min_distance(x),
                    covering_radius=_covering_radius(sample, x, lfun, margin, lmin, rng),
                    levels=level, darts=darts, seed=seed)

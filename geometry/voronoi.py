@@ -209,6 +209,90 @@ def _incidences(pts, n, dim, workers):
             np.concatenate([r[1] for r in results]), sum(r[2] for r in results))
 
 
+@dataclass(frozen=True)
+class _Edges:
+    """The Delaunay edges of the nodes and images, one facet each, with the
+    circumcentres around each edge (``centres[offsets[k]:offsets[k + 1]]``)."""
+
+    a: np.ndarray          # (m,) first point of each edge (the lower index)
+    b: np.ndarray          # (m,) second point
+    length: np.ndarray     # (m,) |x_b - x_a| [m]
+    normal: np.ndarray     # (m, dim) unit vector from a to b
+    offsets: np.ndarray    # (m + 1,) into centres
+    centres: np.ndarray    # (Σ counts, dim) circumcentres [m]
+    n_simplices: int       # Delaunay simplices triangulated
+
+    @property
+    def counts(self) -> np.ndarray:
+        return np.diff(self.offsets)
+
+
+@dataclass(frozen=True)
+class _Facets:
+    """The Voronoi facet of each Delaunay edge."""
+
+    vertices: np.ndarray   # (Σ counts, dim) [m], ordered around each facet
+    area: np.ndarray       # (m,) [m²] (2-D: length × thickness)
+    centroid: np.ndarray   # (m, dim) [m]
+    moments: np.ndarray    # (m, dim - 1) second moments about the facet axes [m⁴]
+    axes: np.ndarray       # (m, dim - 1, dim) in-plane principal axes
+
+
+def _edges(pts: np.ndarray, n: int, dim: int, workers) -> _Edges:
+    inc_edge_key, centres, n_simplices = _incidences(pts, n, dim, workers)
+    order = np.argsort(inc_edge_key)        # order within an edge is set by the kernel
+    key = inc_edge_key[order]
+    first = np.concatenate([[True], key[1:] != key[:-1]])
+    edge_key = key[first]
+    a = (edge_key // pts.shape[0]).astype(np.int64)
+    b = (edge_key % pts.shape[0]).astype(np.int64)
+    vec = pts[b] - pts[a]
+    length = np.linalg.norm(vec, axis=1)
+    return _Edges(a=a, b=b, length=length, normal=vec / length[:, None],
+                  offsets=np.concatenate([np.flatnonzero(first), [key.size]]),
+                  centres=centres[order], n_simplices=n_simplices)
+
+
+def _facets(edges: _Edges, dim: int, thickness: float) -> _Facets:
+    from . import _kernels
+
+    counts, e = edges.counts, edges.normal
+    if dim == 3:
+        if np.any(counts < 3):
+            raise ValueError("a Voronoi facet with fewer than 3 vertices: a cell is not closed "
+                             "(images missing near the boundary?)")
+        verts, area, fc, moments, axes = _kernels.facets_3d(edges.centres, edges.offsets, e)
+        return _Facets(vertices=verts, area=area, centroid=fc, moments=moments, axes=axes)
+    if np.any(counts != 2):
+        raise ValueError("a Voronoi facet is unbounded: a cell is not closed (images "
+                         "missing near the boundary?)")
+    verts = edges.centres
+    length = np.linalg.norm(verts[1::2] - verts[0::2], axis=1)
+    tangent = np.stack([-e[:, 1], e[:, 0]], axis=1)
+    return _Facets(vertices=verts, area=length * thickness,
+                   centroid=0.5 * (verts[0::2] + verts[1::2]),
+                   moments=(thickness * length ** 3 / 12.0)[:, None], axes=tangent[:, None, :])
+
+
+def _cell_volumes_and_centroids(pts, n: int, edges: _Edges, facets: _Facets, own, is_elem):
+    """Volumes (n,) [m³] and centroids (n, dim) [m] of the node cells, from pyramids on
+    their facets (``own``: facets of node ``a``; ``is_elem``: of node ``b`` too)."""
+    dim = pts.shape[1]
+    ea, eb = edges.a, edges.b
+    pyr = facets.area * 0.5 * edges.length / dim
+    frac = 0.75 if dim == 3 else 2.0 / 3.0
+    vol = (np.bincount(ea[own], pyr[own], minlength=n)
+           + np.bincount(eb[is_elem], pyr[is_elem], minlength=n))
+    cen = np.zeros((n, dim))
+    for sel, node in ((own, ea), (is_elem, eb)):
+        wc = pyr[sel, None] * (pts[node[sel]] + frac * (facets.centroid[sel]
+                                                         - pts[node[sel]]))
+        for k in range(dim):
+            cen[:, k] += np.bincount(node[sel], wc[:, k], minlength=n)
+    cen /= np.where(vol > 0, vol, 1.0)[:, None]
+    return vol, cen
+
+
 def voronoi_grid(nodes: np.ndarray, images: Images, surface_names, thickness: float = 1.0,
                  description: str = "", min_facet_fraction: float = 1e-9,
                  workers: int | None = None) -> tuple[Grid, TessellationInfo]:
@@ -231,44 +315,14 @@ def voronoi_grid(nodes: np.ndarray, images: Images, surface_names, thickness: fl
         Threads for the Delaunay triangulation (Qhull releases the GIL); by default
         the number of cores for more than 8k points, else 1.
     """
-    from . import _kernels
-
     nodes = np.asarray(nodes, dtype=float)
     n, dim = nodes.shape
     pts = np.vstack([nodes, images.points])
     owner = np.concatenate([np.arange(n), images.owner])
     surf = np.concatenate([np.full(n, -1), images.surface])
-    inc_edge_key, centres, n_simplices = _incidences(pts, n, dim, workers)
-    order = np.argsort(inc_edge_key)        # order within an edge is set by the kernel
-    key = inc_edge_key[order]
-    centres = centres[order]
-    first = np.concatenate([[True], key[1:] != key[:-1]])
-    offsets = np.concatenate([np.flatnonzero(first), [key.size]])
-    edge_key = key[first]
-    ea = (edge_key // pts.shape[0]).astype(np.int64)
-    eb = (edge_key % pts.shape[0]).astype(np.int64)
-    vec = pts[eb] - pts[ea]
-    h = np.linalg.norm(vec, axis=1)
-    e = vec / h[:, None]
-    counts = np.diff(offsets)
-
-    if dim == 3:
-        if np.any(counts < 3):
-            raise ValueError("a Voronoi facet with fewer than 3 vertices: a cell is not closed "
-                             "(images missing near the boundary?)")
-        verts, area, fc, moments, axes = _kernels.facets_3d(centres, offsets, e)
-    else:
-        if np.any(counts != 2):
-            raise ValueError("a Voronoi facet is unbounded: a cell is not closed (images "
-                             "missing near the boundary?)")
-        verts = centres
-        seg = verts[1::2] - verts[0::2]
-        length = np.linalg.norm(seg, axis=1)
-        area = length * thickness
-        fc = 0.5 * (verts[0::2] + verts[1::2])
-        moments = (thickness * length ** 3 / 12.0)[:, None]
-        tangent = np.stack([-e[:, 1], e[:, 0]], axis=1)
-        axes = tangent[:, None, :]
+    edges = _edges(pts, n, dim, workers)
+    facets = _facets(edges, dim, thickness)
+    ea, eb, area = edges.a, edges.b, facets.area
 
     big = area > min_facet_fraction * area.mean()
     real_j = eb < n
@@ -277,43 +331,32 @@ def voronoi_grid(nodes: np.ndarray, images: Images, surface_names, thickness: fl
     # facets between a node and another node's image lie outside the sample when the
     # images close every cell; they must be negligible
     stray = big & ~real_j & (owner[eb] != ea)
-    # pyramids on the facets: volume and centroid of each cell
-    pyr = area * 0.5 * h / dim
-    frac = 0.75 if dim == 3 else 2.0 / 3.0
     own = is_elem | is_bnd
-    vol = (np.bincount(ea[own], pyr[own], minlength=n)
-           + np.bincount(eb[is_elem], pyr[is_elem], minlength=n))
-    cen = np.zeros((n, dim))
-    for sel, node in ((own, ea), (is_elem, eb)):
-        wc = pyr[sel, None] * (pts[node[sel]] + frac * (fc[sel] - pts[node[sel]]))
-        for k in range(dim):
-            cen[:, k] += np.bincount(node[sel], wc[:, k], minlength=n)
-    cen /= np.where(vol > 0, vol, 1.0)[:, None]
+    vol, cen = _cell_volumes_and_centroids(pts, n, edges, facets, own, is_elem)
     # covering radius: farthest facet vertex from its node, over all kept facets
-    fv_node = np.repeat(ea, counts)
-    fv_keep = np.repeat(own, counts)
-    reach = np.linalg.norm(verts[fv_keep] - pts[fv_node[fv_keep]], axis=1)
-    covering = float(reach.max()) if reach.size else 0.0
+    fv_node = np.repeat(ea, edges.counts)
+    fv_keep = np.repeat(own, edges.counts)
+    reach = np.linalg.norm(facets.vertices[fv_keep] - pts[fv_node[fv_keep]], axis=1)
 
-    el = np.flatnonzero(is_elem)
-    bd = np.flatnonzero(is_bnd)
-    keep_v = np.repeat(is_elem, np.diff(offsets))
-    el_counts = np.diff(offsets)[el]
+    el, bd = np.flatnonzero(is_elem), np.flatnonzero(is_bnd)
+    h, e, fc = edges.length, edges.normal, facets.centroid
     grid = Grid(
         x=nodes, volume=vol, centroid=cen,
         element_nodes=np.stack([ea[el], eb[el]], axis=1),
         area=area[el], facet_centroid=fc[el], normal=e[el], length=h[el],
         d=np.stack([0.5 * h[el], 0.5 * h[el]], axis=1),
-        facet_moments=moments[el].reshape(-1, dim - 1),
-        facet_axes=axes[el].reshape(-1, dim - 1, dim),
-        facet_vertex_offsets=np.concatenate([[0], np.cumsum(el_counts)]).astype(np.int64),
-        facet_vertices=verts[keep_v],
+        facet_moments=facets.moments[el].reshape(-1, dim - 1),
+        facet_axes=facets.axes[el].reshape(-1, dim - 1, dim),
+        facet_vertex_offsets=np.concatenate([[0], np.cumsum(edges.counts[el])]
+                                            ).astype(np.int64),
+        facet_vertices=facets.vertices[np.repeat(is_elem, edges.counts)],
         boundary_node=ea[bd], boundary_area=area[bd], boundary_normal=e[bd],
         boundary_centroid=fc[bd], boundary_surface=surf[eb[bd]].astype(np.int64),
         surface_names=tuple(surface_names), thickness=thickness if dim == 2 else 1.0,
         description=description,
     )
-    info = TessellationInfo(n_points=pts.shape[0], n_simplices=n_simplices,
+    info = TessellationInfo(n_points=pts.shape[0], n_simplices=edges.n_simplices,
                             n_dropped=int(np.count_nonzero(~big & (real_j | (owner[eb] == ea)))),
-                            stray_area=float(area[stray].sum()), covering_radius=covering)
+                            stray_area=float(area[stray].sum()),
+                            covering_radius=float(reach.max()) if reach.size else 0.0)
     return grid, info

@@ -68,6 +68,65 @@ def _line_distance(p, v0, v1):
     return np.linalg.norm(r - np.einsum("kd,kd->k", r, u)[:, None] * u, axis=1)
 
 
+def _pairs_on_shared_edges(owner: np.ndarray, key: np.ndarray):
+    """Index pairs (P, Q) into the facet edges sorted by ``key``: every two edges with
+    the same key (one edge of the grid) that belong to different facets."""
+    starts = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+    sizes = np.diff(np.concatenate([starts, [key.size]]))
+    p_list, q_list = [], []
+    for s, c in zip(starts[sizes > 1], sizes[sizes > 1]):
+        for u in range(c):
+            for w in range(u + 1, c):
+                if owner[s + u] != owner[s + w]:
+                    p_list.append(s + u)
+                    q_list.append(s + w)
+    return np.array(p_list, dtype=np.int64), np.array(q_list, dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class _BoundaryFacets:
+    """Boundary facets of the fracture cells (arrays over those facets)."""
+
+    cell: np.ndarray       # flow-grid cell of each
+    area: np.ndarray       # aperture × edge length [m²]
+    normal: np.ndarray     # (k, dim) outward unit normal
+    centroid: np.ndarray   # (k, dim) [m]
+    surface: np.ndarray    # index into the surface names
+
+
+def _fracture_boundary_facets(grid: Grid, elements, fid, b, owner, v0, v1) -> _BoundaryFacets:
+    """A boundary facet for each facet edge (``v0``–``v1`` of facet ``owner``) on a
+    boundary plane of one of the facet's two nodes, once per surface and facet edge."""
+    dim = grid.dim
+    ia, ib = grid.element_nodes[elements].T
+    bc, bnorm, bsurf = grid.boundary_centroid, grid.boundary_normal, grid.boundary_surface
+    by_node = {}
+    for k, node in enumerate(grid.boundary_node):
+        by_node.setdefault(int(node), []).append(k)
+    tol = 1e-7 * float(np.ptp(grid.x, axis=0).max())
+    rows = []                                  # (facet edge, boundary facet) pairs
+    for r in range(owner.size):
+        f = owner[r]
+        seen = set()
+        for node in (ia[f], ib[f]):
+            for k in by_node.get(int(node), ()):
+                if bsurf[k] in seen:
+                    continue
+                off0 = abs(float((v0[r] - bc[k]) @ bnorm[k]))
+                off1 = abs(float((v1[r] - bc[k]) @ bnorm[k]))
+                if off0 < tol and off1 < tol:
+                    seen.add(bsurf[k])
+                    rows.append((r, k))
+    r, k = (np.array(c, dtype=np.int64) for c in zip(*rows)) if rows else \
+        (np.zeros(0, np.int64), np.zeros(0, np.int64))
+    f = owner[r]
+    length = np.linalg.norm(v1[r] - v0[r], axis=1) if dim == 3 else \
+        np.full(r.size, grid.thickness)
+    return _BoundaryFacets(cell=fid[f], area=b[f] * length, normal=bnorm[k].reshape(-1, dim),
+                           centroid=(0.5 * (v0[r] + v1[r])).reshape(-1, dim),
+                           surface=bsurf[k])
+
+
 def fracture_flow_grid(grid: Grid, elements, aperture) -> tuple[Grid, FractureCells]:
     """The flow grid of ``grid`` with a fracture cell on each facet of ``elements``.
 
@@ -112,16 +171,7 @@ def fracture_flow_grid(grid: Grid, elements, aperture) -> tuple[Grid, FractureCe
     owner, key, v0, v1 = facet_edges(grid, elements)
     order = np.lexsort((owner, key))
     owner, key, v0, v1 = owner[order], key[order], v0[order], v1[order]
-    starts = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
-    sizes = np.diff(np.concatenate([starts, [key.size]]))
-    p_list, q_list = [], []
-    for s, c in zip(starts[sizes > 1], sizes[sizes > 1]):
-        for u in range(c):
-            for w in range(u + 1, c):
-                if owner[s + u] != owner[s + w]:
-                    p_list.append(s + u)
-                    q_list.append(s + w)
-    P, Q = np.array(p_list, dtype=np.int64), np.array(q_list, dtype=np.int64)
+    P, Q = _pairs_on_shared_edges(owner, key)
     fp, fq = owner[P], owner[Q]
     L = np.linalg.norm(v1[P] - v0[P], axis=1) if dim == 3 else np.full(P.size, grid.thickness)
     dp = _line_distance(cen[fp], v0[P], v1[P])
@@ -141,33 +191,9 @@ def fracture_flow_grid(grid: Grid, elements, aperture) -> tuple[Grid, FractureCe
     normal = vec / np.maximum(length, 1e-300)[:, None]
 
     # ---- boundary facets of the fracture cells: facet edges on a boundary plane
+    fb = _fracture_boundary_facets(grid, elements, fid, b, owner, v0, v1)
     bn, bc, bnorm, bsurf = (grid.boundary_node, grid.boundary_centroid,
                             grid.boundary_normal, grid.boundary_surface)
-    by_node = {}
-    for k, node in enumerate(bn):
-        by_node.setdefault(int(node), []).append(k)
-    tol = 1e-7 * float(np.ptp(grid.x, axis=0).max())
-    fb_cell, fb_area, fb_norm, fb_cen, fb_surf = [], [], [], [], []
-    for r in range(owner.size):
-        f = owner[r]
-        seen = set()
-        for node in (ia[f], ib[f]):
-            for k in by_node.get(int(node), ()):
-                if bsurf[k] in seen:
-                    continue
-                off0 = abs(float((v0[r] - bc[k]) @ bnorm[k]))
-                off1 = abs(float((v1[r] - bc[k]) @ bnorm[k]))
-                if off0 < tol and off1 < tol:
-                    seen.add(bsurf[k])
-                    Lr = float(np.linalg.norm(v1[r] - v0[r])) if dim == 3 else grid.thickness
-                    fb_cell.append(fid[f])
-                    fb_area.append(b[f] * Lr)
-                    fb_norm.append(bnorm[k])
-                    fb_cen.append(0.5 * (v0[r] + v1[r]))
-                    fb_surf.append(bsurf[k])
-    nfb = len(fb_cell)
-    fb_norm = np.reshape(fb_norm, (nfb, dim))
-    fb_cen = np.reshape(fb_cen, (nfb, dim))
 
     mf = nodes.shape[0]
     flow = Grid(
@@ -178,11 +204,11 @@ def fracture_flow_grid(grid: Grid, elements, aperture) -> tuple[Grid, FractureCe
         facet_moments=np.zeros((mf, dim - 1)), facet_axes=np.zeros((mf, dim - 1, dim)),
         facet_vertex_offsets=np.zeros(mf + 1, dtype=np.int64),
         facet_vertices=np.zeros((0, dim)),
-        boundary_node=np.concatenate([bn, np.asarray(fb_cell, dtype=np.int64)]),
-        boundary_area=np.concatenate([grid.boundary_area, fb_area]),
-        boundary_normal=np.vstack([bnorm, fb_norm]),
-        boundary_centroid=np.vstack([bc, fb_cen]),
-        boundary_surface=np.concatenate([bsurf, np.asarray(fb_surf, dtype=bsurf.dtype)]),
+        boundary_node=np.concatenate([bn, fb.cell.astype(np.int64)]),
+        boundary_area=np.concatenate([grid.boundary_area, fb.area]),
+        boundary_normal=np.vstack([bnorm, fb.normal]),
+        boundary_centroid=np.vstack([bc, fb.centroid]),
+        boundary_surface=np.concatenate([bsurf, fb.surface.astype(bsurf.dtype)]),
         surface_names=grid.surface_names, surface_aliases=grid.surface_aliases,
         thickness=grid.thickness,
         description=f"{grid.description} + {nf} fracture cells")

@@ -19,6 +19,53 @@ __all__ = ["regular_grid", "column"]
 _AXES = "xyz"
 
 
+def _facet_shape(h: np.ndarray, a: int, b: float) -> dict:
+    """Area [m²], principal second moments about its in-plane axes [m⁴], the axes and
+    the corners' offsets from the centroid [m] of a facet normal to axis ``a``."""
+    dim = h.size
+    eye = np.eye(dim)
+    others = [o for o in range(dim) if o != a]
+    if dim == 3:
+        ws, wt = h[others[0]], h[others[1]]
+        half = 0.5 * np.array([[-ws, -wt], [ws, -wt], [ws, wt], [-ws, wt]])
+        return {"area": float(np.prod(h[others])) * b,
+                "moments": [ws * wt ** 3 / 12.0, wt * ws ** 3 / 12.0],  # ∫ t² dA, ∫ s² dA
+                "axes": eye[others], "corners": half @ eye[others]}       # (4, dim)
+    ws = h[others[0]]
+    return {"area": float(np.prod(h[others])) * b, "moments": [b * ws ** 3 / 12.0],
+            "axes": eye[others], "corners": 0.5 * np.array([[-ws], [ws]]) @ eye[others]}
+
+
+def _facets_along(a: int, x, idx, cells, h, b: float) -> dict:
+    """The elements between neighbours along axis ``a`` (arrays over them)."""
+    dim = h.size
+    unit = np.eye(dim)[a]
+    shape = _facet_shape(h, a, b)
+    inner = np.flatnonzero(idx[:, a] < cells[a] - 1)
+    k = inner.size
+    c = x[inner] + 0.5 * h[a] * unit
+    return {"nodes": np.stack([inner, inner + int(np.prod(cells[a + 1:]))], axis=1),
+            "normal": np.tile(unit, (k, 1)), "length": np.full(k, h[a]),
+            "area": np.full(k, shape["area"]), "centroid": c,
+            "moments": np.tile(shape["moments"], (k, 1)),
+            "axes": np.tile(shape["axes"], (k, 1, 1)),
+            "vertices": (c[:, None, :] + shape["corners"][None]).reshape(-1, dim)}
+
+
+def _faces_across(a: int, x, idx, cells, h, b: float) -> list[dict]:
+    """The boundary facets on the min and max faces normal to axis ``a``."""
+    unit = np.eye(h.size)[a]
+    area = _facet_shape(h, a, b)["area"]
+    faces = []
+    for side, sign, at in (("min", -1.0, 0), ("max", 1.0, cells[a] - 1)):
+        on = np.flatnonzero(idx[:, a] == at)
+        faces.append({"name": f"{_AXES[a]}{side}", "node": on,
+                      "normal": np.tile(sign * unit, (on.size, 1)),
+                      "area": np.full(on.size, area),
+                      "centroid": x[on] + sign * 0.5 * h[a] * unit})
+    return faces
+
+
 def regular_grid(size, cells, origin=None, thickness: float = 1.0) -> Grid:
     """A box of ``prod(cells)`` equal cells, nodes at the cell centres.
 
@@ -46,68 +93,32 @@ def regular_grid(size, cells, origin=None, thickness: float = 1.0) -> Grid:
     h = size / cells
     n = int(np.prod(cells))
     idx = np.indices(cells).reshape(dim, -1).T          # (n, dim), C order
-    strides = np.array([int(np.prod(cells[a + 1:])) for a in range(dim)])
     x = origin + (idx + 0.5) * h
-    cell_volume = float(np.prod(h)) * b
-    eye = np.eye(dim)
+    inner = [_facets_along(a, x, idx, cells, h, b) for a in range(dim)]
+    faces = [f for a in range(dim) for f in _faces_across(a, x, idx, cells, h, b)]
 
-    elem, normal, length, area, centroid, moments, axes, verts = [], [], [], [], [], [], [], []
-    bnode, bnormal, barea, bcentroid, bsurface = [], [], [], [], []
-    names = []
-    for a in range(dim):
-        others = [o for o in range(dim) if o != a]
-        facet_area = float(np.prod(h[others])) * b
-        # principal moments about the facet's in-plane axes (rectangle or segment)
-        if dim == 3:
-            ws, wt = h[others[0]], h[others[1]]
-            mom = [ws * wt ** 3 / 12.0, wt * ws ** 3 / 12.0]   # I_ss = ∫ t² dA, I_tt = ∫ s² dA
-            ax = eye[others]
-            half = 0.5 * np.array([[-ws, -wt], [ws, -wt], [ws, wt], [-ws, wt]])
-            corner = half @ eye[others]                           # (4, dim)
-        else:
-            ws = h[others[0]]
-            mom = [b * ws ** 3 / 12.0]
-            ax = eye[others]
-            corner = 0.5 * np.array([[-ws], [ws]]) @ eye[others]  # (2, dim)
-        inner = np.flatnonzero(idx[:, a] < cells[a] - 1)
-        k = inner.size
-        elem.append(np.stack([inner, inner + strides[a]], axis=1))
-        normal.append(np.tile(eye[a], (k, 1)))
-        length.append(np.full(k, h[a]))
-        area.append(np.full(k, facet_area))
-        c = x[inner] + 0.5 * h[a] * eye[a]
-        centroid.append(c)
-        moments.append(np.tile(mom, (k, 1)))
-        axes.append(np.tile(ax, (k, 1, 1)))
-        verts.append((c[:, None, :] + corner[None]).reshape(-1, dim))
-        for side, sign, at in (("min", -1.0, 0), ("max", 1.0, cells[a] - 1)):
-            on = np.flatnonzero(idx[:, a] == at)
-            names.append(f"{_AXES[a]}{side}")
-            bnode.append(on)
-            bnormal.append(np.tile(sign * eye[a], (on.size, 1)))
-            barea.append(np.full(on.size, facet_area))
-            bcentroid.append(x[on] + sign * 0.5 * h[a] * eye[a])
-            bsurface.append(np.full(on.size, len(names) - 1))
+    def joined(parts, key):
+        return np.concatenate([p[key] for p in parts])
 
-    element_nodes = np.concatenate(elem).astype(np.int64)
+    element_nodes = joined(inner, "nodes").astype(np.int64)
     m = element_nodes.shape[0]
-    nv = 4 if dim == 3 else 2
-    length = np.concatenate(length)
+    length = joined(inner, "length")
     kind = "column" if dim == 3 and cells[0] == cells[1] == 1 else "regular"
     return Grid(
-        x=x, volume=np.full(n, cell_volume), centroid=x.copy(),
-        element_nodes=element_nodes, area=np.concatenate(area),
-        facet_centroid=np.concatenate(centroid), normal=np.concatenate(normal),
+        x=x, volume=np.full(n, float(np.prod(h)) * b), centroid=x.copy(),
+        element_nodes=element_nodes, area=joined(inner, "area"),
+        facet_centroid=joined(inner, "centroid"), normal=joined(inner, "normal"),
         length=length, d=np.stack([0.5 * length, 0.5 * length], axis=1),
-        facet_moments=np.concatenate(moments).reshape(m, dim - 1),
-        facet_axes=np.concatenate(axes).reshape(m, dim - 1, dim),
-        facet_vertex_offsets=np.arange(m + 1, dtype=np.int64) * nv,
-        facet_vertices=np.concatenate(verts).reshape(-1, dim),
-        boundary_node=np.concatenate(bnode).astype(np.int64),
-        boundary_area=np.concatenate(barea), boundary_normal=np.concatenate(bnormal),
-        boundary_centroid=np.concatenate(bcentroid),
-        boundary_surface=np.concatenate(bsurface).astype(np.int64),
-        surface_names=tuple(names), thickness=b,
+        facet_moments=joined(inner, "moments").reshape(m, dim - 1),
+        facet_axes=joined(inner, "axes").reshape(m, dim - 1, dim),
+        facet_vertex_offsets=np.arange(m + 1, dtype=np.int64) * (4 if dim == 3 else 2),
+        facet_vertices=joined(inner, "vertices").reshape(-1, dim),
+        boundary_node=joined(faces, "node").astype(np.int64),
+        boundary_area=joined(faces, "area"), boundary_normal=joined(faces, "normal"),
+        boundary_centroid=joined(faces, "centroid"),
+        boundary_surface=np.concatenate([np.full(f["node"].size, s)
+                                         for s, f in enumerate(faces)]).astype(np.int64),
+        surface_names=tuple(f["name"] for f in faces), thickness=b,
         description=f"{kind} grid, {'x'.join(map(str, cells.tolist()))} cells, "
                     f"size {'x'.join(f'{s:g}' for s in size)} m",
     )

@@ -377,7 +377,7 @@ def _figure(result: dict, path: Path) -> None:
     print(f"wrote {path}")
 
 
-def main(argv=None) -> None:
+def _arguments() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--worker", default=None)
     p.add_argument("--size", type=int, default=0)
@@ -411,34 +411,13 @@ def main(argv=None) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="with --whole: an override of the case")
     p.add_argument("--name", default=None, help="with --whole: the results JSON's name")
-    args = p.parse_args(argv)
-    if args.worker:
-        worker(args.worker, args.size, not args.no_direct, args.end)
-        return
+    return p
+
+
+def _scaling(args) -> None:
+    """Strong and weak scaling on 1 and 2 processes, the largest problems and the
+    projection: parallel.json and its figure."""
     from _common import write_result
-
-    if args.whole:
-        import tempfile
-
-        if args.whole_results:
-            doc = whole_case(*args.whole_results, args.whole.stem, args.set)
-        else:
-            with tempfile.TemporaryDirectory() as tmp:
-                doc = run_whole(args.whole, Path(tmp), args.set)
-        write_result(HERE / "results" / f"{args.name or 'parallel_' + args.whole.stem}.json",
-                     doc)
-        print(json.dumps(doc, indent=1))
-        return
-    if args.cases is not None:
-        import tempfile
-
-        with tempfile.TemporaryDirectory() as tmp:
-            rows = check_cases(args.cases, Path(tmp), skip=args.skip)
-        name = "parallel_cases" if args.cases else "parallel_cases_whole"
-        write_result(HERE / "results" / f"{name}.json",
-                     {"coupling_steps": args.cases or "all", "skipped": args.skip,
-                      "rows": rows})
-        return
 
     plan = {"strong": lambda P: ("lattice", args.nodes, {}),
             "weak": lambda P: ("lattice", args.per_process * P, {}),
@@ -485,6 +464,41 @@ def main(argv=None) -> None:
     partial.unlink(missing_ok=True)
     _figure(result, HERE / "results" / "parallel.png")
     shutil.copyfile(HERE / "results" / "parallel.png", HERE.parent / "docs" / "parallel.png")
+
+
+
+
+def main(argv=None) -> None:
+    args = _arguments().parse_args(argv)
+    if args.worker:
+        worker(args.worker, args.size, not args.no_direct, args.end)
+        return
+    from _common import write_result
+
+    if args.whole:
+        import tempfile
+
+        if args.whole_results:
+            doc = whole_case(*args.whole_results, args.whole.stem, args.set)
+        else:
+            with tempfile.TemporaryDirectory() as tmp:
+                doc = run_whole(args.whole, Path(tmp), args.set)
+        write_result(HERE / "results" / f"{args.name or 'parallel_' + args.whole.stem}.json",
+                     doc)
+        print(json.dumps(doc, indent=1))
+        return
+    if args.cases is not None:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = check_cases(args.cases, Path(tmp), skip=args.skip)
+        name = "parallel_cases" if args.cases else "parallel_cases_whole"
+        write_result(HERE / "results" / f"{name}.json",
+                     {"coupling_steps": args.cases or "all", "skipped": args.skip,
+                      "rows": rows})
+        return
+
+    _scaling(args)
 
 
 if __name__ == "__main__":

@@ -214,8 +214,9 @@ def run_settings(ds) -> dict:
     [Pa/m] (``interface_stiffness`` of the first support that sets one, None: none
     does) and where it is, ``base_contact`` (``elements`` or ``nodes``), the
     ``base_bond`` of the first support that sets one (None: none does) and, for ``bond: interface``, its ``interface_slip``
-    [m] (None where the case leaves it to the default), and the grid's ``nodes`` and
-    ``elements``."""
+    [m] (None where the case leaves it to the default), the grid's ``nodes`` and
+    ``elements``, and the MPI ``processes`` of the run that wrote the file (of its last
+    part if resumed; None in files written before they were recorded)."""
     import yaml
 
     from .case import case_schema
@@ -242,6 +243,7 @@ def run_settings(ds) -> dict:
     law = (setting(base, support + "interface_law")
            + ("/nodes" if base.get("interface_contact") == "nodes" else "")) if base else None
     return {"case": ds.attrs.get("case_name"), "status": ds.attrs.get("status"),
+            "processes": int(ds.attrs["processes"]) if "processes" in ds.attrs else None,
             "thickness": float(sample.get("height", np.nan)),
             "diameter": 2.0 * float(sample.get("radius", np.nan)),
             "l_m": float(case["grid"].get("l_m", np.nan)),

@@ -102,7 +102,9 @@ def describe(path) -> str:
             lines.append(f"  fracture connections: {int((f >= 0).sum())}")
         return "\n".join(lines)
     lines.append(f"  case: {a.get('case_name', '?')}, status: {a.get('status', 'not closed: the run was killed or is still going')}, "
-                 f"software {a.get('software', '?')} {a.get('software_version', '?')}")
+                 f"software {a.get('software', '?')} {a.get('software_version', '?')}"
+                 + (f", on {a['processes']} process{'es' if str(a['processes']) != '1' else ''}"
+                    if "processes" in a else ""))
     if a.get("overrides"):
         lines.append(f"  overrides: {a['overrides']}")
     if a.get("resumed"):

@@ -14,7 +14,7 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import restart
+from . import parallel, restart
 from .case import Case, case_schema
 from .cracks import CRACK_SCALARS
 from .interface import StepReport
@@ -160,7 +160,8 @@ class _Session:
         for comp in setup.components:      # MPI and solver libraries before any file
             comp.start()
         attrs = {"case_name": case.name, "case": case.resolved_text,
-                 "case_source": case.source_text, "overrides": " ".join(case.overrides)}
+                 "case_source": case.source_text, "overrides": " ".join(case.overrides),
+                 "processes": parallel.size()}    # of this run (the last, if resumed)
         self.writer = OnFirst(_start_results, output, setup, self.variables, attrs, state,
                               self.rpath)
         self.outputs = case.output_times()

@@ -81,6 +81,7 @@ def test_prism_in_tension_on_several_processes_is_the_one_process_run(serial, tm
     assert worst and max(worst.values()) < 1e-10, worst
     _same_events(ref_events, events)
     assert res.attrs["status"] == "completed"
+    assert (int(ref.attrs["processes"]), int(res.attrs["processes"])) == (1, n)
 
 
 def test_fluid_driven_crack_on_two_processes_is_the_one_process_run(serial, tmp_path):

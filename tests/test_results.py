@@ -44,6 +44,7 @@ def test_info_and_export_round_trip(write_case, cli, tmp_path):
     code, text, err = cli("info", out)
     assert code == 0, err
     assert "status: completed" in text and "5 output times, 0 … 86400 s" in text
+    assert ", on 1 process\n" in text           # the run's MPI processes
     assert "P1 at (0.01, 0.01, 0.015) m, node 7: saturation = 1" in text
 
     xdmf = tmp_path / "sub" / "r.xdmf"

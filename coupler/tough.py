@@ -129,6 +129,20 @@ def _incon(ds, labels, time_index: int) -> dict:
     return {"initial_conditions": records}
 
 
+def _output_time_nearest(ds, source: Path, time: float) -> int:
+    """Index of the output time nearest ``time`` [s], which must lie within the
+    results' output times."""
+    if "time" not in ds.dims:
+        raise CaseError("--time", f"{source} is a grid file: an INCON needs results")
+    times = ds["time"].values
+    if times.size == 0:
+        raise CaseError("--time", f"{source} has no output times")
+    if not (np.isfinite(time) and times[0] <= time <= times[-1]):
+        raise CaseError("--time", f"{time:g} s is not within the output times of {source}, "
+                                  f"{times[0]:g} … {times[-1]:g} s")
+    return int(np.argmin(np.abs(times - time)))
+
+
 def export_mesh(source: Path, output: Path, time: float | None = None) -> list[Path]:
     """Write ``output`` (MESH: ELEME and CONNE) from the grid of ``source`` (a grid or
     results file) and, with ``time`` (a results time [s]; nearest output), its INCON
@@ -138,13 +152,12 @@ def export_mesh(source: Path, output: Path, time: float | None = None) -> list[P
 
     with xr.open_dataset(source, engine="h5netcdf") as ds:
         ds = ds.load()
+    k = None if time is None else _output_time_nearest(ds, source, time)
     params = mesh_blocks(MeshArrays.of(ds))
+    output.parent.mkdir(parents=True, exist_ok=True)
     toughio.write_input(output, params, file_format="tough", block="mesh")
     written = [output]
-    if time is not None:
-        if "time" not in ds.dims:
-            raise CaseError("--time", f"{source} is a grid file: an INCON needs results")
-        k = int(np.argmin(np.abs(ds["time"].values - time)))
+    if k is not None:
         incon = _incon(ds, list(params["elements"]), k)
         out = output.with_suffix(".incon")
         toughio.write_input(out, incon, file_format="tough", block="incon")

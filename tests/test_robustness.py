@@ -274,6 +274,26 @@ def test_bad_results_files(damaged, refused, name, words, command):
     refused(command, f, *extra, words=(f"{f}:", words))
 
 
+@pytest.mark.parametrize("time", ["nan", "inf", "-1", "1e30"])
+def test_a_tough_export_at_a_time_outside_the_results_is_refused(damaged, refused, time):
+    """``export --format tough --time T``: T outside the results' output times (the
+    good file's are 0 … 86400 s) or not finite is refused with exit 2, nothing written,
+    instead of an INCON of the nearest end."""
+    refused("export", damaged / "good.nc", "--format", "tough", "-o", damaged / "MESH",
+            "--time", time, words=("--time:", "not within the output times", "0 … 86400 s"))
+
+
+def test_a_tough_export_into_a_new_folder(damaged, cli):
+    """The TOUGH MESH goes into a folder that does not exist yet, as XDMF does."""
+    import toughio
+
+    out = damaged / "new" / "MESH"
+    code, text, err = cli("export", damaged / "good.nc", "--format", "tough", "-o", out)
+    assert code == 0, err
+    assert len(toughio.read_input(out, file_format="tough")["elements"]) \
+        == open_results(damaged / "good.nc").sizes["node"]
+
+
 @pytest.mark.parametrize("command", ["info", "plot", "export"])
 def test_a_results_file_another_process_is_writing(damaged, refused, command):
     """A results file that another process holds open for writing (HDF5's lock, as a

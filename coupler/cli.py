@@ -335,7 +335,8 @@ def _cmd_import_tough(args) -> int:
     from .tough import import_deck
 
     if not args.deck.is_file():
-        raise CaseError("DECK", f"file not found: {args.deck}")
+        raise CaseError("DECK", f"{args.deck} is not a regular file" if args.deck.exists()
+                        else f"file not found: {args.deck}")
     check_output(args.output, [args.deck], replaces=("imported case",))
     check_output(args.output.with_suffix(".grid.nc"), [args.deck])
     report = import_deck(args.deck, args.output, args.eos)

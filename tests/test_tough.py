@@ -72,6 +72,10 @@ def test_what_a_case_cannot_hold_is_named(tmp_path, cli):
     (tmp_path / "bare").write_text("TITLE\nENDCY\n")
     code, _, err = cli("import-tough", tmp_path / "bare", "-o", tmp_path / "b.yaml")
     assert code == 2 and "DECK" in err and "Traceback" not in err
+    for path, words in ((tmp_path, "is not a regular file"),
+                        (tmp_path / "none", "file not found")):
+        code, _, err = cli("import-tough", path, "-o", tmp_path / "b.yaml")
+        assert code == 2 and "DECK:" in err and str(path) in err and words in err, err
 
 
 def test_a_voronoi_grid_exported_as_a_tough_mesh_reads_back_equal(tmp_path, cli):

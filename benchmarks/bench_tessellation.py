@@ -18,7 +18,6 @@ import platform
 import time
 from pathlib import Path
 
-import numpy as np
 from scipy.spatial import Delaunay
 
 from geometry import Sample, saturated_nodes, voronoi_grid

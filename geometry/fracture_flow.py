@@ -94,11 +94,11 @@ class _BoundaryFacets:
     surface: np.ndarray    # index into the surface names
 
 
-def _fracture_boundary_facets(grid: Grid, elements, fid, b, owner, v0, v1) -> _BoundaryFacets:
+def _fracture_boundary_facets(grid: Grid, ia, ib, fid, b, owner, v0, v1) -> _BoundaryFacets:
     """A boundary facet for each facet edge (``v0``–``v1`` of facet ``owner``) on a
-    boundary plane of one of the facet's two nodes, once per surface and facet edge."""
+    boundary plane of one of the facet's two nodes (``ia``, ``ib``), once per surface
+    and facet edge."""
     dim = grid.dim
-    ia, ib = grid.element_nodes[elements].T
     bc, bnorm, bsurf = grid.boundary_centroid, grid.boundary_normal, grid.boundary_surface
     by_node = {}
     for k, node in enumerate(grid.boundary_node):
@@ -191,7 +191,7 @@ def fracture_flow_grid(grid: Grid, elements, aperture) -> tuple[Grid, FractureCe
     normal = vec / np.maximum(length, 1e-300)[:, None]
 
     # ---- boundary facets of the fracture cells: facet edges on a boundary plane
-    fb = _fracture_boundary_facets(grid, elements, fid, b, owner, v0, v1)
+    fb = _fracture_boundary_facets(grid, ia, ib, fid, b, owner, v0, v1)
     bn, bc, bnorm, bsurf = (grid.boundary_node, grid.boundary_centroid,
                             grid.boundary_normal, grid.boundary_surface)
 
@@ -204,11 +204,11 @@ def fracture_flow_grid(grid: Grid, elements, aperture) -> tuple[Grid, FractureCe
         facet_moments=np.zeros((mf, dim - 1)), facet_axes=np.zeros((mf, dim - 1, dim)),
         facet_vertex_offsets=np.zeros(mf + 1, dtype=np.int64),
         facet_vertices=np.zeros((0, dim)),
-        boundary_node=np.concatenate([bn, fb.cell.astype(np.int64)]),
+        boundary_node=np.concatenate([bn, fb.cell]),
         boundary_area=np.concatenate([grid.boundary_area, fb.area]),
         boundary_normal=np.vstack([bnorm, fb.normal]),
         boundary_centroid=np.vstack([bc, fb.centroid]),
-        boundary_surface=np.concatenate([bsurf, fb.surface.astype(bsurf.dtype)]),
+        boundary_surface=np.concatenate([bsurf, fb.surface]),
         surface_names=grid.surface_names, surface_aliases=grid.surface_aliases,
         thickness=grid.thickness,
         description=f"{grid.description} + {nf} fracture cells")

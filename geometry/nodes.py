@@ -110,11 +110,12 @@ class _PlacedNodes:
         return cells[~self.covered(cells, size, lfun(cells + 0.5 * size) * (1.0 - 1e-9))]
 
 
-def _drop_finished_cells(cells, size, sample, lfun, margin, placed: _PlacedNodes,
-                         small: float) -> np.ndarray:
-    """``cells`` less those certainly outside the admissible region and, once their
-    side is below ``small``, those across its border whose admissible corners and
-    centre are all covered."""
+def _drop_finished_cells(cells, size, sample, lfun, margin, admissible: Callable,
+                         placed: _PlacedNodes, small: float) -> np.ndarray:
+    """``cells`` less those certainly outside the admissible region (``admissible``:
+    at least ``margin × l_m`` inside ``sample``) and, once their side is below
+    ``small``, those across its border whose admissible corners and centre are all
+    covered."""
     dim = cells.shape[1]
     centre = cells + 0.5 * size
     gap = sample.signed_distance(centre) - margin * lfun(centre)
@@ -126,8 +127,7 @@ def _drop_finished_cells(cells, size, sample, lfun, margin, placed: _PlacedNodes
     corners = np.indices((2,) * dim).reshape(dim, -1).T * size
     probe = np.concatenate([cells[border, None, :] + corners[None],
                             cells[border, None, :] + 0.5 * size], axis=1).reshape(-1, dim)
-    need = (sample.signed_distance(probe) >= margin * lfun(probe)) \
-        & ~placed.covered(probe, 0.0, lfun(probe) * (1.0 - 1e-9))
+    need = admissible(probe) & ~placed.covered(probe, 0.0, lfun(probe) * (1.0 - 1e-9))
     keep = np.ones(cells.shape[0], bool)
     keep[border[~need.reshape(border.size, -1).any(axis=1)]] = False
     return cells[keep]
@@ -182,7 +182,8 @@ def saturated_nodes(sample, l_m, seed: int = 0, margin: float = 0.3,
     for level in range(max_levels + 1):
         if cells.shape[0] == 0:
             break
-        cells = _drop_finished_cells(cells, size, sample, lfun, margin, placed, lmin / 16)
+        cells = _drop_finished_cells(cells, size, sample, lfun, margin, admissible, placed,
+                                     lmin / 16)
         for _ in range(2 if level == 0 else 1):
             if cells.shape[0] == 0:
                 break

@@ -118,6 +118,9 @@ TABLES = {
         ("nodes", "nodes", "{:,}"), ("factorisations", "factorisations", "{}"), *_DISK]),
     "desiccation_16mm_mesh": _DISK_GRIDS,
     "desiccation_4mm_mesh": _DISK_GRIDS,
+    "desiccation_base_yield": ("rows", [
+        ("case", "case", "{}"), ("τ_y [kPa]", lambda r: r["base_yield"] / 1e3, "{:g}"),
+        ("nodes", "nodes", "{:,}"), *_DISK]),
     "desiccation_node_contact": ("rows", [
         ("case", "case", "{}"), ("τ_y [kPa]", lambda r: r["base_yield"] / 1e3, "{:g}"),
         ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"), ("nodes", "nodes", "{:,}"),

@@ -33,13 +33,13 @@
 #   at the restrained free edge) and never cracks inside;
 # - the soil slides on the plate above a shear stress τ_y = 5 kPa (`interface_yield`,
 #   per unit plan area), calibrated on the 16 mm disk (the seed's spacing 99–101 mm;
-#   at 2 and 3 kPa the disk slides without cracking, at 4 and 4.5 kPa the spacing is
-#   141 mm (a crack fewer across the disk), at 5 kPa 108 mm; with the caps held through
-#   each step's fracture events, as first built, 81 mm). Calibrated on 8 and 16 mm
-#   together there is no one value: the 8 mm disk's spacing follows L_s (45.7, 38.3 and
-#   36.4 mm at 4, 4.5 and 5 kPa), so it is within 15 % of the seed's 47.2-51.9 mm at
-#   4 kPa only, where the 16 mm disk is 40 % over the seed's 98.8-101.3 mm; 5 kPa keeps
-#   the calibration case right (docs/desiccation.md, desiccation_base_yield). Why a
+#   at 2 and 3 kPa the disk slides without cracking, at 4-4.75 kPa the spacing is
+#   134-142 mm (a crack fewer across the disk), at 5 kPa 108 mm; with the caps held
+#   through each step's fracture events, as first built, 81 mm). Calibrated on 8 and
+#   16 mm together there is no one value: the 8 mm disk widens about as L_s (45.7 mm at
+#   4 kPa, 36.0-38.3 mm at 4.5-5 kPa), within 15 % of the seed's 47.2-51.9 mm at 4 kPa
+#   only, where the 16 mm disk is 40 % over the seed's 98.8-101.3 mm; 5 kPa keeps the
+#   calibration case right (docs/desiccation.md, desiccation_base_yield). Why a
 #   sliding base: held rigidly, the layer's stress is back to its restrained value one thickness from
 #   a crack and the spacing stays near one thickness whatever the strength curves
 #   (15 mm through the thickness, 25 mm on the top face at 16 mm); sliding, a slab of

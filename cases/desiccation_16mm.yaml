@@ -40,14 +40,15 @@
 #   4 kPa, 36.0-38.3 mm at 4.5-5 kPa), within 15 % of the seed's 47.2-51.9 mm at 4 kPa
 #   only, where the 16 mm disk is 40 % over the seed's 98.8-101.3 mm; 5 kPa keeps the
 #   calibration case right (docs/desiccation.md, desiccation_base_yield). Why a
-#   sliding base: held rigidly, the layer's stress is back to its restrained value one thickness from
-#   a crack and the spacing stays near one thickness whatever the strength curves
-#   (15 mm through the thickness, 25 mm on the top face at 16 mm); sliding, a slab of
-#   thickness h takes the length L_s = σ h / τ_y from a free edge or a crack to build
-#   its stress σ back (h dσ/dx = τ_y), so the spacing scales with the thickness
-#   (Groisman and Kaplan 1994: spacing per thickness grows as the substrate's hold
-#   weakens); at f_t ≈ 17 kPa, L_s ≈ 55 mm at 16 mm, less than the disk's radius, so
-#   the centre of each disk is held as firmly as on a rigid base when it first cracks;
+#   sliding base: held rigidly, the layer's stress is back to its restrained value one
+#   thickness from a crack and the spacing stays near one thickness whatever the
+#   strength curves (15 mm through the thickness, 25 mm on the top face at 16 mm);
+#   sliding, a slab of thickness h takes the length L_s = σ h / τ_y from a free edge
+#   or a crack to build its stress σ back (h dσ/dx = τ_y), so the spacing scales with
+#   the thickness (Groisman and Kaplan 1994: spacing per thickness grows as the
+#   substrate's hold weakens); at f_t ≈ 17 kPa, L_s ≈ 55 mm at 16 mm, less than the
+#   disk's radius, so the centre of each disk is held as firmly as on a rigid base when
+#   it first cracks;
 #   wet silt on a smooth plate: a few kPa of adhesion;
 # - the strength criterion uses the resultant facet stress |F|/A (min_projection 1):
 #   with the seed's projected area (Eq. 4) shear-dominated facets near the restrained

@@ -19,19 +19,19 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from desiccation_figures import SEED_SPACING  # noqa: E402  (the seed's spacings [m], §4.3)
 
 ROOT = Path(__file__).resolve().parents[1]
 RECORD = ROOT / "benchmarks" / "results" / "desiccation_base_yield.json"
-#: the seed's simulated spacings [m] at two node densities (its §4.3)
-SEED_SPACING = {0.008: (47.2e-3, 51.9e-3), 0.016: (98.8e-3, 101.3e-3)}
 TOLERANCE = 0.15
 
 
 def spacing_against_yield(rows: list[dict], out: Path) -> None:
     """One panel per thickness: spacing [mm] against τ_y [kPa], the seed's band shaded."""
     thicknesses = sorted({r["thickness"] for r in rows})
-    fig, axes = plt.subplots(1, len(thicknesses), figsize=(4.2 * len(thicknesses), 3.6))
-    for ax, h in zip(list(axes) if len(thicknesses) > 1 else [axes], thicknesses):
+    fig, axes = plt.subplots(1, len(thicknesses), figsize=(4.2 * len(thicknesses), 3.6),
+                             squeeze=False)
+    for ax, h in zip(axes[0], thicknesses):
         pts = sorted((r["base_yield"] / 1e3, 1e3 * r["mean_crack_spacing"])
                      for r in rows if r["thickness"] == h)
         ax.plot(*zip(*pts), "o-", color="C0", label="this project (grid seed 1)")

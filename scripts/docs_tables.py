@@ -39,6 +39,9 @@ _DISK = [
     ("in one network [%]", lambda r: _pct(r["crack_network_fraction"]), "{:.0f}"),
     ("events", "fracture_events", "{:.0f}"), ("wall [s]", "wall_time", "{:.0f}")]
 
+#: the base's yield stress τ_y of a sliding base, in kPa
+_YIELD = ("τ_y [kPa]", lambda r: r["base_yield"] / 1e3, "{:g}")
+
 #: the columns every before/after comparison of two commits has
 _COMMIT = ("commit", lambda r: r["commit"][:7], "{}")
 _MEMORY = ("peak memory per process [MB]", lambda r: " / ".join(
@@ -119,10 +122,10 @@ TABLES = {
     "desiccation_16mm_mesh": _DISK_GRIDS,
     "desiccation_4mm_mesh": _DISK_GRIDS,
     "desiccation_base_yield": ("rows", [
-        ("case", "case", "{}"), ("τ_y [kPa]", lambda r: r["base_yield"] / 1e3, "{:g}"),
+        ("case", "case", "{}"), _YIELD,
         ("nodes", "nodes", "{:,}"), *_DISK]),
     "desiccation_node_contact": ("rows", [
-        ("case", "case", "{}"), ("τ_y [kPa]", lambda r: r["base_yield"] / 1e3, "{:g}"),
+        ("case", "case", "{}"), _YIELD,
         ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"), ("nodes", "nodes", "{:,}"),
         *_DISK, ("slips / sticks", lambda r: f"{r['contact_slips']} / {r['contact_sticks']}",
                  "{}")]),

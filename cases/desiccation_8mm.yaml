@@ -3,8 +3,14 @@
 # slides above τ_y. A prediction: the scene and every value of
 # cases/desiccation_16mm.yaml (the calibration case; its header gives
 # each assumed value with its source or reasoning), unchanged but for the thickness, the
-# finer node spacing (l_m = 4 mm, as the 8 mm compliant-base variant) and times
-# scaled with the thickness. Full-size figures: docs/desiccation.md.
+# finer node spacing and times scaled with the thickness. Full-size figures:
+# docs/desiccation.md.
+#
+# Node spacing: the coarser of two densities whose mean spacings over random grids agree
+# within 10 % (l_m = 5 mm: 34.2 mm over five grids; 4 mm: 36.4 mm over four, 6.2 %
+# apart), as the 16 mm case (6 and 4.8 mm) and the 4 mm case (3.2 and 2.8 mm). One grid
+# against another moves this disk's spacing by 10-20 % (the cascade's path), more than
+# the two densities differ; l_m = 4 mm costs 2.6 times the wall time.
 #
 # Flow runs on a 1-D column mapped by depth onto the 3-D lattice: drying is laterally
 # uniform and cracks do not carry flow in the seed's model (tests/test_desiccation.py
@@ -17,7 +23,7 @@ case:
   description: desiccation cracking of a 225 mm mining-waste disk, 8 mm thick, on a sliding base
 grid:
   sample: {height: 0.008}
-  l_m: 0.004
+  l_m: 0.005
 time:
   end: 1.3e6            # s, about 15 days
   step: 21600

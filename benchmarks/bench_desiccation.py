@@ -12,7 +12,8 @@ Coulomb contacts, their slips and sticks, and the lattice's factorisations. Writ
 Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--base sliding|compliant]
 [--results D16.nc D8.nc D4.nc] [--name NAME]`` or ``… --compare OTHER.nc THIS.nc
 OTHER_COMMIT THIS_COMMIT --name NAME`` (the cases, on their sliding sheet, take
-up to hours on 2 cores, the compliant variant minutes to tens of minutes; ``--name``
+minutes at 16 and 8 mm and about an hour at 4 mm on 2 cores, the compliant variant
+minutes to tens of minutes; ``--name``
 names the JSON file, by default ``desiccation`` or ``desiccation_compliant``). Each row says the disk's
 diameter, whether the run stopped at its first crack (``post.stop_at_initiation``) and
 its ``mechanics.solver.slip_check_every`` and ``slip_check_tolerance``.

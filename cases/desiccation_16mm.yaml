@@ -36,10 +36,11 @@
 #   at 2 and 3 kPa the disk slides without cracking, at 4-4.75 kPa the spacing is
 #   134-142 mm (a crack fewer across the disk), at 5 kPa 108 mm; with the caps held
 #   through each step's fracture events, as first built, 81 mm). Calibrated on 8 and
-#   16 mm together there is no one value: the 8 mm disk widens about as L_s (45.7 mm at
-#   4 kPa, 36.0-38.3 mm at 4.5-5 kPa), within 15 % of the seed's 47.2-51.9 mm at 4 kPa
-#   only, where the 16 mm disk is 40 % over the seed's 98.8-101.3 mm; 5 kPa keeps the
-#   calibration case right (docs/desiccation.md, desiccation_base_yield). Why a
+#   16 mm together there is no one value: the 8 mm disk (at l_m = 4 mm) widens about
+#   as L_s (45.7 mm at 4 kPa, 36.0-38.3 mm at 4.5-5 kPa), within 15 % of the seed's
+#   47.2-51.9 mm at 4 kPa only, where the 16 mm disk is 40 % over the seed's
+#   98.8-101.3 mm; 5 kPa keeps the calibration case right (docs/desiccation.md,
+#   desiccation_base_yield). Why a
 #   sliding base: held rigidly, the layer's stress is back to its restrained value one
 #   thickness from a crack and the spacing stays near one thickness whatever the
 #   strength curves (15 mm through the thickness, 25 mm on the top face at 16 mm);

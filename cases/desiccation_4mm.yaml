@@ -6,12 +6,12 @@
 # finer node spacing and times scaled with the thickness. Full-size figures:
 # docs/desiccation.md.
 #
-# Node spacing: the coarser of two densities whose mean spacings over three random grids
-# agree within 10 % (l_m = 3.2 mm: 12.7 mm; 2.8 mm: 13.1 mm, 3.6 % apart), as the 16 mm
-# case (6 and 4.8 mm) and the 8 mm case (5 and 4 mm). Through the thickness that is 1.25
-# cells; the drying is uniform through it (docs/desiccation.md). At l_m = 2.5 mm one grid
-# cracks with cells cut loose between paired cracks (7.4 mm) where another gives 14.6 mm,
-# at 6-16 times the wall time.
+# Node spacing: l_m = 2.8 mm (1.4 cells through the thickness), the coarsest at which both
+# the spacing and the initiation agree with another density's: three random grids crack
+# 13.1 mm apart on average, three at 3.2 mm 12.7 mm (3.6 %), and the vertical strain at
+# initiation is 2.23 % on average against 2.27 and 2.26 % on two grids at 2.5 mm (2 %),
+# where at 3.2 mm it falls to 2.08 % (8 %). At 2.5 mm the wall time is 2.4-6.4 h and one
+# grid cracks with cells cut loose between paired cracks (7.4 mm), another 14.6 mm apart.
 #
 # Flow runs on a 1-D column mapped by depth onto the 3-D lattice: drying is laterally
 # uniform and cracks do not carry flow in the seed's model (tests/test_desiccation.py
@@ -24,7 +24,7 @@ case:
   description: desiccation cracking of a 225 mm mining-waste disk, 4 mm thick, on a sliding base
 grid:
   sample: {height: 0.004}
-  l_m: 0.0032
+  l_m: 0.0028
 time:
   end: 6.5e5            # s, about 7.5 days
   step: 10800

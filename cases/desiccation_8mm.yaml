@@ -6,11 +6,12 @@
 # finer node spacing and times scaled with the thickness. Full-size figures:
 # docs/desiccation.md.
 #
-# Node spacing: the coarser of two densities whose mean spacings over random grids agree
-# within 10 % (l_m = 5 mm: 34.2 mm over five grids; 4 mm: 36.4 mm over four, 6.2 %
-# apart), as the 16 mm case (6 and 4.8 mm) and the 4 mm case (3.2 and 2.8 mm). One grid
-# against another moves this disk's spacing by 10-20 % (the cascade's path), more than
-# the two densities differ; l_m = 4 mm costs 2.6 times the wall time.
+# Node spacing: l_m = 5 mm, the coarser of two densities at which both the spacing and the
+# initiation agree (the 16 mm case likewise: 6 and 4.8 mm): five random grids crack
+# 34.2 mm apart on average, four at l_m = 4 mm 36.4 mm (6.2 %), and initiate at 8.60 and
+# 8.49 d (1.3 %). One grid against another moves this disk's spacing by 10-20 % (the
+# cascade's path), more than the two densities differ; l_m = 4 mm costs 3.3 times the
+# wall time (1125 against 342 s, the two run at once).
 #
 # Flow runs on a 1-D column mapped by depth onto the 3-D lattice: drying is laterally
 # uniform and cracks do not carry flow in the seed's model (tests/test_desiccation.py

@@ -64,6 +64,10 @@ _COMPARE_DESICCATION = ("rows", [
     ("mean spacing [mm]", lambda r: 1e3 * r["mean_crack_spacing"], "{:.1f}"),
     ("wall [s]", "wall_time", "{:.0f}"), ("events per s", "events_per_s", "{:.2f}")])
 
+#: one case at two commits whose case files give different node spacings
+_COMPARE_GRIDS = (_COMPARE_DESICCATION[0], _COMPARE_DESICCATION[1][:2] + [
+    ("l_m [mm]", lambda r: 1e3 * r["l_m"], "{:g}")] + _COMPARE_DESICCATION[1][2:])
+
 #: every shipped case on 1, 2 and 3 processes (bench_parallel.py --cases)
 _CASES = ("rows", [
     ("case", "case", "{}"), ("output times", "output_times", "{}"),
@@ -116,6 +120,7 @@ TABLES = {
         ("scipy Delaunay [s]", "t_delaunay_s", "{:.2f}"),
         ("ratio", "ratio_to_delaunay", "{:.2f}"), ("volume error", "volume_error", "{:.1e}")]),
     "desiccation": _DISK_GRIDS,
+    "desiccation_cases": _DISK_GRIDS,
     "desiccation_slip_tolerance": ("rows", [
         ("case", "case", "{}"), ("slip_check_tolerance", "slip_check_tolerance", "{:g}"),
         ("nodes", "nodes", "{:,}"), ("factorisations", "factorisations", "{}"), *_DISK]),
@@ -173,6 +178,7 @@ TABLES = {
     "compare_desiccation_8mm": _COMPARE_DESICCATION,
     "compare_desiccation_8mm_lm5": _COMPARE_DESICCATION,
     "compare_desiccation_8mm_analysis": _COMPARE_DESICCATION,
+    "compare_desiccation_8mm_case": _COMPARE_GRIDS,
     "compare_flow_parallel_large": ("rows", [
         _COMMIT, ("processes", "processes", "{}"),
         ("solver", "solver", "{}"), ("cells", "cells", "{:,}"),

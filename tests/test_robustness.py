@@ -438,11 +438,11 @@ def test_an_interruption_raised_inside_a_c_callback_is_not_printed():
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 @pytest.mark.slow
 def test_signal_during_set_up(tmp_path, sig, delay):
-    """Ctrl-C or SIGTERM while the grid is built (the 8 mm disk's set-up takes some
-    3 s; gmsh's import sets SIGINT to its default action, which killed the process):
-    exit 130, one message, nothing written."""
+    """Ctrl-C or SIGTERM while the grid is built (the 8 mm disk's set-up at l_m = 4 mm
+    takes some 3 s; gmsh's import sets SIGINT to its default action, which killed the
+    process): exit 130, one message, nothing written."""
     proc = _cli_process("run", CASES / "desiccation_8mm.yaml", "-o", tmp_path / "d.nc",
-                        "--progress", "plain", cwd=tmp_path)
+                        "--progress", "plain", "--set", "grid.l_m=0.004", cwd=tmp_path)
     for line in proc.stderr:                # the set-up has begun
         if line.startswith("setting up"):
             break

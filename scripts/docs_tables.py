@@ -41,6 +41,8 @@ _DISK = [
 
 #: the base's yield stress τ_y of a sliding base, in kPa
 _YIELD = ("τ_y [kPa]", lambda r: r["base_yield"] / 1e3, "{:g}")
+#: the run's node spacing l_m, in mm
+_L_M = ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}")
 
 #: the columns every before/after comparison of two commits has
 _COMMIT = ("commit", lambda r: r["commit"][:7], "{}")
@@ -57,16 +59,15 @@ _COMPARE_EVENTS = ("rows", [
     _MEMORY])
 
 
-#: one desiccation case run by two commits at once (benchmarks/compare_desiccation.sh)
-_COMPARE_DESICCATION = ("rows", [
-    _COMMIT, ("case", "case", "{}"), ("nodes", "nodes", "{:,}"),
-    ("fracture events", "fracture_events", "{:.0f}"),
+#: a desiccation run's grid, fracture events, spacing and wall time
+_DESICCATION_RUN = [
+    ("nodes", "nodes", "{:,}"), ("fracture events", "fracture_events", "{:.0f}"),
     ("mean spacing [mm]", lambda r: 1e3 * r["mean_crack_spacing"], "{:.1f}"),
-    ("wall [s]", "wall_time", "{:.0f}"), ("events per s", "events_per_s", "{:.2f}")])
-
-#: one case at two commits whose case files give different node spacings
-_COMPARE_GRIDS = (_COMPARE_DESICCATION[0], _COMPARE_DESICCATION[1][:2] + [
-    ("l_m [mm]", lambda r: 1e3 * r["l_m"], "{:g}")] + _COMPARE_DESICCATION[1][2:])
+    ("wall [s]", "wall_time", "{:.0f}"), ("events per s", "events_per_s", "{:.2f}")]
+#: one desiccation case run by two commits at once (benchmarks/compare_desiccation.sh)
+_COMPARE_DESICCATION = ("rows", [_COMMIT, ("case", "case", "{}"), *_DESICCATION_RUN])
+#: the same, at two commits whose case files give different node spacings
+_COMPARE_GRIDS = ("rows", [_COMMIT, ("case", "case", "{}"), _L_M, *_DESICCATION_RUN])
 
 #: every shipped case on 1, 2 and 3 processes (bench_parallel.py --cases)
 _CASES = ("rows", [
@@ -80,7 +81,7 @@ _CASES = ("rows", [
 
 #: desiccation disks on random grids (their node spacing and seed)
 _DISK_GRIDS = ("rows", [
-    ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
+    ("case", "case", "{}"), _L_M,
     ("grid seed", "grid_seed", "{}"), ("nodes", "nodes", "{:,}"), *_DISK])
 
 #: a desiccation disk run whole on 1 and on 2 processes (bench_parallel.py --whole)
@@ -131,12 +132,12 @@ TABLES = {
         ("nodes", "nodes", "{:,}"), *_DISK]),
     "desiccation_node_contact": ("rows", [
         ("case", "case", "{}"), _YIELD,
-        ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"), ("nodes", "nodes", "{:,}"),
+        _L_M, ("nodes", "nodes", "{:,}"),
         *_DISK, ("slips / sticks", lambda r: f"{r['contact_slips']} / {r['contact_sticks']}",
                  "{}")]),
     "desiccation_compliant_nodes": ("rows", [
         ("case", "case", "{}"), ("k_i [Pa/m]", "base_stiffness", "{:.3g}"),
-        ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"), ("nodes", "nodes", "{:,}"),
+        _L_M, ("nodes", "nodes", "{:,}"),
         *_DISK]),
     "desiccation_compliant": ("rows", [
         ("case", "case", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
@@ -193,7 +194,7 @@ TABLES = {
         ("… properties and assembly [s]", "assembly_per_newton_s", "{:.3f}"),
         _MEMORY]),
     "desiccation_compliant_mesh": ("rows", [
-        ("case", "case", "{}"), ("l_m [mm]", lambda r: _mm(r["l_m"]), "{:.1f}"),
+        ("case", "case", "{}"), _L_M,
         ("nodes", "nodes", "{:,}"),
         ("initiation [d]", lambda r: _days(r["crack_initiation_time"]), "{:.2f}"),
         ("spacing, top face [mm]", lambda r: _mm(r["mean_crack_spacing"]), "{:.1f}"),

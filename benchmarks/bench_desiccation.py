@@ -6,7 +6,9 @@ results files those runs wrote) and records per case the nodes, elements, fractu
 time of the run loop, events per second, and the crack measures (initiation time,
 saturation and vertical strain at initiation, mean crack spacing, network fraction,
 triple junctions), the sliding base's law and τ_y (``interface_yield``) and, with
-Coulomb contacts, their slips and sticks, and the lattice's factorisations. Writes
+Coulomb contacts, their slips and sticks, the lattice's factorisations, the fracture
+energy and strength cap, and the elements over the crack band's length in the last step
+(``over_crack_band``). Writes
 ``benchmarks/results/desiccation.json`` (``desiccation_compliant.json``).
 
 Usage: ``.venv/bin/python benchmarks/bench_desiccation.py [--base sliding|compliant]
@@ -47,7 +49,8 @@ def row(path) -> dict:
             out[name] = float(ds[name].values)
     statistics = mechanics_statistics(ds)
     out.update({key: statistics[key] for key in ("contact_slips", "contact_sticks",
-                                                  "factorisations") if key in statistics})
+                                                  "factorisations", "over_crack_band")
+                if key in statistics})
     if out.get("wall_time"):
         out["events_per_s"] = out.get("fracture_events", 0.0) / out["wall_time"]
     return out

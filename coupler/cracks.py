@@ -214,7 +214,9 @@ def run_settings(ds) -> dict:
     [Pa/m] (``interface_stiffness`` of the first support that sets one, None: none
     does) and where it is, ``base_contact`` (``elements`` or ``nodes``), the
     ``base_bond`` of the first support that sets one (None: none does) and, for ``bond: interface``, its ``interface_slip``
-    [m] (None where the case leaves it to the default), the grid's ``nodes`` and
+    [m] (None where the case leaves it to the default), the material's
+    ``fracture_energy`` [J/m²] (a number, or an expression's text; None: no fracture)
+    and its ``strength_cap`` (``mechanics.material``), the grid's ``nodes`` and
     ``elements``, and the MPI ``processes`` of the run that wrote the file (of its last
     part if resumed; None in files written before they were recorded)."""
     import yaml
@@ -233,7 +235,7 @@ def run_settings(ds) -> dict:
 
     sample, post = case["grid"].get("sample") or {}, case.get("post") or {}
     mechanics = case.get("mechanics") or {}
-    solver = mechanics.get("solver") or {}
+    solver, material = mechanics.get("solver") or {}, mechanics.get("material") or {}
     supports = [b for b in (mechanics.get("supports") or {}).values() if isinstance(b, dict)]
     sliding = [b for b in supports if b.get("interface_yield") is not None]
     base = sliding[0] if sliding else {}
@@ -261,6 +263,8 @@ def run_settings(ds) -> dict:
             "base_bond": bonded.get("bond"),
             "interface_slip": (_number(bonded.get("interface_slip"))
                                if bonded.get("bond") == "interface" else None),
+            "fracture_energy": _number(material.get("fracture_energy")),
+            "strength_cap": setting(material, "mechanics.material.strength_cap"),
             "nodes": int(ds.sizes["node"]), "elements": int(ds.sizes["element"])}
 
 

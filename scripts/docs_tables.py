@@ -141,6 +141,12 @@ TABLES = {
         *_DISK]),
     "desiccation_compliant": ("rows", [
         ("case", "case", "{}"), ("nodes", "nodes", "{:,}"), *_DISK]),
+    "desiccation_fracture_energy": ("rows", [
+        ("case", "case", "{}"), ("G_F [J/m²]", "fracture_energy", "{:g}"),
+        ("strength cap", "strength_cap", "{}"),
+        ("elements over 2 l_ch, last step", lambda r: f"{r['over_crack_band']:,} of "
+                                                       f"{r['elements']:,}", "{}"),
+        ("triple junctions", "crack_triple_junctions", "{:.0f}"), *_DISK]),
     "parallel": ("rows", [
         ("measurement", "measurement", "{}"), ("processes", "processes", "{}"),
         ("nodes / cells", lambda r: r.get("nodes", r.get("cells")), "{:,}"),

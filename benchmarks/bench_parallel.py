@@ -52,10 +52,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
 
-PROJECTION = [1, 2, 4, 8, 16, 32, 64]
-
 from _parallel_cases import (check_cases, mpirun_command, one_thread_env,  # noqa: E402
                              run_whole, whole_case)
+
+PROJECTION = [1, 2, 4, 8, 16, 32, 64]
 
 
 # ------------------------------------------------------------------ workers

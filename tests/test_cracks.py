@@ -206,12 +206,12 @@ def test_stop_at_initiation_ends_the_run_at_the_first_crack(tmp_path):
     sliding = SimpleNamespace(attrs={"case": desiccation}, sizes={"node": 1, "element": 1})
     assert (run_settings(sliding)["base_law"], run_settings(sliding)["base_yield"]) == (
         "secant", 5.0e3)
-    assert (run_settings(sliding)["fracture_energy"], run_settings(sliding)["strength_cap"]) \
-        == (1.0, "none")
+    settings = run_settings(sliding)
+    assert (settings["fracture_energy"], settings["strength_cap"]) == (1.0, "none")
     sliding.attrs["case"] = desiccation.replace("fracture_energy: 1.0", "fracture_energy: 3.0\n"
                                                 "    strength_cap: crack_band")
-    assert (run_settings(sliding)["fracture_energy"], run_settings(sliding)["strength_cap"]) \
-        == (3.0, "crack_band")
+    settings = run_settings(sliding)
+    assert (settings["fracture_energy"], settings["strength_cap"]) == (3.0, "crack_band")
     nodes = desiccation.replace("interface_yield: 5.0e3", "interface_yield: 4.0e3, "
                                 "interface_law: coulomb, interface_contact: nodes")
     sliding.attrs["case"] = nodes
